@@ -1,0 +1,191 @@
+//! What a continuation returns: a branch of points with stability, its special points, the
+//! reasons it stopped and the work it took.
+
+use crate::linalg::Eigenvalue;
+use crate::system::EvalCounts;
+use serde::{Deserialize, Serialize};
+use std::fmt;
+
+/// Special-point labels, as MATCONT and AUTO-07p name them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum Label {
+    /// Limit point (saddle-node, fold): `∂F/∂x` has a simple zero eigenvalue, the branch turns.
+    #[serde(rename = "LP")]
+    Lp,
+    /// Hopf point: a pair of eigenvalues `±iω`, `ω > 0`, crosses the imaginary axis.
+    #[serde(rename = "H")]
+    Hopf,
+    /// Branch point: two branches of equilibria cross.
+    #[serde(rename = "BP")]
+    Bp,
+}
+
+impl Label {
+    /// `"LP"`, `"H"` or `"BP"`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Label::Lp => "LP",
+            Label::Hopf => "H",
+            Label::Bp => "BP",
+        }
+    }
+}
+
+impl fmt::Display for Label {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+/// One equilibrium on a branch.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Point {
+    /// Value of the free parameter.
+    pub param: f64,
+    /// State `x`.
+    pub state: Vec<f64>,
+    /// Eigenvalues of `∂F/∂x`, sorted by decreasing real part.
+    pub eigenvalues: Vec<Eigenvalue>,
+    /// All eigenvalues have negative real part.
+    pub stable: bool,
+    /// Signed pseudo-arclength from the start point (negative on the backward half).
+    pub arclength: f64,
+    /// Label when this point is a located special point.
+    pub label: Option<Label>,
+}
+
+/// A located special point.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SpecialPoint {
+    /// LP, H or BP.
+    pub label: Label,
+    /// Value of the free parameter.
+    pub param: f64,
+    /// State `x`.
+    pub state: Vec<f64>,
+    /// Eigenvalues of `∂F/∂x` at the point.
+    pub eigenvalues: Vec<Eigenvalue>,
+    /// Index of the point in [`Branch::points`].
+    pub index: usize,
+    /// Fold normal-form coefficient `a = ½ pᵀ B(q, q)` (MATCONT's convention, `‖q‖ = 1`,
+    /// `pᵀq = 1`); `None` for other labels. `a ≠ 0` means a non-degenerate fold.
+    pub normal_form: Option<f64>,
+    /// Hopf frequency `ω` for H points.
+    pub frequency: Option<f64>,
+    /// Residual `‖F‖` of the located point, and of the defining test function.
+    pub residual: f64,
+    /// Newton (or secant) iterations spent locating the point.
+    pub iterations: usize,
+}
+
+/// Why one direction of a continuation stopped.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum StopReason {
+    /// The free parameter reached a bound of the window (the last point lies on it).
+    ParameterWindow {
+        /// The bound reached.
+        bound: f64,
+    },
+    /// The per-direction point budget was used up.
+    PointBudget {
+        /// The budget.
+        max_points: usize,
+    },
+    /// The step size fell below the minimum after repeated corrector failures.
+    StepSizeTooSmall {
+        /// Parameter value at the last accepted point.
+        param: f64,
+        /// The step size that failed.
+        ds: f64,
+    },
+    /// The branch left the system's domain of validity (see `System::in_domain`).
+    LeftDomain {
+        /// Parameter value at the last accepted point.
+        param: f64,
+    },
+    /// The Jacobian became singular or non-finite so that no tangent could be computed.
+    SingularJacobian {
+        /// Parameter value at the last accepted point.
+        param: f64,
+    },
+    /// The branch closed on itself (returned to the start point).
+    ClosedLoop,
+}
+
+impl fmt::Display for StopReason {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            StopReason::ParameterWindow { bound } => {
+                write!(f, "parameter window reached at {bound}")
+            }
+            StopReason::PointBudget { max_points } => {
+                write!(f, "point budget reached ({max_points} points)")
+            }
+            StopReason::StepSizeTooSmall { param, ds } => {
+                write!(f, "step size below minimum at p = {param} (ds = {ds:.3e})")
+            }
+            StopReason::LeftDomain { param } => {
+                write!(f, "left the model's domain of validity at p = {param}")
+            }
+            StopReason::SingularJacobian { param } => {
+                write!(f, "singular or non-finite Jacobian at p = {param}")
+            }
+            StopReason::ClosedLoop => write!(f, "branch closed on itself"),
+        }
+    }
+}
+
+/// Solver statistics of one continuation run.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct Stats {
+    /// Points on the branch (including located special points).
+    pub points: usize,
+    /// Newton iterations: corrector, start point and special-point location.
+    pub newton_iterations: u64,
+    /// Rejected continuation steps.
+    pub rejected_steps: u64,
+    /// Function evaluation counters.
+    #[serde(flatten)]
+    pub evals: EvalCounts,
+    /// Wall time of the engine in seconds.
+    pub wall_time_s: f64,
+}
+
+/// A branch of equilibria in one free parameter.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Branch {
+    /// Name of the free parameter.
+    pub param_name: String,
+    /// Names of the states.
+    pub state_names: Vec<String>,
+    /// Points in order of arclength (backward half first, reversed).
+    pub points: Vec<Point>,
+    /// Located special points, in order along the branch.
+    pub special_points: Vec<SpecialPoint>,
+    /// Stop reason of the forward direction (increasing parameter at the start), if run.
+    pub stop_forward: Option<StopReason>,
+    /// Stop reason of the backward direction, if run.
+    pub stop_backward: Option<StopReason>,
+    /// Work done.
+    pub stats: Stats,
+}
+
+impl Branch {
+    /// Both stop reasons in one line.
+    pub fn stop_summary(&self) -> String {
+        let mut parts = Vec::new();
+        if let Some(r) = &self.stop_forward {
+            parts.push(format!("forward: {r}"));
+        }
+        if let Some(r) = &self.stop_backward {
+            parts.push(format!("backward: {r}"));
+        }
+        parts.join("; ")
+    }
+
+    /// Special points with the given label.
+    pub fn special(&self, label: Label) -> impl Iterator<Item = &SpecialPoint> {
+        self.special_points.iter().filter(move |s| s.label == label)
+    }
+}

@@ -1,0 +1,182 @@
+//! The engine on systems whose bifurcations are known in closed form.
+
+use skidpad_cont::{continuation, ContinuationPar, Label, Problem, Scalar, StopReason, System};
+
+macro_rules! system {
+    ($name:ident, $n:expr, $np:expr, |$x:ident, $p:ident, $f:ident| $body:block) => {
+        struct $name;
+        impl System for $name {
+            fn n_states(&self) -> usize {
+                $n
+            }
+            fn n_params(&self) -> usize {
+                $np
+            }
+            fn state_names(&self) -> Vec<String> {
+                (0..$n).map(|i| format!("x{i}")).collect()
+            }
+            fn param_names(&self) -> Vec<String> {
+                (0..$np).map(|i| format!("p{i}")).collect()
+            }
+            fn rhs<S: Scalar>(&self, $x: &[S], $p: &[S], $f: &mut [S]) $body
+        }
+    };
+}
+
+// x' = p − x², y' = −y: fold at p = 0 with a = ½ pᵀB(q,q) = −1.
+system!(Fold2, 2, 1, |x, p, f| {
+    f[0] = p[0] - x[0] * x[0];
+    f[1] = -x[1] + x[0] * x[0] * 0.5;
+});
+
+// Supercritical Hopf normal form: Hopf of the origin at p = 0 with ω = 2.
+system!(HopfNf, 2, 1, |x, p, f| {
+    let r2 = x[0] * x[0] + x[1] * x[1];
+    f[0] = x[0] * p[0] - x[1] * 2.0 - x[0] * r2;
+    f[1] = x[0] * 2.0 + x[1] * p[0] - x[1] * r2;
+});
+
+// Saddle whose trace crosses zero at p = 0.3: a neutral saddle, not a Hopf point.
+system!(NeutralSaddle, 2, 1, |x, p, f| {
+    f[0] = x[1];
+    f[1] = x[0] + x[1] * (p[0] - 0.3);
+});
+
+// Transcritical crossing x' = p x − x² (+ a decoupled stable state): BP at p = 0.
+system!(Transcritical, 2, 1, |x, p, f| {
+    f[0] = p[0] * x[0] - x[0] * x[0];
+    f[1] = -x[1];
+});
+
+// A three-state system with two folds (cubic S-curve) coupled to stable linear states.
+system!(SCurve3, 3, 2, |x, p, f| {
+    f[0] = p[0] + x[0] - x[0] * x[0] * x[0] + x[1] * 0.1;
+    f[1] = -x[1] * 2.0 + x[2] + p[1];
+    f[2] = -x[2] - x[1] * 0.5;
+});
+
+fn par(p_min: f64, p_max: f64) -> ContinuationPar {
+    ContinuationPar {
+        p_min,
+        p_max,
+        ..Default::default()
+    }
+}
+
+#[test]
+fn fold_located_to_round_off_with_normal_form() {
+    let b = continuation(
+        &Problem::new(Fold2, vec![1.0], 0),
+        &[1.0, 0.5],
+        &par(-1.0, 2.0),
+    )
+    .unwrap();
+    let lps: Vec<_> = b.special(Label::Lp).collect();
+    assert_eq!(lps.len(), 1, "{:?}", b.special_points);
+    let lp = lps[0];
+    assert!(lp.param.abs() <= 1e-12, "p = {}", lp.param);
+    assert!(lp.state[0].abs() <= 1e-6, "x = {}", lp.state[0]);
+    let a = lp.normal_form.unwrap();
+    assert!((a + 1.0).abs() < 1e-6, "a = {a}");
+    // one eigenvalue zero at the fold
+    assert!(lp.eigenvalues.iter().any(|e| e.re.abs() < 1e-6));
+    assert!(matches!(b.stop_forward, Some(StopReason::ParameterWindow { bound }) if bound == 2.0));
+    assert!(matches!(b.stop_backward, Some(StopReason::ParameterWindow { bound }) if bound == 2.0));
+    // stable upper branch x > 0, unstable lower branch
+    for pt in &b.points {
+        if pt.state[0] > 1e-3 {
+            assert!(pt.stable);
+        } else if pt.state[0] < -1e-3 {
+            assert!(!pt.stable);
+        }
+    }
+}
+
+#[test]
+fn hopf_located_and_neutral_saddle_rejected() {
+    let b = continuation(
+        &Problem::new(HopfNf, vec![-0.5], 0),
+        &[0.0, 0.0],
+        &par(-1.0, 1.0),
+    )
+    .unwrap();
+    let h: Vec<_> = b.special(Label::Hopf).collect();
+    assert_eq!(h.len(), 1, "{:?}", b.special_points);
+    assert!(h[0].param.abs() <= 1e-12, "p = {}", h[0].param);
+    assert!((h[0].frequency.unwrap() - 2.0).abs() < 1e-10);
+
+    let b = continuation(
+        &Problem::new(NeutralSaddle, vec![-0.5], 0),
+        &[0.0, 0.0],
+        &par(-1.0, 1.0),
+    )
+    .unwrap();
+    assert!(b.special_points.is_empty(), "{:?}", b.special_points);
+}
+
+#[test]
+fn transcritical_branch_point() {
+    let b = continuation(
+        &Problem::new(Transcritical, vec![-0.5], 0),
+        &[0.0, 0.0],
+        &par(-1.0, 1.0),
+    )
+    .unwrap();
+    let bp: Vec<_> = b.special(Label::Bp).collect();
+    assert_eq!(bp.len(), 1, "{:?}", b.special_points);
+    assert!(bp[0].param.abs() <= 1e-12, "p = {}", bp[0].param);
+}
+
+#[test]
+fn three_state_s_curve_has_two_symmetric_folds() {
+    // Equilibria: x1 = −(1/2)... reduce: x2 = −x1/2 ⇒ −2x1 − x1/2 + p1 = 0 ⇒ x1 = 0.4 p1.
+    // With p1 = 0: x1 = x2 = 0 and p0 = x0³ − x0: folds at x0 = ±1/√3, p0 = ∓2/(3√3).
+    let b = continuation(
+        &Problem::new(SCurve3, vec![0.0, 0.0], 0),
+        &[0.0, 0.0, 0.0],
+        &par(-1.0, 1.0),
+    )
+    .unwrap();
+    let lps: Vec<_> = b.special(Label::Lp).collect();
+    assert_eq!(lps.len(), 2, "{:?}", b.special_points);
+    let pexact = 2.0 / (3.0 * 3f64.sqrt());
+    let mut ps: Vec<f64> = lps.iter().map(|s| s.param).collect();
+    ps.sort_by(f64::total_cmp);
+    assert!((ps[0] + pexact).abs() <= 1e-12, "{ps:?}");
+    assert!((ps[1] - pexact).abs() <= 1e-12, "{ps:?}");
+    assert!(b.stats.evals.jacobian_evals > 0 && b.stats.newton_iterations > 0);
+}
+
+#[test]
+fn bad_options_are_errors() {
+    let prob = Problem::new(Fold2, vec![1.0], 0);
+    let e = continuation(&prob, &[1.0, 0.5], &par(1.0, -1.0)).unwrap_err();
+    assert!(e.to_string().contains("p_min"), "{e}");
+    let e = continuation(&prob, &[1.0, 0.5], &par(-1.0, 0.5)).unwrap_err();
+    assert!(e.to_string().contains("outside the window"), "{e}");
+    let bad = ContinuationPar {
+        ds: f64::NAN,
+        ..par(-1.0, 2.0)
+    };
+    assert!(continuation(&prob, &[1.0, 0.5], &bad)
+        .unwrap_err()
+        .to_string()
+        .contains("`ds`"));
+    // No equilibrium at p = −1: x² = −1.
+    let prob = Problem::new(Fold2, vec![-1.0], 0);
+    let e = continuation(&prob, &[1.0, 0.5], &par(-2.0, 2.0)).unwrap_err();
+    assert!(e.to_string().contains("Newton did not converge"), "{e}");
+}
+
+#[test]
+fn point_budget_is_a_stop_reason() {
+    let p = ContinuationPar {
+        max_points: 5,
+        ..par(-1.0, 2.0)
+    };
+    let b = continuation(&Problem::new(Fold2, vec![1.0], 0), &[1.0, 0.5], &p).unwrap();
+    assert!(matches!(
+        b.stop_forward,
+        Some(StopReason::PointBudget { max_points: 5 })
+    ));
+}
