@@ -660,7 +660,7 @@ impl<'a, M: System> Palc<'a, M> {
         self.newton_iterations = its;
         let lf = match lf {
             // Accept only a fold that lies between the two bracketing points.
-            Some(lf) if within(z, y, &lf.z) => lf,
+            Some(lf) if between(z, tau, s1, &lf.z) => lf,
             _ => {
                 let (yz, pt, it) = self.locate_on_branch(z, tau, s1, phi_a, phi_b, |t| t.lp)?;
                 let mut sp = self.special_from(Label::Lp, &yz, pt.clone(), it);
@@ -768,13 +768,12 @@ impl<'a, M: System> Palc<'a, M> {
     }
 }
 
-/// Whether `c` lies in the box spanned by `a` and `b`, slightly enlarged.
-fn within(a: &[f64], b: &[f64], c: &[f64]) -> bool {
-    a.iter().zip(b).zip(c).all(|((a, b), c)| {
-        let (lo, hi) = (a.min(*b), a.max(*b));
-        let pad = 0.5 * (hi - lo) + 1e-12 * (1.0 + c.abs());
-        *c >= lo - pad && *c <= hi + pad
-    })
+/// Whether `c` lies on the step from `z` (tangent `tau`, step `s1`): its arclength projection
+/// within the step (with a margin) and its distance from `z` of the order of the step.
+fn between(z: &[f64], tau: &[f64], s1: f64, c: &[f64]) -> bool {
+    let d: Vec<f64> = c.iter().zip(z).map(|(a, b)| a - b).collect();
+    let s = dot(tau, &d) / s1;
+    (-0.25..=1.25).contains(&s) && norm(&d) <= 2.0 * s1.abs()
 }
 
 /// Newton's method for an equilibrium `F(x, p) = 0` at fixed parameters.

@@ -1,0 +1,340 @@
+//! The four models of the same car, each written once, generic over the scalar type.
+//!
+//! | kind | equations | states |
+//! |---|---|---|
+//! | [`ModelKind::Full`] | (1)–(3): exact slip kinematics, Magic Formula on both axles | `beta`, `r` |
+//! | [`ModelKind::LinearSlip`] | (1), (2), (6): linearised slip angles | `beta`, `r` |
+//! | [`ModelKind::LinearFront`] | (1), (2b), (6), (8): also a linear front tyre `F_f = C_f* α_f` | `beta`, `r` |
+//! | [`ModelKind::Canonical`] | (10)–(11): phase-canonical form, `J = m a_f a_r` | `alpha_r`, `alpha_r_dot` |
+//!
+//! Parameters of every model, in order: `delta` (front steering angle [rad]), `speed` (`V`
+//! [m/s]) and `mu` (friction scale multiplying both axles' `D`).
+
+use crate::params::Car;
+use num_dual::Dual;
+use serde::{Deserialize, Serialize};
+use skidpad_cont::{Scalar, System};
+
+/// Parameter names shared by all models.
+pub const PARAM_NAMES: [&str; 3] = ["delta", "speed", "mu"];
+/// Index of `delta` in the parameter vector.
+pub const DELTA: usize = 0;
+/// Index of `speed`.
+pub const SPEED: usize = 1;
+/// Index of `mu`.
+pub const MU: usize = 2;
+
+/// Which of the paper's models.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ModelKind {
+    /// (a) the real plant: exact kinematics (3), Magic Formula tyres.
+    Full,
+    /// (b) linearised slip angles (6).
+    LinearSlip,
+    /// (c) linearised slip angles and a linear front tyre (8).
+    LinearFront,
+    /// (d) the phase-canonical form (10)–(11) in `(α_r, α_r')`.
+    Canonical,
+}
+
+impl ModelKind {
+    /// All four kinds.
+    pub const ALL: [ModelKind; 4] = [
+        ModelKind::Full,
+        ModelKind::LinearSlip,
+        ModelKind::LinearFront,
+        ModelKind::Canonical,
+    ];
+
+    /// The command-line name (`full`, `linear-slip`, `linear-front`, `canonical`).
+    pub fn cli_name(self) -> &'static str {
+        match self {
+            ModelKind::Full => "full",
+            ModelKind::LinearSlip => "linear-slip",
+            ModelKind::LinearFront => "linear-front",
+            ModelKind::Canonical => "canonical",
+        }
+    }
+
+    /// A short description for legends.
+    pub fn description(self) -> &'static str {
+        match self {
+            ModelKind::Full => "(a) real plant, Eqs. (1)-(3)",
+            ModelKind::LinearSlip => "(b) linearised slip, Eq. (6)",
+            ModelKind::LinearFront => "(c) linear slip + linear front tyre, Eqs. (6),(8)",
+            ModelKind::Canonical => "(d) phase-canonical form, Eqs. (10)-(11)",
+        }
+    }
+}
+
+impl std::str::FromStr for ModelKind {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        ModelKind::ALL
+            .into_iter()
+            .find(|k| k.cli_name() == s)
+            .ok_or_else(|| {
+                format!("unknown model `{s}`: expected one of full, linear-slip, linear-front, canonical")
+            })
+    }
+}
+
+/// Slip-angle kinematics.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Slip {
+    /// Eq. (3).
+    Exact,
+    /// Eq. (6).
+    Linear,
+}
+
+/// Front tyre law.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum FrontTyre {
+    /// Magic Formula, Eq. (2).
+    MagicFormula,
+    /// Linear, `F_f = C_f* α_f`, Eq. (8).
+    Linear,
+}
+
+/// The single-track model (1) in `(β, r)` with a choice of kinematics and front tyre.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SingleTrack {
+    /// The car.
+    pub car: Car,
+    /// Slip kinematics.
+    pub slip: Slip,
+    /// Front tyre law.
+    pub front: FrontTyre,
+    /// Keep the `cos β` factor of the yaw equation (the paper's Eq. (1)); `false` drops it
+    /// (the small-angle form behind the canonical model).
+    pub yaw_cos_beta: bool,
+}
+
+impl SingleTrack {
+    /// Model (a), (b) or (c) of the paper; `None` for the canonical kind.
+    pub fn new(car: Car, kind: ModelKind) -> Option<Self> {
+        let (slip, front) = match kind {
+            ModelKind::Full => (Slip::Exact, FrontTyre::MagicFormula),
+            ModelKind::LinearSlip => (Slip::Linear, FrontTyre::MagicFormula),
+            ModelKind::LinearFront => (Slip::Linear, FrontTyre::Linear),
+            ModelKind::Canonical => return None,
+        };
+        Some(Self {
+            car,
+            slip,
+            front,
+            yaw_cos_beta: true,
+        })
+    }
+
+    /// Slip angles `(α_f, α_r)` at state `(β, r)`, steering `delta`, speed `v`.
+    pub fn slip_angles<S: Scalar>(&self, beta: S, r: S, delta: S, v: S) -> (S, S) {
+        let veh = &self.car.vehicle;
+        match self.slip {
+            Slip::Exact => {
+                let (sb, cb) = beta.sin_cos();
+                let tb = sb / cb;
+                let vc = v * cb;
+                (
+                    delta - (tb + r * veh.a_f / vc).atan(),
+                    -(tb - r * veh.a_r / vc).atan(),
+                )
+            }
+            Slip::Linear => (delta - beta - r * veh.a_f / v, -beta + r * veh.a_r / v),
+        }
+    }
+
+    /// Axle forces `(F_f, F_r)` at state `(β, r)`.
+    pub fn forces<S: Scalar>(&self, beta: S, r: S, delta: S, v: S, mu: S) -> (S, S) {
+        let (af, ar) = self.slip_angles(beta, r, delta, v);
+        let t = &self.car.tyres;
+        let ff = match self.front {
+            FrontTyre::MagicFormula => t.front.force(af, mu),
+            FrontTyre::Linear => af * mu * t.front.cornering_stiffness(),
+        };
+        (ff, t.rear.force(ar, mu))
+    }
+}
+
+impl System for SingleTrack {
+    fn n_states(&self) -> usize {
+        2
+    }
+    fn n_params(&self) -> usize {
+        3
+    }
+    fn state_names(&self) -> Vec<String> {
+        vec!["beta".into(), "r".into()]
+    }
+    fn param_names(&self) -> Vec<String> {
+        PARAM_NAMES.iter().map(|s| s.to_string()).collect()
+    }
+    #[inline]
+    fn rhs<S: Scalar>(&self, x: &[S], p: &[S], f: &mut [S]) {
+        let veh = &self.car.vehicle;
+        let (beta, r) = (x[0], x[1]);
+        let (delta, v, mu) = (p[DELTA], p[SPEED], p[MU] * self.car.mu);
+        let (ff, fr) = self.forces(beta, r, delta, v, mu);
+        f[0] = (ff + fr) / (v * veh.mass) - r;
+        let yaw = (ff * veh.a_f - fr * veh.a_r) / veh.yaw_inertia;
+        f[1] = if self.yaw_cos_beta {
+            yaw * beta.cos()
+        } else {
+            yaw
+        };
+    }
+    /// The exact kinematics are singular at `|β| = π/2` (the car moves sideways) and every
+    /// model needs `V > 0`.
+    fn in_domain(&self, x: &[f64], p: &[f64]) -> bool {
+        x[0].abs() < 0.5 * std::f64::consts::PI - 1e-6
+            && p[SPEED] > 0.0
+            && x.iter().all(|v| v.is_finite())
+    }
+}
+
+/// The phase-canonical model (10)–(11) in `x1 = α_r`, `x2 = α_r'`, with the input `u = δ_f`
+/// as parameter `delta`. It assumes `J = m a_f a_r`: the car's `yaw_inertia` is not used.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Canonical {
+    /// The car (its `yaw_inertia` is replaced by `m a_f a_r`).
+    pub car: Car,
+}
+
+impl Canonical {
+    /// Coefficients `(a1, a2, b, c)` of `x2' = a1 x1 + a2 x2 + b u + f(x)` with
+    /// `f(x) = −c F_r(x1) − (l x2/(m a_f V)) F_r'(x1)`, at speed `v` and friction `mu`.
+    pub fn coefficients(&self, v: f64, mu: f64) -> (f64, f64, f64, f64) {
+        let veh = &self.car.vehicle;
+        let cf = self.car.tyres.front.cornering_stiffness() * mu * self.car.mu;
+        let l = veh.wheelbase();
+        let j = veh.ideal_yaw_inertia();
+        let m = veh.mass;
+        let a1 = cf / (m * veh.a_r);
+        let a2 = -l * cf / (m * veh.a_r * v);
+        let c = (l * l * cf + m * veh.a_r * v * v) / (j * m * v * v);
+        (a1, a2, a1, c)
+    }
+
+    /// Maps a single-track state `(β, r)` to `(α_r, α_r')` as model (c) with `J = m a_f a_r`
+    /// defines it: `α_r = −β + a_r r/V`, `α_r' = r − l F_r(α_r)/(m a_f V)`.
+    pub fn from_single_track<S: Scalar>(&self, beta: S, r: S, v: S, mu: S) -> (S, S) {
+        let veh = &self.car.vehicle;
+        let ar = -beta + r * veh.a_r / v;
+        let fr = self.car.tyres.rear.force(ar, mu * self.car.mu);
+        (ar, r - fr * veh.wheelbase() / (v * veh.mass * veh.a_f))
+    }
+
+    /// Inverse map: `r = α_r' + l F_r(α_r)/(m a_f V)`, `β = a_r r/V − α_r`.
+    pub fn to_single_track<S: Scalar>(&self, x1: S, x2: S, v: S, mu: S) -> (S, S) {
+        let veh = &self.car.vehicle;
+        let fr = self.car.tyres.rear.force(x1, mu * self.car.mu);
+        let r = x2 + fr * veh.wheelbase() / (v * veh.mass * veh.a_f);
+        (r * veh.a_r / v - x1, r)
+    }
+}
+
+impl System for Canonical {
+    fn n_states(&self) -> usize {
+        2
+    }
+    fn n_params(&self) -> usize {
+        3
+    }
+    fn state_names(&self) -> Vec<String> {
+        vec!["alpha_r".into(), "alpha_r_dot".into()]
+    }
+    fn param_names(&self) -> Vec<String> {
+        PARAM_NAMES.iter().map(|s| s.to_string()).collect()
+    }
+    #[inline]
+    fn rhs<S: Scalar>(&self, x: &[S], p: &[S], f: &mut [S]) {
+        let veh = &self.car.vehicle;
+        let (x1, x2) = (x[0], x[1]);
+        let (u, v, mu) = (p[DELTA], p[SPEED], p[MU] * self.car.mu);
+        let m = veh.mass;
+        let l = veh.wheelbase();
+        let j = veh.ideal_yaw_inertia();
+        let cf = mu * self.car.tyres.front.cornering_stiffness();
+        // F_r and its slope F_r' by a nested dual number: exact for any outer scalar type.
+        let fr_d = self
+            .car
+            .tyres
+            .rear
+            .force(Dual::new(x1, S::one()), Dual::from_re(mu));
+        let (fr, dfr) = (fr_d.re, fr_d.eps);
+        let a1 = cf / (m * veh.a_r);
+        let a2 = -(cf * l) / (v * m * veh.a_r);
+        let c = (cf * l * l + v * v * m * veh.a_r) / (v * v * j * m);
+        f[0] = x2;
+        f[1] = a1 * (x1 + u) + a2 * x2 - c * fr - x2 * dfr * l / (v * m * veh.a_f);
+    }
+    fn in_domain(&self, x: &[f64], p: &[f64]) -> bool {
+        p[SPEED] > 0.0 && x.iter().all(|v| v.is_finite())
+    }
+}
+
+/// Any of the four models, chosen at run time.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum VehicleModel {
+    /// Models (a)–(c).
+    SingleTrack(SingleTrack),
+    /// Model (d).
+    Canonical(Canonical),
+}
+
+impl VehicleModel {
+    /// The model of `kind` for `car`.
+    pub fn new(car: Car, kind: ModelKind) -> Self {
+        match SingleTrack::new(car, kind) {
+            Some(s) => VehicleModel::SingleTrack(s),
+            None => VehicleModel::Canonical(Canonical { car }),
+        }
+    }
+
+    /// The car.
+    pub fn car(&self) -> &Car {
+        match self {
+            VehicleModel::SingleTrack(s) => &s.car,
+            VehicleModel::Canonical(c) => &c.car,
+        }
+    }
+
+    /// Parameter vector `[delta, speed, mu]` with the car's speed and `μ = 1` (the car's own
+    /// friction scale is applied inside the model).
+    pub fn default_params(&self, delta: f64) -> Vec<f64> {
+        vec![delta, self.car().vehicle.speed, 1.0]
+    }
+}
+
+impl System for VehicleModel {
+    fn n_states(&self) -> usize {
+        2
+    }
+    fn n_params(&self) -> usize {
+        3
+    }
+    fn state_names(&self) -> Vec<String> {
+        match self {
+            VehicleModel::SingleTrack(s) => s.state_names(),
+            VehicleModel::Canonical(c) => c.state_names(),
+        }
+    }
+    fn param_names(&self) -> Vec<String> {
+        PARAM_NAMES.iter().map(|s| s.to_string()).collect()
+    }
+    #[inline]
+    fn rhs<S: Scalar>(&self, x: &[S], p: &[S], f: &mut [S]) {
+        match self {
+            VehicleModel::SingleTrack(s) => s.rhs(x, p, f),
+            VehicleModel::Canonical(c) => c.rhs(x, p, f),
+        }
+    }
+    fn in_domain(&self, x: &[f64], p: &[f64]) -> bool {
+        match self {
+            VehicleModel::SingleTrack(s) => s.in_domain(x, p),
+            VehicleModel::Canonical(c) => c.in_domain(x, p),
+        }
+    }
+}

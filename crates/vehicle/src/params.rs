@@ -1,0 +1,336 @@
+//! Vehicle parameters (Table 1), the car = vehicle + tyres, and loading both from TOML.
+
+use serde::{Deserialize, Serialize};
+use skidpad_tyre::{AxleTyres, MagicFormula, Road, TyreError};
+use std::path::Path;
+
+/// Errors of vehicle construction and file loading.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum VehicleError {
+    /// A field is NaN or infinite.
+    #[error("{location}field `{field}` = {value} must be a finite number")]
+    NotFinite {
+        /// Field name (e.g. `vehicle.mass`).
+        field: String,
+        /// Value given.
+        value: f64,
+        /// `file:line: ` prefix, empty when not from a file.
+        location: String,
+    },
+    /// A field that must be positive is not.
+    #[error("{location}field `{field}` = {value} must be positive")]
+    NotPositive {
+        /// Field name.
+        field: String,
+        /// Value given.
+        value: f64,
+        /// `file:line: ` prefix, empty when not from a file.
+        location: String,
+    },
+    /// The TOML text is malformed or has unknown or missing keys.
+    #[error("{path}: {message}")]
+    Parse {
+        /// File path.
+        path: String,
+        /// Parser message (with line and column).
+        message: String,
+    },
+    /// The file could not be read.
+    #[error("cannot read vehicle file `{path}`: {message}")]
+    Io {
+        /// File path.
+        path: String,
+        /// OS message.
+        message: String,
+    },
+}
+
+/// Rigid-body and kinematic parameters of the single-track car (Table 1).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Vehicle {
+    /// Mass `m` [kg].
+    pub mass: f64,
+    /// Yaw moment of inertia `J` [kg m²].
+    pub yaw_inertia: f64,
+    /// Distance from the centre of gravity to the front axle `a_f` [m].
+    pub a_f: f64,
+    /// Distance from the centre of gravity to the rear axle `a_r` [m].
+    pub a_r: f64,
+    /// Constant forward speed `V` [m/s].
+    pub speed: f64,
+}
+
+impl Vehicle {
+    /// Table 1 of the paper: `m = 1500 kg`, `J = 3000 kg m²`, `a_f = 1.2 m`, `a_r = 1.3 m`,
+    /// `V = 20 m/s`.
+    pub const PAPER: Vehicle = Vehicle {
+        mass: 1500.0,
+        yaw_inertia: 3000.0,
+        a_f: 1.2,
+        a_r: 1.3,
+        speed: 20.0,
+    };
+
+    /// Wheelbase `l = a_f + a_r`.
+    pub fn wheelbase(&self) -> f64 {
+        self.a_f + self.a_r
+    }
+
+    /// The "ideal mass distribution" inertia `m a_f a_r` of the phase-canonical form.
+    pub fn ideal_yaw_inertia(&self) -> f64 {
+        self.mass * self.a_f * self.a_r
+    }
+
+    fn fields(&self) -> [(&'static str, f64); 5] {
+        [
+            ("mass", self.mass),
+            ("yaw_inertia", self.yaw_inertia),
+            ("a_f", self.a_f),
+            ("a_r", self.a_r),
+            ("speed", self.speed),
+        ]
+    }
+
+    /// Every field finite and positive.
+    pub fn validate(&self) -> Result<(), VehicleError> {
+        for (name, v) in self.fields() {
+            check_positive(&format!("vehicle.{name}"), v, String::new())?;
+        }
+        Ok(())
+    }
+}
+
+fn check_positive(field: &str, v: f64, location: String) -> Result<(), VehicleError> {
+    if !v.is_finite() {
+        return Err(VehicleError::NotFinite {
+            field: field.into(),
+            value: v,
+            location,
+        });
+    }
+    if v <= 0.0 {
+        return Err(VehicleError::NotPositive {
+            field: field.into(),
+            value: v,
+            location,
+        });
+    }
+    Ok(())
+}
+
+/// A car: vehicle parameters, the tyres of both axles and the friction scale `μ`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Car {
+    /// Vehicle parameters.
+    pub vehicle: Vehicle,
+    /// Magic Formula coefficients per axle.
+    pub tyres: AxleTyres,
+    /// Friction scale `μ`, multiplies `D` of both axles (1 = the coefficients as given).
+    pub mu: f64,
+}
+
+/// The TOML layout of a car file. Keys explain themselves; see `examples/vehicles/`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct CarFile {
+    #[allow(dead_code)]
+    name: Option<String>,
+    vehicle: Vehicle,
+    tyres: TyresFile,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct TyresFile {
+    mu: Option<f64>,
+    front: MagicFormulaFile,
+    rear: MagicFormulaFile,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct MagicFormulaFile {
+    #[serde(rename = "B")]
+    b: f64,
+    #[serde(rename = "C")]
+    c: f64,
+    #[serde(rename = "D")]
+    d: f64,
+    #[serde(rename = "E")]
+    e: f64,
+}
+
+impl Car {
+    /// The paper's car (Table 1) on one of the roads of Table 2, `μ = 1`.
+    pub const fn paper(road: Road) -> Car {
+        Car {
+            vehicle: Vehicle::PAPER,
+            tyres: road.tyres(),
+            mu: 1.0,
+        }
+    }
+
+    /// Validates every field; errors name the field (`vehicle.mass`, `tyres.front.B`, ...).
+    pub fn validate(&self) -> Result<(), VehicleError> {
+        self.vehicle.validate()?;
+        check_positive("tyres.mu", self.mu, String::new())?;
+        self.tyres
+            .validate()
+            .map_err(|e| tyre_err(e, String::new()))
+    }
+
+    /// Front cornering stiffness `C_f* = B C μD` [N/rad].
+    pub fn front_stiffness(&self) -> f64 {
+        self.tyres.front.cornering_stiffness() * self.mu
+    }
+
+    /// Rear cornering stiffness `C_r* = B C μD` [N/rad].
+    pub fn rear_stiffness(&self) -> f64 {
+        self.tyres.rear.cornering_stiffness() * self.mu
+    }
+
+    /// Parses a car from TOML text; `path` is used in messages only.
+    pub fn from_toml_str(text: &str, path: &str) -> Result<Car, VehicleError> {
+        let f: CarFile = toml::from_str(text).map_err(|e| VehicleError::Parse {
+            path: path.into(),
+            message: e.to_string().trim_end().to_string(),
+        })?;
+        let car = Car {
+            vehicle: f.vehicle,
+            tyres: AxleTyres {
+                front: MagicFormula::new(
+                    f.tyres.front.b,
+                    f.tyres.front.c,
+                    f.tyres.front.d,
+                    f.tyres.front.e,
+                ),
+                rear: MagicFormula::new(
+                    f.tyres.rear.b,
+                    f.tyres.rear.c,
+                    f.tyres.rear.d,
+                    f.tyres.rear.e,
+                ),
+            },
+            mu: f.tyres.mu.unwrap_or(1.0),
+        };
+        // Validate with file and line in the message.
+        let loc = |table: &str, key: &str| match key_line(text, table, key) {
+            Some(l) => format!("{path}:{l}: "),
+            None => format!("{path}: "),
+        };
+        for (name, v) in car.vehicle.fields() {
+            check_positive(&format!("vehicle.{name}"), v, loc("vehicle", name))?;
+        }
+        check_positive("tyres.mu", car.mu, loc("tyres", "mu"))?;
+        for (axle, mf) in [("front", car.tyres.front), ("rear", car.tyres.rear)] {
+            mf.validate(&format!("tyres.{axle}")).map_err(|e| {
+                let key = match &e {
+                    TyreError::NotFinite { field, .. } | TyreError::NotPositive { field, .. } => {
+                        field.rsplit('.').next().unwrap_or("").to_string()
+                    }
+                };
+                tyre_err(e, loc(&format!("tyres.{axle}"), &key))
+            })?;
+        }
+        Ok(car)
+    }
+
+    /// Loads a car from a TOML file.
+    pub fn from_toml_file(path: &Path) -> Result<Car, VehicleError> {
+        let p = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| VehicleError::Io {
+            path: p.clone(),
+            message: e.to_string(),
+        })?;
+        Car::from_toml_str(&text, &p)
+    }
+
+    /// The car as TOML text in the file layout (round-trips through [`Car::from_toml_str`]).
+    pub fn to_toml_string(&self, name: &str) -> String {
+        let v = &self.vehicle;
+        let mf = |m: &MagicFormula| {
+            format!(
+                "B = {:?}\nC = {:?}\nD = {:?}\nE = {:?}\n",
+                m.b, m.c, m.d, m.e
+            )
+        };
+        format!(
+            "name = {name:?}\n\n[vehicle]\nmass = {:?}          # m [kg]\nyaw_inertia = {:?}   # J [kg m^2]\na_f = {:?}             # CoG to front axle [m]\na_r = {:?}             # CoG to rear axle [m]\nspeed = {:?}          # V [m/s]\n\n[tyres]\nmu = {:?}              # friction scale, multiplies D of both axles\n\n[tyres.front]          # Magic Formula F = D sin(C atan(B(1-E)a + E atan(B a)))\n{}\n[tyres.rear]\n{}",
+            v.mass, v.yaw_inertia, v.a_f, v.a_r, v.speed, self.mu, mf(&self.tyres.front), mf(&self.tyres.rear)
+        )
+    }
+}
+
+fn tyre_err(e: TyreError, location: String) -> VehicleError {
+    match e {
+        TyreError::NotFinite { field, value } => VehicleError::NotFinite {
+            field: prefixed(field),
+            value,
+            location,
+        },
+        TyreError::NotPositive { field, value } => VehicleError::NotPositive {
+            field: prefixed(field),
+            value,
+            location,
+        },
+    }
+}
+
+fn prefixed(field: String) -> String {
+    if field.starts_with("tyres.") {
+        field
+    } else {
+        format!("tyres.{field}")
+    }
+}
+
+/// 1-based line of `key = ...` inside `[table]` of a TOML text, if found.
+fn key_line(text: &str, table: &str, key: &str) -> Option<usize> {
+    let mut current = String::new();
+    for (i, line) in text.lines().enumerate() {
+        let t = line.trim();
+        if let Some(rest) = t.strip_prefix('[') {
+            current = rest.split(']').next().unwrap_or("").trim().to_string();
+            continue;
+        }
+        if current == table {
+            if let Some((k, _)) = t.split_once('=') {
+                if k.trim() == key {
+                    return Some(i + 1);
+                }
+            }
+        }
+    }
+    None
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn toml_round_trip_and_errors() {
+        let car = Car::paper(Road::Low);
+        let text = car.to_toml_string("paper LFR");
+        assert_eq!(Car::from_toml_str(&text, "x.toml").unwrap(), car);
+
+        let bad = text.replace("mass = 1500.0", "mass = -3.0");
+        let e = Car::from_toml_str(&bad, "x.toml").unwrap_err().to_string();
+        assert!(e.contains("vehicle.mass") && e.contains("x.toml:4"), "{e}");
+
+        let bad = text.replace("B = 18.631", "B = nan");
+        let e = Car::from_toml_str(&bad, "x.toml").unwrap_err().to_string();
+        assert!(e.contains("tyres.rear.B") && e.contains("finite"), "{e}");
+
+        let bad = text.replace("speed", "sped");
+        let e = Car::from_toml_str(&bad, "x.toml").unwrap_err().to_string();
+        assert!(e.contains("sped") || e.contains("speed"), "{e}");
+        assert!(e.contains("line"), "{e}");
+
+        let e = Car::from_toml_str("", "empty.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("missing field"), "{e}");
+    }
+}
