@@ -6,9 +6,11 @@
 //! gets exact Jacobians by automatic differentiation. Cars load from TOML files
 //! ([`Car::from_toml_file`]) with every field validated.
 
+pub mod equilibria;
 pub mod models;
 pub mod params;
 
+pub use equilibria::{diagram, DiagramError, DiagramSpec, FreeParam};
 pub use models::{
     Canonical, FrontTyre, ModelKind, SingleTrack, Slip, VehicleModel, DELTA, MU, PARAM_NAMES, SPEED,
 };

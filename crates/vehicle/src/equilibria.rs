@@ -1,0 +1,202 @@
+//! Equilibrium branches of the car: the continuation engine applied to a vehicle model, started
+//! from the straight-ahead equilibrium at `δ = 0`.
+
+use crate::models::{ModelKind, VehicleModel, DELTA, MU, SPEED};
+use crate::params::Car;
+use serde::{Deserialize, Serialize};
+use skidpad_cont::{continuation, Branch, ContError, ContinuationPar, Directions, Problem};
+
+/// The free parameter of a one-parameter diagram.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum FreeParam {
+    /// Steering angle `δ` [rad].
+    Delta,
+    /// Speed `V` [m/s].
+    Speed,
+    /// Friction scale `μ`.
+    Mu,
+}
+
+impl FreeParam {
+    /// Index into the model's parameter vector.
+    pub fn index(self) -> usize {
+        match self {
+            FreeParam::Delta => DELTA,
+            FreeParam::Speed => SPEED,
+            FreeParam::Mu => MU,
+        }
+    }
+
+    /// Name as used on the command line and in outputs.
+    pub fn name(self) -> &'static str {
+        match self {
+            FreeParam::Delta => "delta",
+            FreeParam::Speed => "speed",
+            FreeParam::Mu => "mu",
+        }
+    }
+
+    /// Default window: `δ ∈ [−0.1, 0.1]`, `V ∈ [5, 60]`, `μ ∈ [0.2, 1.5]`.
+    pub fn default_window(self) -> (f64, f64) {
+        match self {
+            FreeParam::Delta => (-0.1, 0.1),
+            FreeParam::Speed => (5.0, 60.0),
+            FreeParam::Mu => (0.2, 1.5),
+        }
+    }
+}
+
+impl std::str::FromStr for FreeParam {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "delta" => Ok(FreeParam::Delta),
+            "speed" => Ok(FreeParam::Speed),
+            "mu" => Ok(FreeParam::Mu),
+            _ => Err(format!(
+                "unknown parameter `{s}`: expected delta, speed or mu"
+            )),
+        }
+    }
+}
+
+/// What to continue.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DiagramSpec {
+    /// The car.
+    pub car: Car,
+    /// Which model.
+    pub model: ModelKind,
+    /// Free parameter.
+    pub free: FreeParam,
+    /// Window of the free parameter.
+    pub window: (f64, f64),
+    /// Fixed steering angle when `δ` is not free.
+    pub delta: f64,
+    /// Fixed speed when `V` is not free (the car's speed by default).
+    pub speed: f64,
+    /// Fixed friction scale when `μ` is not free (multiplies the car's own `mu`).
+    pub mu: f64,
+    /// Engine options (the window fields are overwritten by `window`).
+    pub options: ContinuationPar,
+}
+
+impl DiagramSpec {
+    /// A diagram in `free` over its default window with default options.
+    pub fn new(car: Car, model: ModelKind, free: FreeParam) -> Self {
+        Self {
+            car,
+            model,
+            free,
+            window: free.default_window(),
+            delta: 0.0,
+            speed: car.vehicle.speed,
+            mu: 1.0,
+            options: ContinuationPar::default(),
+        }
+    }
+}
+
+/// Errors of [`diagram`].
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum DiagramError {
+    /// Invalid input or engine failure at the start.
+    #[error(transparent)]
+    Continuation(#[from] ContError),
+    /// The car is invalid.
+    #[error(transparent)]
+    Vehicle(#[from] crate::params::VehicleError),
+    /// A fixed parameter is out of range.
+    #[error("`{name}` = {value}: expected {expected}")]
+    Param {
+        /// Parameter name.
+        name: &'static str,
+        /// Value.
+        value: f64,
+        /// What is accepted.
+        expected: &'static str,
+    },
+    /// The branch from the origin does not reach the requested fixed steering angle.
+    #[error("no equilibrium connected to the straight-ahead state exists at delta = {delta}: the branch from delta = 0 turns back at delta = {turn:.6} (a fold)")]
+    Unreachable {
+        /// Requested steering angle.
+        delta: f64,
+        /// Furthest steering angle reached.
+        turn: f64,
+    },
+}
+
+/// Continues the equilibria of `spec`, starting from the straight-ahead equilibrium at
+/// `δ = 0` (exactly `x = 0` for every model). When `δ` is not the free parameter and the fixed
+/// `δ ≠ 0`, the start point is first carried from `δ = 0` to the fixed `δ` along the branch.
+pub fn diagram(spec: &DiagramSpec) -> Result<Branch, DiagramError> {
+    spec.car.validate()?;
+    let finite_pos = |name: &'static str, v: f64| {
+        if v.is_finite() && v > 0.0 {
+            Ok(())
+        } else {
+            Err(DiagramError::Param {
+                name,
+                value: v,
+                expected: "a finite positive number",
+            })
+        }
+    };
+    finite_pos("speed", spec.speed)?;
+    finite_pos("mu", spec.mu)?;
+    if !spec.delta.is_finite() {
+        return Err(DiagramError::Param {
+            name: "delta",
+            value: spec.delta,
+            expected: "a finite number [rad]",
+        });
+    }
+    let model = VehicleModel::new(spec.car, spec.model);
+    let mut params = vec![0.0, spec.speed, spec.mu];
+    let mut x0 = vec![0.0, 0.0];
+    if spec.free != FreeParam::Delta && spec.delta != 0.0 {
+        let par = ContinuationPar {
+            p_min: spec.delta.min(0.0),
+            p_max: spec.delta.max(0.0),
+            directions: if spec.delta > 0.0 {
+                Directions::Forward
+            } else {
+                Directions::Backward
+            },
+            detect_bp: false,
+            detect_hopf: false,
+            detect_lp: false,
+            ..spec.options.clone()
+        };
+        let b = continuation(&Problem::new(model, params.clone(), DELTA), &x0, &par)?;
+        let last = b.points.last().expect("a branch holds its start point");
+        if last.param != spec.delta {
+            let turn =
+                b.points
+                    .iter()
+                    .map(|p| p.param)
+                    .fold(0.0, |m: f64, p| if p.abs() > m.abs() { p } else { m });
+            return Err(DiagramError::Unreachable {
+                delta: spec.delta,
+                turn,
+            });
+        }
+        x0 = last.state.clone();
+    }
+    params[DELTA] = spec.delta;
+    if spec.free == FreeParam::Delta {
+        params[DELTA] = 0.0;
+        x0 = vec![0.0, 0.0];
+    }
+    let par = ContinuationPar {
+        p_min: spec.window.0,
+        p_max: spec.window.1,
+        ..spec.options.clone()
+    };
+    Ok(continuation(
+        &Problem::new(model, params, spec.free.index()),
+        &x0,
+        &par,
+    )?)
+}

@@ -1,0 +1,287 @@
+//! The subcommands.
+
+use crate::figures;
+use crate::CliError;
+use anyhow::Context as _;
+use clap::Args;
+use serde_json::{json, Map, Value};
+use skidpad_cont::{Branch, ContinuationPar};
+use skidpad_vehicle::{diagram, Car, DiagramError, DiagramSpec, FreeParam, ModelKind, Road};
+use std::path::{Path, PathBuf};
+
+/// Arguments of `skidpad continue`.
+#[derive(Debug, Args)]
+pub struct ContinueArgs {
+    /// Road of the built-in car: lfr (low friction) or hfr (high friction).
+    #[arg(long, default_value = "lfr")]
+    pub road: Road,
+    /// Car file (TOML) instead of the built-in car; overrides --road.
+    #[arg(long)]
+    pub vehicle: Option<PathBuf>,
+    /// Model: full, linear-slip, linear-front or canonical.
+    #[arg(long, default_value = "full")]
+    pub model: ModelKind,
+    /// Free parameter: delta, speed or mu.
+    #[arg(long, default_value = "delta")]
+    pub param: FreeParam,
+    /// Lower end of the parameter window (default: delta -0.1, speed 5, mu 0.2).
+    #[arg(long, allow_hyphen_values = true)]
+    pub min: Option<f64>,
+    /// Upper end of the parameter window (default: delta 0.1, speed 60, mu 1.5).
+    #[arg(long, allow_hyphen_values = true)]
+    pub max: Option<f64>,
+    /// Fixed steering angle [rad] when delta is not free.
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    pub delta: f64,
+    /// Fixed speed [m/s] when speed is not free (default: the car's).
+    #[arg(long)]
+    pub speed: Option<f64>,
+    /// Fixed friction scale when mu is not free.
+    #[arg(long, default_value_t = 1.0)]
+    pub mu: f64,
+    /// Initial step size.
+    #[arg(long, default_value_t = ContinuationPar::default().ds)]
+    pub ds: f64,
+    /// Largest step size.
+    #[arg(long, default_value_t = ContinuationPar::default().ds_max)]
+    pub ds_max: f64,
+    /// Point budget per direction.
+    #[arg(long, default_value_t = ContinuationPar::default().max_points)]
+    pub max_points: usize,
+    /// Print one JSON document on stdout instead of the table.
+    #[arg(long)]
+    pub json: bool,
+    /// Write the branch as CSV and the diagram as SVG and PNG into this folder.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+/// Creates `dir` and checks that it is a writable folder, before any work starts.
+pub fn prepare_out_dir(dir: &Path) -> Result<(), CliError> {
+    if dir.exists() && !dir.is_dir() {
+        return Err(CliError::usage(anyhow::anyhow!(
+            "--out `{}` exists and is not a folder",
+            dir.display()
+        )));
+    }
+    std::fs::create_dir_all(dir)
+        .with_context(|| format!("--out `{}`: cannot create the folder", dir.display()))
+        .map_err(CliError::usage)?;
+    let probe = dir.join(format!(".skidpad-write-test-{}", std::process::id()));
+    std::fs::write(&probe, b"")
+        .with_context(|| format!("--out `{}`: the folder is not writable", dir.display()))
+        .map_err(CliError::usage)?;
+    let _ = std::fs::remove_file(&probe);
+    Ok(())
+}
+
+fn load_car(road: Road, vehicle: &Option<PathBuf>) -> Result<(Car, String), CliError> {
+    match vehicle {
+        Some(p) => Car::from_toml_file(p)
+            .map(|c| (c, p.display().to_string()))
+            .map_err(CliError::usage),
+        None => Ok((Car::paper(road), road.short_name().to_string())),
+    }
+}
+
+fn diagram_error(e: DiagramError) -> CliError {
+    match e {
+        DiagramError::Continuation(skidpad_cont::ContError::StartNotConverged { .. })
+        | DiagramError::Unreachable { .. } => CliError::runtime(e),
+        _ => CliError::usage(e),
+    }
+}
+
+/// `skidpad continue`.
+pub fn run_continue(a: &ContinueArgs) -> Result<(), CliError> {
+    let (car, car_name) = load_car(a.road, &a.vehicle)?;
+    let (dmin, dmax) = a.param.default_window();
+    let window = (a.min.unwrap_or(dmin), a.max.unwrap_or(dmax));
+    if let Some(dir) = &a.out {
+        prepare_out_dir(dir)?;
+    }
+    let spec = DiagramSpec {
+        window,
+        delta: a.delta,
+        speed: a.speed.unwrap_or(car.vehicle.speed),
+        mu: a.mu,
+        options: ContinuationPar {
+            ds: a.ds,
+            ds_max: a.ds_max,
+            max_points: a.max_points,
+            ..ContinuationPar::default()
+        },
+        ..DiagramSpec::new(car, a.model, a.param)
+    };
+    let branch = diagram(&spec).map_err(diagram_error)?;
+    if a.json {
+        let doc = branch_json(&branch, &car_name, a.model);
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&doc).map_err(CliError::runtime)?
+        );
+    } else {
+        print!(
+            "{}",
+            special_table(
+                &branch,
+                &format!("{car_name}, model {}", a.model.cli_name())
+            )
+        );
+    }
+    eprintln!("skidpad continue: {}", branch.stop_summary());
+    if let Some(dir) = &a.out {
+        let stem = format!(
+            "branch_{}_{}_{}",
+            car_stem(&car_name),
+            a.model.cli_name(),
+            a.param.name()
+        );
+        figures::write_branch_csv(&branch, &dir.join(format!("{stem}.csv")))
+            .map_err(CliError::runtime)?;
+        let fig = figures::diagram_figure(
+            &format!(
+                "Equilibria of the {} model ({car_name})",
+                a.model.cli_name()
+            ),
+            &[(&branch, a.model.cli_name().to_string())],
+        );
+        skidpad_report::render(&fig, &dir.join(&stem)).map_err(CliError::runtime)?;
+    }
+    Ok(())
+}
+
+fn car_stem(name: &str) -> String {
+    Path::new(name)
+        .file_stem()
+        .map(|s| s.to_string_lossy().to_string())
+        .unwrap_or_else(|| "car".into())
+}
+
+fn state_obj(names: &[String], x: &[f64]) -> Value {
+    let mut m = Map::new();
+    for (n, v) in names.iter().zip(x) {
+        m.insert(n.clone(), json!(v));
+    }
+    Value::Object(m)
+}
+
+/// The JSON document of `skidpad continue --json`.
+pub fn branch_json(b: &Branch, car: &str, model: ModelKind) -> Value {
+    let pts: Vec<Value> = b
+        .points
+        .iter()
+        .map(|p| {
+            json!({
+                "param": p.param,
+                "state": state_obj(&b.state_names, &p.state),
+                "stable": p.stable,
+                "eigenvalues": p.eigenvalues.iter().map(|e| e.pair()).collect::<Vec<_>>(),
+                "arclength": p.arclength,
+                "label": p.label.map(|l| l.as_str()),
+            })
+        })
+        .collect();
+    let sps: Vec<Value> = b
+        .special_points
+        .iter()
+        .map(|s| {
+            json!({
+                "label": s.label.as_str(),
+                "param": s.param,
+                "state": state_obj(&b.state_names, &s.state),
+                "eigenvalues": s.eigenvalues.iter().map(|e| e.pair()).collect::<Vec<_>>(),
+                "normal_form": s.normal_form,
+                "frequency": s.frequency,
+                "residual": s.residual,
+                "index": s.index,
+            })
+        })
+        .collect();
+    json!({
+        "car": car,
+        "model": model.cli_name(),
+        "param_name": b.param_name,
+        "state_names": b.state_names,
+        "points": pts,
+        "special_points": sps,
+        "stop_reason": b.stop_summary(),
+        "stop_reasons": { "forward": b.stop_forward, "backward": b.stop_backward },
+        "stats": b.stats,
+    })
+}
+
+/// MATCONT-like table of the special points and a summary.
+pub fn special_table(b: &Branch, title: &str) -> String {
+    use std::fmt::Write as _;
+    let mut s = String::new();
+    let _ = writeln!(s, "Equilibrium branch in `{}` ({title})", b.param_name);
+    let _ = write!(s, "{:<5} {:>19}", "label", b.param_name);
+    for n in &b.state_names {
+        let _ = write!(s, " {n:>19}");
+    }
+    let _ = writeln!(s, "  {:<44} {:<9} normal form", "eigenvalues", "stability");
+    for sp in &b.special_points {
+        let _ = write!(s, "{:<5} {:>19.15}", sp.label.as_str(), sp.param);
+        for v in &sp.state {
+            let _ = write!(s, " {v:>19.15}");
+        }
+        let ev: Vec<String> = sp
+            .eigenvalues
+            .iter()
+            .map(|e| {
+                if e.im == 0.0 {
+                    format!("{:.6e}", e.re)
+                } else {
+                    format!("{:.6e}{:+.6e}i", e.re, e.im)
+                }
+            })
+            .collect();
+        let nf = match (sp.normal_form, sp.frequency) {
+            (Some(a), _) => format!("a = {a:.6e}"),
+            (_, Some(w)) => format!("omega = {w:.6e}"),
+            _ => String::new(),
+        };
+        let stab = if sp.eigenvalues.iter().all(|e| e.re < 0.0) {
+            "stable"
+        } else {
+            "critical"
+        };
+        let _ = writeln!(s, "  {:<44} {:<9} {nf}", ev.join(", "), stab);
+    }
+    if b.special_points.is_empty() {
+        let _ = writeln!(s, "(no special points)");
+    }
+    let st = &b.stats;
+    let _ = writeln!(
+        s,
+        "{} points, {} Newton iterations, {} Jacobians, {} RHS and {} second-derivative evaluations, {} rejected steps, {:.3} ms",
+        st.points,
+        st.newton_iterations,
+        st.evals.jacobian_evals,
+        st.evals.rhs_evals,
+        st.evals.second_derivative_evals,
+        st.rejected_steps,
+        st.wall_time_s * 1e3
+    );
+    let _ = writeln!(s, "stop: {}", b.stop_summary());
+    s
+}
+
+/// `skidpad tire`.
+pub fn run_tire(out: &Path) -> Result<(), CliError> {
+    prepare_out_dir(out)?;
+    figures::fig4(out).map_err(CliError::runtime)?;
+    eprintln!("skidpad tire: wrote fig4 to {}", out.display());
+    Ok(())
+}
+
+/// `skidpad paper`.
+pub fn run_paper(out: &Path) -> Result<(), CliError> {
+    prepare_out_dir(out)?;
+    let files = figures::paper(out).map_err(CliError::runtime)?;
+    for f in files {
+        println!("{}", f.display());
+    }
+    Ok(())
+}
