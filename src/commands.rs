@@ -6,6 +6,7 @@ use anyhow::Context as _;
 use clap::Args;
 use serde_json::{json, Map, Value};
 use skidpad_cont::{Branch, ContinuationPar};
+
 use skidpad_vehicle::{diagram, Car, DiagramError, DiagramSpec, FreeParam, ModelKind, Road};
 use std::path::{Path, PathBuf};
 
@@ -34,17 +35,17 @@ pub struct ContinueArgs {
     #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
     pub delta: f64,
     /// Fixed speed [m/s] when speed is not free (default: the car's).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub speed: Option<f64>,
     /// Fixed friction scale when mu is not free.
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = 1.0, allow_hyphen_values = true)]
     pub mu: f64,
-    /// Initial step size.
-    #[arg(long, default_value_t = ContinuationPar::default().ds)]
-    pub ds: f64,
-    /// Largest step size.
-    #[arg(long, default_value_t = ContinuationPar::default().ds_max)]
-    pub ds_max: f64,
+    /// Initial pseudo-arclength step (default: 1/200 of the window width, at most 1e-3).
+    #[arg(long)]
+    pub ds: Option<f64>,
+    /// Largest pseudo-arclength step (default: 1/40 of the window width, at least 0.05).
+    #[arg(long)]
+    pub ds_max: Option<f64>,
     /// Point budget per direction.
     #[arg(long, default_value_t = ContinuationPar::default().max_points)]
     pub max_points: usize,
@@ -100,19 +101,17 @@ pub fn run_continue(a: &ContinueArgs) -> Result<(), CliError> {
     if let Some(dir) = &a.out {
         prepare_out_dir(dir)?;
     }
-    let spec = DiagramSpec {
-        window,
-        delta: a.delta,
-        speed: a.speed.unwrap_or(car.vehicle.speed),
-        mu: a.mu,
-        options: ContinuationPar {
-            ds: a.ds,
-            ds_max: a.ds_max,
-            max_points: a.max_points,
-            ..ContinuationPar::default()
-        },
-        ..DiagramSpec::new(car, a.model, a.param)
-    };
+    let mut spec = DiagramSpec::new(car, a.model, a.param).with_window(window);
+    spec.delta = a.delta;
+    spec.speed = a.speed.unwrap_or(car.vehicle.speed);
+    spec.mu = a.mu;
+    spec.options.max_points = a.max_points;
+    if let Some(ds) = a.ds {
+        spec.options.ds = ds;
+    }
+    if let Some(ds_max) = a.ds_max {
+        spec.options.ds_max = ds_max;
+    }
     let branch = diagram(&spec).map_err(diagram_error)?;
     if a.json {
         let doc = branch_json(&branch, &car_name, a.model);
@@ -242,11 +241,8 @@ pub fn special_table(b: &Branch, title: &str) -> String {
             (_, Some(w)) => format!("omega = {w:.6e}"),
             _ => String::new(),
         };
-        let stab = if sp.eigenvalues.iter().all(|e| e.re < 0.0) {
-            "stable"
-        } else {
-            "critical"
-        };
+        // A special point is non-hyperbolic by definition (a zero or imaginary eigenvalue).
+        let stab = "critical";
         let _ = writeln!(s, "  {:<44} {:<9} {nf}", ev.join(", "), stab);
     }
     if b.special_points.is_empty() {

@@ -234,10 +234,7 @@ pub fn fig4(out: &Path) -> Result<Vec<PathBuf>> {
 
 /// One branch in δ on `[−w, w]` for the built-in car.
 fn delta_branch(road: Road, model: ModelKind, w: f64) -> Result<Branch> {
-    let spec = DiagramSpec {
-        window: (-w, w),
-        ..DiagramSpec::new(Car::paper(road), model, FreeParam::Delta)
-    };
+    let spec = DiagramSpec::new(Car::paper(road), model, FreeParam::Delta).with_window((-w, w));
     diagram(&spec).with_context(|| format!("continuation of {model:?} on {road:?}"))
 }
 

@@ -88,7 +88,7 @@ pub fn locate_fold<M: System>(
     let mut jac = vec![0.0; n * m];
     let mut d2 = vec![0.0; n];
     let nv = norm(v0);
-    if !(nv > 0.0) {
+    if nv.is_nan() || nv <= 0.0 {
         return None;
     }
     let mut c: Vec<f64> = v0.iter().map(|v| v / nv).collect();

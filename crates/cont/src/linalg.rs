@@ -37,9 +37,32 @@ pub struct Lu {
 
 impl Lu {
     /// Factorises the row-major `n × n` matrix `a`.
-    pub fn new(mut a: Vec<f64>, n: usize) -> Self {
+    pub fn new(a: Vec<f64>, n: usize) -> Self {
+        let mut lu = Self {
+            n,
+            a,
+            piv: Vec::with_capacity(n),
+            sign: 1.0,
+            singular: false,
+        };
+        lu.factor();
+        lu
+    }
+
+    /// Re-factorises with the entries of `a` (of size `n × n`), reusing the storage.
+    pub fn refactor(&mut self, a: &[f64], n: usize) {
+        self.n = n;
+        self.a.clear();
+        self.a.extend_from_slice(a);
+        self.factor();
+    }
+
+    fn factor(&mut self) {
+        let n = self.n;
+        let a = &mut self.a;
         debug_assert_eq!(a.len(), n * n);
-        let mut piv: Vec<usize> = (0..n).collect();
+        self.piv.clear();
+        self.piv.extend(0..n);
         let mut sign = 1.0;
         let mut singular = false;
         let scale = a
@@ -56,7 +79,7 @@ impl Lu {
                     p = i;
                 }
             }
-            if !(best > 1e-300 * scale) || !best.is_finite() {
+            if best.is_nan() || best <= 1e-300 * scale || !best.is_finite() {
                 singular = true;
                 continue;
             }
@@ -64,7 +87,7 @@ impl Lu {
                 for j in 0..n {
                     a.swap(k * n + j, p * n + j);
                 }
-                piv.swap(k, p);
+                self.piv.swap(k, p);
                 sign = -sign;
             }
             let d = a[k * n + k];
@@ -78,13 +101,8 @@ impl Lu {
                 }
             }
         }
-        Self {
-            n,
-            a,
-            piv,
-            sign,
-            singular,
-        }
+        self.sign = sign;
+        self.singular = singular;
     }
 
     /// True when a zero (or non-finite) pivot was met.
@@ -103,11 +121,28 @@ impl Lu {
 
     /// Solves `A x = b`; `None` when the matrix is singular or the result is not finite.
     pub fn solve(&self, b: &[f64]) -> Option<Vec<f64>> {
+        let mut x = b.to_vec();
+        self.solve_in_place(&mut x).then_some(x)
+    }
+
+    /// Solves `A x = b` in place (`b` becomes `x`; no allocation up to 16 unknowns); false
+    /// when the matrix is singular or the result is not finite.
+    pub fn solve_in_place(&self, b: &mut [f64]) -> bool {
         if self.singular {
-            return None;
+            return false;
         }
         let n = self.n;
-        let mut x: Vec<f64> = self.piv.iter().map(|&i| b[i]).collect();
+        let mut stack = [0.0; 16];
+        let mut heap = Vec::new();
+        let x: &mut [f64] = if n <= 16 {
+            &mut stack[..n]
+        } else {
+            heap.resize(n, 0.0);
+            &mut heap
+        };
+        for (xi, &pi) in x.iter_mut().zip(&self.piv) {
+            *xi = b[pi];
+        }
         for i in 0..n {
             let mut s = x[i];
             for j in 0..i {
@@ -122,7 +157,8 @@ impl Lu {
             }
             x[i] = s / self.a[i * n + i];
         }
-        x.iter().all(|v| v.is_finite()).then_some(x)
+        b.copy_from_slice(x);
+        b.iter().all(|v| v.is_finite())
     }
 }
 

@@ -258,6 +258,7 @@ pub struct Palc<'a, M: System> {
     ds: f64,
     tests: Tests,
     start: Vec<f64>,
+    tau_start: Vec<f64>,
     arclength: f64,
     sign: f64,
     /// Points produced in this direction, in order (the start point first).
@@ -266,6 +267,10 @@ pub struct Palc<'a, M: System> {
     pub special: Vec<SpecialPoint>,
     newton_iterations: u64,
     rejected: u64,
+    /// Jacobian at the current point `z` (for the chord corrector).
+    jz: Vec<f64>,
+    big: Vec<f64>,
+    lu: Lu,
     // scratch
     f: Vec<f64>,
     jac: Vec<f64>,
@@ -316,18 +321,24 @@ impl<'a, M: System> Palc<'a, M> {
                 bp: 0.0,
             },
             start: z0.to_vec(),
+            tau_start: tau0.to_vec(),
             arclength: 0.0,
             sign: 1.0,
             points: Vec::new(),
             special: Vec::new(),
             newton_iterations: 0,
             rejected: 0,
+            jz: vec![0.0; n * (n + 1)],
+            big: vec![0.0; (n + 1) * (n + 1)],
+            lu: Lu::new(vec![1.0], 1),
             f: vec![0.0; n],
             jac: vec![0.0; n * (n + 1)],
         };
         let z = s.z.clone();
         s.ev.f_jac(&z, &mut s.f, &mut s.jac);
-        let (pt, tests) = s.analyse(&z, tau0)?;
+        s.jz.copy_from_slice(&s.jac);
+        let (_, bp) = s.tangent(tau0)?;
+        let (pt, tests) = s.analyse(&z, tau0, bp)?;
         s.tests = tests;
         s.points.push(pt);
         Some(s)
@@ -342,14 +353,12 @@ impl<'a, M: System> Palc<'a, M> {
     }
 
     /// Eigenvalues, stability and test functions at `z` (with `self.jac` evaluated there).
-    fn analyse(&self, z: &[f64], tau: &[f64]) -> Option<(Point, Tests)> {
+    ///
+    /// `bp` is `det [F_z; τᵀ]`, the branch-point test, as returned by [`Palc::tangent`].
+    fn analyse(&self, z: &[f64], tau: &[f64], bp: f64) -> Option<(Point, Tests)> {
         let n = self.n;
         let a = state_block(&self.jac, n);
         let eig = eigenvalues(&a, n)?;
-        let mut big = vec![0.0; (n + 1) * (n + 1)];
-        big[..n * (n + 1)].copy_from_slice(&self.jac);
-        big[n * (n + 1)..].copy_from_slice(tau);
-        let bp = Lu::new(big, n + 1).det();
         let tests = Tests {
             lp: tau[n],
             hopf: hopf_test(&eig),
@@ -414,18 +423,84 @@ impl<'a, M: System> Palc<'a, M> {
         None
     }
 
-    /// Unit tangent at the current Jacobian, oriented along `prev`.
-    fn tangent(&self, prev: &[f64]) -> Option<Vec<f64>> {
+    /// Chord corrector: like [`Palc::correct`] but with the matrix `[F_z(z); τᵀ]` of the
+    /// current point factorised once, so each iteration costs one plain `f64` residual. On
+    /// success the full Jacobian is evaluated at the solution (for tangent and eigenvalues).
+    fn correct_chord(
+        &mut self,
+        guess: &[f64],
+        anchor: &[f64],
+        tau: &[f64],
+        s: f64,
+        tol: f64,
+        max_iter: usize,
+    ) -> Option<(Vec<f64>, usize)> {
         let n = self.n;
         let m = n + 1;
-        let mut big = vec![0.0; m * m];
-        big[..n * m].copy_from_slice(&self.jac);
-        big[n * m..].copy_from_slice(prev);
+        self.big[..n * m].copy_from_slice(&self.jz);
+        self.big[n * m..].copy_from_slice(tau);
+        self.lu.refactor(&self.big, m);
+        let mut y = guess.to_vec();
+        let mut last_step = f64::INFINITY;
+        let mut f = std::mem::take(&mut self.f);
         let mut rhs = vec![0.0; m];
-        rhs[n] = 1.0;
-        let t = Lu::new(big, m).solve(&rhs)?;
+        for it in 0..=max_iter {
+            self.ev.f(&y, &mut f);
+            let res = norm(&f);
+            if !res.is_finite() {
+                return None;
+            }
+            if res <= tol && last_step <= tol * (1.0 + norm(&y)) {
+                self.ev.f_jac(&y, &mut f, &mut self.jac);
+                self.f = f;
+                return Some((y, it));
+            }
+            // Divergence or slow contraction: leave it to full Newton.
+            if it == max_iter || (it > 1 && last_step > 1e-1 * s.abs().max(1e-12)) {
+                break;
+            }
+            rhs[..n].copy_from_slice(&f);
+            rhs[n] = tau
+                .iter()
+                .zip(&y)
+                .zip(anchor)
+                .map(|((t, a), b)| t * (a - b))
+                .sum::<f64>()
+                - s;
+            if !self.lu.solve_in_place(&mut rhs) {
+                break;
+            }
+            for (yi, di) in y.iter_mut().zip(&rhs) {
+                *yi -= di;
+            }
+            last_step = norm(&rhs);
+            self.newton_iterations += 1;
+        }
+        self.f = f;
+        None
+    }
+
+    /// Unit tangent at the current Jacobian, oriented along `prev`, and the branch-point test
+    /// `det [F_z; τᵀ]` of the new tangent τ.
+    ///
+    /// With `t` solving `[F_z; prevᵀ] t = e_{n+1}` and `τ = t/‖t‖`: only the component of the
+    /// last row along the null direction of `F_z` enters the determinant, so
+    /// `det [F_z; τᵀ] = det [F_z; prevᵀ] · ‖t‖` — one factorisation gives both.
+    fn tangent(&mut self, prev: &[f64]) -> Option<(Vec<f64>, f64)> {
+        let n = self.n;
+        let m = n + 1;
+        self.big[..n * m].copy_from_slice(&self.jac);
+        self.big[n * m..].copy_from_slice(prev);
+        self.lu.refactor(&self.big, m);
+        let mut t = vec![0.0; m];
+        t[n] = 1.0;
+        if !self.lu.solve_in_place(&mut t) {
+            return None;
+        }
         let nt = norm(&t);
-        Some(t.iter().map(|v| v / nt).collect())
+        let det = self.lu.det() * nt;
+        t.iter_mut().for_each(|v| *v /= nt);
+        Some((t, det))
     }
 
     /// Point on the secant family `tau_a·(y − z_a) = s`, with its tangent and test values.
@@ -439,8 +514,8 @@ impl<'a, M: System> Palc<'a, M> {
         let tol = self.par.locate_tol.max(1e-15);
         let (y, _) = self.correct(&guess, za, taua, s, tol.max(1e-13), 20)?;
         // At a branch point itself the tangent is not unique: keep the secant direction.
-        let t = self.tangent(taua).unwrap_or_else(|| taua.to_vec());
-        let (pt, tests) = self.analyse(&y, &t)?;
+        let (t, bp) = self.tangent(taua).unwrap_or_else(|| (taua.to_vec(), 0.0));
+        let (pt, tests) = self.analyse(&y, &t, bp)?;
         Some((y, t, pt, tests))
     }
 
@@ -508,7 +583,11 @@ impl<'a, M: System> Palc<'a, M> {
         let tau = self.tau.clone();
         let pred: Vec<f64> = z.iter().zip(&tau).map(|(a, b)| a + self.ds * b).collect();
         let (tol, maxit) = (self.par.newton_tol, self.par.newton_max_iter);
-        let corrected = self.correct(&pred, &z, &tau, self.ds, tol, maxit);
+        // Chord Newton first (the factorised Jacobian of the current point, only f64 residuals),
+        // full Newton when it does not converge quickly.
+        let corrected = self
+            .correct_chord(&pred, &z, &tau, self.ds, tol, 2 * maxit)
+            .or_else(|| self.correct(&pred, &z, &tau, self.ds, tol, maxit));
         let reject = |s: &mut Self, obs: &mut dyn Observer| {
             s.ds *= 0.5;
             s.rejected += 1;
@@ -525,7 +604,7 @@ impl<'a, M: System> Palc<'a, M> {
         let Some((mut y, iters)) = corrected else {
             return reject(self, obs);
         };
-        let Some(mut t) = self.tangent(&tau) else {
+        let Some((mut t, mut bp)) = self.tangent(&tau) else {
             return Step::Stopped(StopReason::SingularJacobian { param: z[n] });
         };
         let cosang = dot(&t, &tau).clamp(-1.0, 1.0);
@@ -557,7 +636,10 @@ impl<'a, M: System> Palc<'a, M> {
                     y = yb;
                     y[n] = bound;
                     match self.tangent(&tau) {
-                        Some(tb) => t = tb,
+                        Some((tb, bpb)) => {
+                            t = tb;
+                            bp = bpb;
+                        }
                         None => return Step::Stopped(StopReason::SingularJacobian { param: z[n] }),
                     }
                     let diff: Vec<f64> = y.iter().zip(&z).map(|(a, b)| a - b).collect();
@@ -568,9 +650,10 @@ impl<'a, M: System> Palc<'a, M> {
                 }
             }
         }
-        let Some((mut pt, tests)) = self.analyse(&y, &t) else {
+        let Some((mut pt, tests)) = self.analyse(&y, &t, bp) else {
             return Step::Stopped(StopReason::SingularJacobian { param: z[n] });
         };
+        self.jz.copy_from_slice(&self.jac);
         let arclength_prev = self.arclength;
         self.arclength += norm(&y.iter().zip(&z).map(|(a, b)| a - b).collect::<Vec<_>>());
         pt.arclength = self.sign * self.arclength;
@@ -623,17 +706,34 @@ impl<'a, M: System> Palc<'a, M> {
         if let Some(bound) = hit_bound {
             return Step::Stopped(StopReason::ParameterWindow { bound });
         }
-        let grow = if iters <= 2 && angle < 0.5 * self.par.max_angle {
+        let grow = if iters <= 3 && angle < 0.5 * self.par.max_angle {
             1.5
-        } else if iters >= 5 {
+        } else if iters >= 7 {
             0.6
         } else {
             1.0
         };
         self.ds = (self.ds * grow).min(self.par.ds_max);
-        let back: Vec<f64> = self.z.iter().zip(&self.start).map(|(a, b)| a - b).collect();
-        if self.points.len() > 3 && norm(&back) < 0.5 * self.ds && self.arclength > 4.0 * self.ds {
-            return Step::Stopped(StopReason::ClosedLoop);
+        // Closed branch: the last chord passes (close to) the start point, in the start
+        // direction, after a real excursion.
+        if self.points.len() > 3 && self.arclength > 4.0 * self.ds {
+            let chord: Vec<f64> = self.z.iter().zip(&z).map(|(a, b)| a - b).collect();
+            let to_start: Vec<f64> = self.start.iter().zip(&z).map(|(a, b)| a - b).collect();
+            let len2 = dot(&chord, &chord);
+            let s = if len2 > 0.0 {
+                (dot(&to_start, &chord) / len2).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            let dist: f64 = to_start
+                .iter()
+                .zip(&chord)
+                .map(|(a, c)| (a - s * c).powi(2))
+                .sum::<f64>()
+                .sqrt();
+            if dist < 1e-3 * len2.sqrt() + 1e-9 && dot(&self.tau, &self.tau_start) > 0.95 {
+                return Step::Stopped(StopReason::ClosedLoop);
+            }
         }
         Step::Accepted
     }
@@ -669,8 +769,8 @@ impl<'a, M: System> Palc<'a, M> {
             }
         };
         self.ev.f_jac(&lf.z, &mut self.f, &mut self.jac);
-        let t = self.tangent(tau)?;
-        let (pt, _) = self.analyse(&lf.z, &t)?;
+        let (t, bp) = self.tangent(tau)?;
+        let (pt, _) = self.analyse(&lf.z, &t, bp)?;
         let mut out = self.special_from(Label::Lp, &lf.z, pt, lf.iterations);
         out.1.normal_form = Some(lf.normal_form);
         out.1.residual = lf.residual;
@@ -679,7 +779,7 @@ impl<'a, M: System> Palc<'a, M> {
 
     fn tau_guess_at(&mut self, y: &[f64], tau: &[f64]) -> Option<Vec<f64>> {
         self.ev.f_jac(y, &mut self.f, &mut self.jac);
-        self.tangent(tau)
+        self.tangent(tau).map(|(t, _)| t)
     }
 
     fn locate_hopf(

@@ -180,3 +180,32 @@ fn point_budget_is_a_stop_reason() {
         Some(StopReason::PointBudget { max_points: 5 })
     ));
 }
+
+// A circle of equilibria: x² + p² = 1 (with a decoupled stable state) — a closed branch.
+system!(Circle, 2, 1, |x, p, f| {
+    f[0] = x[0] * x[0] + p[0] * p[0] - 1.0;
+    f[1] = -x[1];
+});
+
+#[test]
+fn closed_branch_is_detected_with_both_folds() {
+    let b = continuation(
+        &Problem::new(Circle, vec![0.0], 0),
+        &[1.0, 0.0],
+        &par(-2.0, 2.0),
+    )
+    .unwrap();
+    assert!(
+        matches!(b.stop_forward, Some(StopReason::ClosedLoop)),
+        "{:?}",
+        b.stop_forward
+    );
+    let mut lps: Vec<f64> = b.special(Label::Lp).map(|s| s.param).collect();
+    lps.sort_by(f64::total_cmp);
+    lps.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
+    assert_eq!(lps.len(), 2, "{lps:?}");
+    assert!(
+        (lps[0] + 1.0).abs() < 1e-12 && (lps[1] - 1.0).abs() < 1e-12,
+        "{lps:?}"
+    );
+}

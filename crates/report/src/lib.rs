@@ -280,7 +280,9 @@ fn draw_panel<DB: DrawingBackend>(
         let mut runs: Vec<Vec<(f64, f64)>> = vec![Vec::new()];
         for p in &s.points {
             if inside(p) {
-                runs.last_mut().map(|r| r.push(*p));
+                if let Some(r) = runs.last_mut() {
+                    r.push(*p);
+                }
             } else if !runs.last().map(|r| r.is_empty()).unwrap_or(true) {
                 runs.push(Vec::new());
             }

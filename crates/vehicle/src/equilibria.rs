@@ -93,8 +93,34 @@ impl DiagramSpec {
             delta: 0.0,
             speed: car.vehicle.speed,
             mu: 1.0,
-            options: ContinuationPar::default(),
+            options: step_defaults(free.default_window()),
         }
+    }
+
+    /// Sets the window and scales the default step sizes to it (see [`step_defaults`]).
+    pub fn with_window(mut self, window: (f64, f64)) -> Self {
+        self.window = window;
+        let d = step_defaults(window);
+        self.options.ds = d.ds;
+        self.options.ds_max = d.ds_max;
+        self
+    }
+}
+
+/// Engine options with steps scaled to the window: the arclength mixes the parameter with the
+/// states, so a window of 55 m/s needs longer steps than one of 0.2 rad. `ds_max` is 1/40 of
+/// the width but at least 0.05, `ds` 1/200 of it but at most 1e-3. Non-finite or inverted
+/// windows keep the engine defaults (and are rejected by its validation).
+pub fn step_defaults(window: (f64, f64)) -> ContinuationPar {
+    let d = ContinuationPar::default();
+    let w = window.1 - window.0;
+    if !(w.is_finite() && w > 0.0) {
+        return d;
+    }
+    ContinuationPar {
+        ds: (w / 200.0).min(d.ds),
+        ds_max: (w / 40.0).max(d.ds_max),
+        ..d
     }
 }
 

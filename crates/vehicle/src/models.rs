@@ -131,24 +131,45 @@ impl SingleTrack {
 
     /// Slip angles `(α_f, α_r)` at state `(β, r)`, steering `delta`, speed `v`.
     pub fn slip_angles<S: Scalar>(&self, beta: S, r: S, delta: S, v: S) -> (S, S) {
+        let (af, ar, _) = self.slip_angles_cos(beta, r, delta, v);
+        (af, ar)
+    }
+
+    /// Slip angles and `cos β` (computed once for the kinematics and the yaw equation).
+    #[inline]
+    fn slip_angles_cos<S: Scalar>(&self, beta: S, r: S, delta: S, v: S) -> (S, S, S) {
         let veh = &self.car.vehicle;
         match self.slip {
             Slip::Exact => {
                 let (sb, cb) = beta.sin_cos();
                 let tb = sb / cb;
-                let vc = v * cb;
+                let rv = r / (v * cb);
                 (
-                    delta - (tb + r * veh.a_f / vc).atan(),
-                    -(tb - r * veh.a_r / vc).atan(),
+                    delta - (tb + rv * veh.a_f).atan(),
+                    -(tb - rv * veh.a_r).atan(),
+                    cb,
                 )
             }
-            Slip::Linear => (delta - beta - r * veh.a_f / v, -beta + r * veh.a_r / v),
+            Slip::Linear => {
+                let cb = if self.yaw_cos_beta {
+                    beta.cos()
+                } else {
+                    S::one()
+                };
+                let rv = r / v;
+                (delta - beta - rv * veh.a_f, -beta + rv * veh.a_r, cb)
+            }
         }
     }
 
     /// Axle forces `(F_f, F_r)` at state `(β, r)`.
     pub fn forces<S: Scalar>(&self, beta: S, r: S, delta: S, v: S, mu: S) -> (S, S) {
-        let (af, ar) = self.slip_angles(beta, r, delta, v);
+        let (af, ar, _) = self.slip_angles_cos(beta, r, delta, v);
+        self.forces_at(af, ar, mu)
+    }
+
+    #[inline]
+    fn forces_at<S: Scalar>(&self, af: S, ar: S, mu: S) -> (S, S) {
         let t = &self.car.tyres;
         let ff = match self.front {
             FrontTyre::MagicFormula => t.front.force(af, mu),
@@ -176,14 +197,11 @@ impl System for SingleTrack {
         let veh = &self.car.vehicle;
         let (beta, r) = (x[0], x[1]);
         let (delta, v, mu) = (p[DELTA], p[SPEED], p[MU] * self.car.mu);
-        let (ff, fr) = self.forces(beta, r, delta, v, mu);
+        let (af, ar, cb) = self.slip_angles_cos(beta, r, delta, v);
+        let (ff, fr) = self.forces_at(af, ar, mu);
         f[0] = (ff + fr) / (v * veh.mass) - r;
         let yaw = (ff * veh.a_f - fr * veh.a_r) / veh.yaw_inertia;
-        f[1] = if self.yaw_cos_beta {
-            yaw * beta.cos()
-        } else {
-            yaw
-        };
+        f[1] = if self.yaw_cos_beta { yaw * cb } else { yaw };
     }
     /// The exact kinematics are singular at `|β| = π/2` (the car moves sideways) and every
     /// model needs `V > 0`.

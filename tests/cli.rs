@@ -1,0 +1,227 @@
+//! End-to-end tests of the `skidpad` binary.
+
+use serde_json::Value;
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+fn skidpad(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_skidpad"))
+        .args(args)
+        .output()
+        .expect("run skidpad")
+}
+
+fn tmpdir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("skidpad-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+fn json(args: &[&str]) -> Value {
+    let out = skidpad(args);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).expect("one JSON document")
+}
+
+#[test]
+fn continue_json_has_the_documented_fields() {
+    let v = json(&[
+        "continue", "--road", "lfr", "--model", "full", "--param", "delta", "--min", "-0.1",
+        "--max", "0.1", "--json",
+    ]);
+    let pts = v["points"].as_array().unwrap();
+    assert!(pts.len() > 20);
+    for p in pts {
+        assert!(p["param"].is_f64() && p["state"]["beta"].is_f64() && p["state"]["r"].is_f64());
+        assert!(p["stable"].is_boolean());
+    }
+    let sps = v["special_points"].as_array().unwrap();
+    let lps: Vec<f64> = sps
+        .iter()
+        .filter(|s| s["label"] == "LP")
+        .map(|s| s["param"].as_f64().unwrap())
+        .collect();
+    assert_eq!(lps.len(), 2, "{sps:?}");
+    assert!(
+        lps.iter().all(|p| (p.abs() - 0.0158).abs() < 1e-3),
+        "{lps:?}"
+    );
+    for s in sps {
+        let ev = s["eigenvalues"].as_array().unwrap();
+        assert_eq!(ev.len(), 2);
+        assert_eq!(ev[0].as_array().unwrap().len(), 2);
+        assert!(s["state"]["beta"].is_f64());
+    }
+    assert!(v["stop_reason"]
+        .as_str()
+        .unwrap()
+        .contains("parameter window"));
+    for k in [
+        "points",
+        "newton_iterations",
+        "rhs_evals",
+        "jacobian_evals",
+        "rejected_steps",
+        "wall_time_s",
+    ] {
+        assert!(v["stats"][k].is_number(), "stats.{k}");
+    }
+}
+
+#[test]
+fn canonical_model_uses_its_own_state_names() {
+    let v = json(&[
+        "continue",
+        "--road",
+        "hfr",
+        "--model",
+        "canonical",
+        "--json",
+    ]);
+    let p = &v["points"][0]["state"];
+    assert!(p["alpha_r"].is_f64() && p["alpha_r_dot"].is_f64(), "{p}");
+}
+
+#[test]
+fn speed_and_mu_can_be_free() {
+    let v = json(&["continue", "--param", "speed", "--delta", "0.01", "--json"]);
+    let lp = v["special_points"].as_array().unwrap();
+    assert!(
+        lp.iter().any(|s| s["label"] == "LP"),
+        "a fold in speed at δ = 0.01"
+    );
+    let v = json(&["continue", "--param", "mu", "--delta", "0.01", "--json"]);
+    assert!(v["points"].as_array().unwrap().len() > 10);
+}
+
+#[test]
+fn table_output_lists_the_folds() {
+    let out = skidpad(&["continue"]);
+    assert!(out.status.success());
+    let s = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(s.lines().filter(|l| l.starts_with("LP")).count(), 2, "{s}");
+    assert!(String::from_utf8_lossy(&out.stderr).contains("parameter window"));
+}
+
+#[test]
+fn bad_input_gives_clear_errors_and_exit_codes() {
+    let out = skidpad(&["continue", "--min", "0.1", "--max", "-0.1"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("window"));
+
+    let out = skidpad(&["continue", "--road", "icy"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("lfr"));
+
+    let dir = tmpdir("badcar");
+    std::fs::create_dir_all(&dir).unwrap();
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/examples/vehicles/paper-lfr.toml"
+    ))
+    .unwrap()
+    .replace("mass = 1500.0", "mass = -1500.0");
+    let f = dir.join("car.toml");
+    std::fs::write(&f, text).unwrap();
+    let out = skidpad(&["continue", "--vehicle", f.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2));
+    let e = String::from_utf8_lossy(&out.stderr);
+    assert!(e.contains("vehicle.mass") && e.contains("car.toml:"), "{e}");
+
+    let out = skidpad(&["continue", "--vehicle", "/nonexistent/car.toml"]);
+    assert_eq!(out.status.code(), Some(2));
+
+    // A fixed steering angle beyond the fold cannot be reached from δ = 0.
+    let out = skidpad(&["continue", "--param", "speed", "--delta", "0.05"]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("fold"));
+
+    // --out that is a file
+    let out = skidpad(&["continue", "--out", f.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("not a folder"));
+
+    let out = skidpad(&["continue", "--speed", "-3"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("speed"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn vehicle_file_gives_the_built_in_result() {
+    let a = json(&["continue", "--road", "hfr", "--json"]);
+    let b = json(&[
+        "continue",
+        "--vehicle",
+        concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/examples/vehicles/paper-hfr.toml"
+        ),
+        "--json",
+    ]);
+    assert_eq!(
+        a["special_points"][0]["param"],
+        b["special_points"][0]["param"]
+    );
+}
+
+#[test]
+fn out_writes_csv_svg_png() {
+    let dir = tmpdir("out");
+    let out = skidpad(&["continue", "--out", dir.to_str().unwrap()]);
+    assert!(out.status.success());
+    let names: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().to_string())
+        .collect();
+    for ext in ["csv", "svg", "png"] {
+        assert!(names.iter().any(|n| n.ends_with(ext)), "{names:?}");
+    }
+    assert!(!names.iter().any(|n| n.starts_with(".tmp")), "{names:?}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn paper_writes_every_figure_and_the_report() {
+    let dir = tmpdir("paper");
+    let out = skidpad(&["paper", "--out", dir.to_str().unwrap()]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for f in [
+        "fig2.svg",
+        "fig2.png",
+        "fig2_lfr.csv",
+        "fig2_hfr.csv",
+        "fig4.svg",
+        "fig4.png",
+        "fig4.csv",
+        "fig5.svg",
+        "fig5.png",
+        "fig5_full.csv",
+        "report.md",
+    ] {
+        let m = std::fs::metadata(dir.join(f)).unwrap_or_else(|_| panic!("{f} missing"));
+        assert!(m.len() > 100, "{f}");
+    }
+    let csv = std::fs::read_to_string(dir.join("fig2_lfr.csv")).unwrap();
+    assert!(!csv.contains("NaN") && !csv.contains("inf"));
+    assert!(csv.lines().filter(|l| l.ends_with(",LP")).count() == 2);
+    let report = std::fs::read_to_string(dir.join("report.md")).unwrap();
+    assert!(report.contains("0.015841"), "{report}");
+    // Re-running gives byte-identical files.
+    let first = std::fs::read(dir.join("report.md")).unwrap();
+    let svg = std::fs::read(dir.join("fig2.svg")).unwrap();
+    assert!(skidpad(&["paper", "--out", dir.to_str().unwrap()])
+        .status
+        .success());
+    assert_eq!(first, std::fs::read(dir.join("report.md")).unwrap());
+    assert_eq!(svg, std::fs::read(dir.join("fig2.svg")).unwrap());
+    let _ = std::fs::remove_dir_all(&dir);
+}
