@@ -291,7 +291,9 @@ pub fn paper(out: &Path) -> Result<Vec<PathBuf>> {
         ("LFR", ModelKind::LinearFront.description(), &b5[2].0),
         ("LFR", ModelKind::Canonical.description(), &d),
     ];
-    write_atomic(&report, report_md(&rows).as_bytes())?;
+    let mut text = report_md(&rows);
+    files.extend(crate::figures_cl::closed_loop_figures(out, &mut text)?);
+    write_atomic(&report, text.as_bytes())?;
     files.push(report);
     Ok(files)
 }

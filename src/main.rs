@@ -5,6 +5,8 @@
 
 mod commands;
 mod figures;
+mod figures_cl;
+mod simulate;
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -26,6 +28,8 @@ struct Cli {
 enum Command {
     /// Continue the car's equilibria in one parameter (MATCONT-style table of special points).
     Continue(commands::ContinueArgs),
+    /// Simulate a manoeuvre, open loop or with MCS active steering.
+    Simulate(simulate::SimulateArgs),
     /// Draw the Magic Formula tyre characteristics (paper Fig. 4).
     Tire {
         /// Output folder.
@@ -77,6 +81,7 @@ fn main() -> ExitCode {
     };
     let result = match cli.command {
         Command::Continue(args) => commands::run_continue(&args),
+        Command::Simulate(args) => simulate::run_simulate(&args),
         Command::Tire { out } => commands::run_tire(&out),
         Command::Paper { out } => commands::run_paper(&out),
     };

@@ -1,0 +1,298 @@
+//! # skidpad-mcs — Minimal Control Synthesis
+//!
+//! The adaptive law of Stoten & Benchoubane as used by Catino, Santini & di Bernardo (CDC 2003),
+//! Eqs. (4)–(5), for a plant of order `n` in phase-canonical form `x' = A x + B u + f(x)`,
+//! `B = [0 … 0 b]ᵀ`, and a stable reference model `x_m' = A_m x_m + B_m ρ`:
+//!
+//! ```text
+//! u    = K x + K_R ρ
+//! K    = α ∫ y_e xᵀ dt + β_w y_e xᵀ,      K_R = α ∫ y_e ρ dt + β_w y_e ρ
+//! y_e  = C_e (x_m − x),   C_e = [0 … 0 1] P,   P A_m + A_mᵀ P = −Q
+//! ```
+//!
+//! The integral parts of the gains are ODE states of the closed loop (so an integrator sees
+//! the whole loop); [`McsDesign::law`] evaluates `u` and the gain rates generically over the
+//! scalar type, so closed-loop Jacobians come from automatic differentiation. Optional
+//! σ-modification (leakage, `K_I' = α y_e x − σ K_I`) is off by default.
+
+use serde::{Deserialize, Serialize};
+use skidpad_cont::linalg::{eigenvalues, Lu};
+use skidpad_cont::Scalar;
+
+/// Errors of the MCS design.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum McsError {
+    /// A weight is out of range.
+    #[error("MCS weight `{name}` = {value}: expected {expected}")]
+    Weight {
+        /// `alpha`, `beta_w`, `sigma` or `c_e`.
+        name: &'static str,
+        /// Value given.
+        value: f64,
+        /// What is accepted.
+        expected: &'static str,
+    },
+    /// The reference model is not usable.
+    #[error("reference model: {0}")]
+    Reference(String),
+    /// The Lyapunov equation has no (accurate) solution.
+    #[error("Lyapunov equation: {0}")]
+    Lyapunov(String),
+}
+
+/// A linear reference model `x_m' = A_m x_m + B_m ρ` (`A_m` row-major `n × n`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ReferenceModel {
+    /// Order `n`.
+    pub n: usize,
+    /// `A_m`, row-major.
+    pub a_m: Vec<f64>,
+    /// `B_m`.
+    pub b_m: Vec<f64>,
+}
+
+impl ReferenceModel {
+    /// Checks sizes, finiteness and that `A_m` is Hurwitz (MCS needs a stable reference).
+    pub fn validate(&self) -> Result<(), McsError> {
+        let n = self.n;
+        if n == 0 || self.a_m.len() != n * n || self.b_m.len() != n {
+            return Err(McsError::Reference(format!(
+                "A_m must be {n}×{n} and B_m of length {n}"
+            )));
+        }
+        if self.a_m.iter().chain(&self.b_m).any(|v| !v.is_finite()) {
+            return Err(McsError::Reference("non-finite entry".into()));
+        }
+        let ev = eigenvalues(&self.a_m, n)
+            .ok_or_else(|| McsError::Reference("eigenvalues failed".into()))?;
+        if let Some(e) = ev.iter().find(|e| e.re >= 0.0) {
+            return Err(McsError::Reference(format!(
+                "A_m is not stable: eigenvalue {} {:+}i",
+                e.re, e.im
+            )));
+        }
+        Ok(())
+    }
+
+    /// `x_m' = A_m x_m + B_m ρ`, generic over the scalar type.
+    pub fn rhs<S: Scalar>(&self, xm: &[S], rho: S, out: &mut [S]) {
+        let n = self.n;
+        for i in 0..n {
+            let mut acc = rho * self.b_m[i];
+            for j in 0..n {
+                acc += xm[j] * self.a_m[i * n + j];
+            }
+            out[i] = acc;
+        }
+    }
+}
+
+/// Solves the Lyapunov equation `P A + Aᵀ P = −Q` (row-major `n × n`) through its Kronecker
+/// form `(I ⊗ Aᵀ + Aᵀ ⊗ I) vec P = −vec Q`, and returns `P` symmetrised with the relative
+/// residual `‖P A + Aᵀ P + Q‖ / ‖Q‖`.
+pub fn lyapunov(a: &[f64], q: &[f64], n: usize) -> Result<(Vec<f64>, f64), McsError> {
+    let m = n * n;
+    let mut big = vec![0.0; m * m];
+    // (PA)_ij = Σ_k P_ik A_kj ; (AᵀP)_ij = Σ_k A_ki P_kj, with P_ij at index i n + j.
+    for i in 0..n {
+        for j in 0..n {
+            let row = i * n + j;
+            for k in 0..n {
+                big[row * m + i * n + k] += a[k * n + j];
+                big[row * m + k * n + j] += a[k * n + i];
+            }
+        }
+    }
+    let rhs: Vec<f64> = q.iter().map(|v| -v).collect();
+    let p = Lu::new(big, m)
+        .solve(&rhs)
+        .ok_or_else(|| McsError::Lyapunov("singular (A has eigenvalues λᵢ + λⱼ = 0)".into()))?;
+    let mut ps = vec![0.0; m];
+    for i in 0..n {
+        for j in 0..n {
+            ps[i * n + j] = 0.5 * (p[i * n + j] + p[j * n + i]);
+        }
+    }
+    let mut res = 0.0_f64;
+    let qn = q.iter().fold(0.0_f64, |a, v| a.max(v.abs())).max(f64::MIN_POSITIVE);
+    for i in 0..n {
+        for j in 0..n {
+            let mut r = q[i * n + j];
+            for k in 0..n {
+                r += ps[i * n + k] * a[k * n + j] + a[k * n + i] * ps[k * n + j];
+            }
+            res = res.max(r.abs());
+        }
+    }
+    Ok((ps, res / qn))
+}
+
+/// Adaptation weights and options.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct McsWeights {
+    /// Integral weight `α`.
+    pub alpha: f64,
+    /// Proportional weight `β_w` (the paper's `β`).
+    pub beta_w: f64,
+    /// Leakage `σ ≥ 0` (σ-modification); 0 = the plain MCS law.
+    pub sigma: f64,
+}
+
+impl McsWeights {
+    fn validate(&self) -> Result<(), McsError> {
+        for (name, v, pos) in [("alpha", self.alpha, true), ("beta_w", self.beta_w, true), ("sigma", self.sigma, false)] {
+            let ok = v.is_finite() && if pos { v > 0.0 } else { v >= 0.0 };
+            if !ok {
+                return Err(McsError::Weight {
+                    name,
+                    value: v,
+                    expected: if pos { "a finite positive number" } else { "a finite number ≥ 0" },
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A complete MCS design: reference model, `P`, `C_e` and weights.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct McsDesign {
+    /// The reference model.
+    pub reference: ReferenceModel,
+    /// `Q` (row-major).
+    pub q: Vec<f64>,
+    /// Lyapunov solution `P`.
+    pub p: Vec<f64>,
+    /// Relative residual of the Lyapunov solve.
+    pub lyapunov_residual: f64,
+    /// Output weights `C_e` (`[0 … 0 1] P` unless set by [`McsDesign::with_c_e`]).
+    pub c_e: Vec<f64>,
+    /// Adaptation weights.
+    pub weights: McsWeights,
+}
+
+impl McsDesign {
+    /// Designs MCS for `reference` with `Q` (identity when `None`) and `weights`.
+    pub fn new(reference: ReferenceModel, q: Option<Vec<f64>>, weights: McsWeights) -> Result<Self, McsError> {
+        reference.validate()?;
+        weights.validate()?;
+        let n = reference.n;
+        let q = q.unwrap_or_else(|| {
+            let mut q = vec![0.0; n * n];
+            for i in 0..n {
+                q[i * n + i] = 1.0;
+            }
+            q
+        });
+        if q.len() != n * n || q.iter().any(|v| !v.is_finite()) {
+            return Err(McsError::Lyapunov("Q must be a finite n×n matrix".into()));
+        }
+        // Q symmetric positive definite: symmetric and all eigenvalues positive.
+        for i in 0..n {
+            for j in 0..n {
+                if (q[i * n + j] - q[j * n + i]).abs() > 1e-12 * (1.0 + q[i * n + j].abs()) {
+                    return Err(McsError::Lyapunov("Q must be symmetric".into()));
+                }
+            }
+        }
+        let qev = eigenvalues(&q, n).ok_or_else(|| McsError::Lyapunov("eigenvalues of Q failed".into()))?;
+        if qev.iter().any(|e| e.re <= 0.0) {
+            return Err(McsError::Lyapunov("Q must be positive definite".into()));
+        }
+        let (p, res) = lyapunov(&reference.a_m, &q, n)?;
+        if !(res < 1e-8) {
+            return Err(McsError::Lyapunov(format!("residual {res:.3e} too large")));
+        }
+        let c_e = p[(n - 1) * n..].to_vec();
+        Ok(Self {
+            reference,
+            q,
+            p,
+            lyapunov_residual: res,
+            c_e,
+            weights,
+        })
+    }
+
+    /// Replaces `C_e` (for plants not in phase-canonical form, where it is tuned numerically).
+    pub fn with_c_e(mut self, c_e: Vec<f64>) -> Result<Self, McsError> {
+        if c_e.len() != self.reference.n {
+            return Err(McsError::Weight {
+                name: "c_e",
+                value: c_e.len() as f64,
+                expected: "one weight per state",
+            });
+        }
+        if let Some(v) = c_e.iter().find(|v| !v.is_finite()) {
+            return Err(McsError::Weight {
+                name: "c_e",
+                value: *v,
+                expected: "finite weights",
+            });
+        }
+        self.c_e = c_e;
+        Ok(self)
+    }
+
+    /// Order `n`.
+    pub fn n(&self) -> usize {
+        self.reference.n
+    }
+
+    /// The MCS law at plant state `x`, reference state `x_m`, input `ρ` and integral gains
+    /// `k_i` (length `n`), `kr_i`: returns `(u, y_e)` and writes the rates of the integral
+    /// gains into `dk` (length `n + 1`, the last entry for `K_R`).
+    pub fn law<S: Scalar>(&self, x: &[S], xm: &[S], rho: S, k_i: &[S], kr_i: S, dk: &mut [S]) -> (S, S) {
+        let n = self.n();
+        let w = &self.weights;
+        let mut ye = S::from(0.0);
+        for i in 0..n {
+            ye += (xm[i] - x[i]) * self.c_e[i];
+        }
+        let mut u = S::from(0.0);
+        for i in 0..n {
+            let k = k_i[i] + ye * x[i] * w.beta_w;
+            u += k * x[i];
+            dk[i] = ye * x[i] * w.alpha - k_i[i] * w.sigma;
+        }
+        let kr = kr_i + ye * rho * w.beta_w;
+        u += kr * rho;
+        dk[n] = ye * rho * w.alpha - kr_i * w.sigma;
+        (u, ye)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lyapunov_residual_is_round_off() {
+        let a = vec![0.0, 1.0, -4.0, -2.5];
+        let (p, res) = lyapunov(&a, &[1.0, 0.0, 0.0, 1.0], 2).unwrap();
+        assert!(res < 1e-14, "{res}");
+        assert!((p[1] - p[2]).abs() < 1e-15);
+        // P positive definite for a stable A and Q > 0
+        assert!(p[0] > 0.0 && p[0] * p[3] - p[1] * p[2] > 0.0);
+    }
+
+    #[test]
+    fn bad_weights_and_references_are_errors() {
+        let r = ReferenceModel { n: 2, a_m: vec![0.0, 1.0, -4.0, -2.5], b_m: vec![0.0, 4.0] };
+        let w = McsWeights { alpha: 1.0, beta_w: 1.0, sigma: 0.0 };
+        for (bad, name) in [
+            (McsWeights { alpha: -1.0, ..w }, "alpha"),
+            (McsWeights { beta_w: f64::NAN, ..w }, "beta_w"),
+            (McsWeights { sigma: -0.1, ..w }, "sigma"),
+        ] {
+            let e = McsDesign::new(r.clone(), None, bad).unwrap_err().to_string();
+            assert!(e.contains(name), "{e}");
+        }
+        let unstable = ReferenceModel { n: 2, a_m: vec![0.0, 1.0, 4.0, -2.5], b_m: vec![0.0, 4.0] };
+        assert!(McsDesign::new(unstable, None, w).unwrap_err().to_string().contains("not stable"));
+        let e = McsDesign::new(r.clone(), Some(vec![1.0, 0.0, 0.0, -1.0]), w).unwrap_err();
+        assert!(e.to_string().contains("positive definite"));
+        let d = McsDesign::new(r, None, w).unwrap();
+        assert!(d.with_c_e(vec![1.0]).is_err());
+    }
+}

@@ -1,0 +1,315 @@
+//! The adaptive stepper, its dense output and event location.
+//!
+//! Written here rather than driving `differential-equations`' own solver: its DOP853 took
+//! 43.8 µs and 336 RHS evaluations (1.7× the bare RHS cost) for the benchmark problem, against
+//! the target of ≤ 30 µs and ≤ 1.3×. This stepper follows Hairer's DOPRI5/DOP853 (error norms,
+//! dense output, step control) with buffers allocated once per run.
+
+use crate::tableau::{Method, Tableau};
+
+/// Mutable state of the stepper.
+#[derive(Debug)]
+pub(crate) struct Stepper {
+    pub tab: Tableau,
+    pub n: usize,
+    pub t: f64,
+    pub y: Vec<f64>,
+    /// `k[i*n..(i+1)*n]` = stage `i`; `k[0]` holds `f(t, y)` (FSAL).
+    pub k: Vec<f64>,
+    pub h: f64,
+    ynew: Vec<f64>,
+    ystage: Vec<f64>,
+    /// Dense output coefficients of the last accepted step (`ncont × n`).
+    cont: Vec<f64>,
+    ncont: usize,
+    /// Whether `cont` is up to date for the last step.
+    pub dense_ready: bool,
+    pub t_old: f64,
+    pub h_old: f64,
+    y_old: Vec<f64>,
+    pub rhs_evals: u64,
+    pub accepted: u64,
+    pub rejected: u64,
+    rtol: f64,
+    atol: f64,
+    reject_last: bool,
+}
+
+/// Outcome of one attempted step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum StepResult {
+    Accepted,
+    Rejected,
+    NonFinite,
+}
+
+impl Stepper {
+    pub fn new(method: Method, n: usize, t0: f64, y0: &[f64], rtol: f64, atol: f64) -> Self {
+        let tab = Tableau::new(method);
+        let ncont = match method {
+            Method::Dopri5 => 5,
+            Method::Dop853 => 8,
+        };
+        Self {
+            n,
+            t: t0,
+            y: y0.to_vec(),
+            k: vec![0.0; tab.total * n],
+            h: 0.0,
+            ynew: vec![0.0; n],
+            ystage: vec![0.0; n],
+            cont: vec![0.0; ncont * n],
+            ncont,
+            dense_ready: false,
+            t_old: t0,
+            h_old: 0.0,
+            y_old: y0.to_vec(),
+            rhs_evals: 0,
+            accepted: 0,
+            rejected: 0,
+            rtol,
+            atol,
+            reject_last: false,
+            tab,
+        }
+    }
+
+    #[inline]
+    fn sk(&self, a: f64, b: f64) -> f64 {
+        self.atol + self.rtol * a.abs().max(b.abs())
+    }
+
+    /// Evaluates `f(t, y)` into stage 0 (after a restart or at the start).
+    pub fn init_derivative(&mut self, f: &mut impl FnMut(f64, &[f64], &mut [f64])) {
+        let n = self.n;
+        f(self.t, &self.y, &mut self.k[..n]);
+        self.rhs_evals += 1;
+    }
+
+    /// Hairer's initial step-size guess.
+    pub fn initial_step(&mut self, f: &mut impl FnMut(f64, &[f64], &mut [f64]), h_max: f64, dir: f64) -> f64 {
+        let n = self.n;
+        let order = match self.tab.method {
+            Method::Dopri5 => 5.0,
+            Method::Dop853 => 8.0,
+        };
+        let (mut dnf, mut dny) = (0.0, 0.0);
+        for i in 0..n {
+            let sk = self.atol + self.rtol * self.y[i].abs();
+            dnf += (self.k[i] / sk).powi(2);
+            dny += (self.y[i] / sk).powi(2);
+        }
+        let mut h = if dnf <= 1e-10 || dny <= 1e-10 {
+            1e-6
+        } else {
+            (dny / dnf).sqrt() * 0.01
+        };
+        h = h.min(h_max);
+        for i in 0..n {
+            self.ynew[i] = self.y[i] + dir * h * self.k[i];
+        }
+        let mut f1 = vec![0.0; n];
+        f(self.t + dir * h, &self.ynew, &mut f1);
+        self.rhs_evals += 1;
+        let mut der2 = 0.0;
+        for i in 0..n {
+            let sk = self.atol + self.rtol * self.y[i].abs();
+            der2 += ((f1[i] - self.k[i]) / sk).powi(2);
+        }
+        let der2 = der2.sqrt() / h;
+        let der12 = der2.max(dnf.sqrt());
+        let h1 = if der12 <= 1e-15 {
+            (1e-6_f64).max(h * 1e-3)
+        } else {
+            (0.01 / der12).powf(1.0 / order)
+        };
+        (100.0 * h).min(h1).min(h_max)
+    }
+
+    /// Attempts one step of size `self.h` (signed). On acceptance, advances `t`, `y` and
+    /// stage 0, and proposes the next `h`; on rejection, shrinks `h`.
+    pub fn step(&mut self, f: &mut impl FnMut(f64, &[f64], &mut [f64]), h_max: f64) -> StepResult {
+        let n = self.n;
+        let h = self.h;
+        let s = self.tab.stages;
+        // Stages 1..s (stage 0 = f(t, y)).
+        let last = if self.tab.method == Method::Dopri5 { s - 1 } else { s };
+        for i in 1..last {
+            for m in 0..n {
+                let mut acc = 0.0;
+                for j in 0..i {
+                    let aij = self.tab.a(i, j);
+                    if aij != 0.0 {
+                        acc += aij * self.k[j * n + m];
+                    }
+                }
+                self.ystage[m] = self.y[m] + h * acc;
+            }
+            let (head, tail) = self.k.split_at_mut(i * n);
+            let _ = head;
+            f(self.t + self.tab.c[i] * h, &self.ystage, &mut tail[..n]);
+        }
+        self.rhs_evals += (last - 1) as u64;
+        // New solution.
+        for m in 0..n {
+            let mut acc = 0.0;
+            for j in 0..s {
+                let bj = self.tab.b[j];
+                if bj != 0.0 && j < last {
+                    acc += bj * self.k[j * n + m];
+                }
+            }
+            self.ynew[m] = self.y[m] + h * acc;
+        }
+        let t_new = self.t + h;
+        // f(t+h, y_new): DOPRI5's 7th stage (FSAL), DOP853's 13th stage.
+        let fsal = if self.tab.method == Method::Dopri5 { s - 1 } else { s };
+        {
+            let (head, tail) = self.k.split_at_mut(fsal * n);
+            let _ = head;
+            f(t_new, &self.ynew, &mut tail[..n]);
+        }
+        self.rhs_evals += 1;
+        if !self.ynew.iter().chain(&self.k[fsal * n..fsal * n + n]).all(|v| v.is_finite()) {
+            return StepResult::NonFinite;
+        }
+        // Error estimate.
+        let err = match self.tab.method {
+            Method::Dopri5 => {
+                let mut e2 = 0.0;
+                for m in 0..n {
+                    let mut acc = 0.0;
+                    for j in 0..7 {
+                        acc += self.tab.er[j] * self.k[j * n + m];
+                    }
+                    e2 += (h * acc / self.sk(self.y[m], self.ynew[m])).powi(2);
+                }
+                (e2 / n as f64).sqrt()
+            }
+            Method::Dop853 => {
+                let (mut err5, mut err3) = (0.0, 0.0);
+                for m in 0..n {
+                    let sk = self.sk(self.y[m], self.ynew[m]);
+                    let (mut e5, mut e3) = (0.0, 0.0);
+                    for j in 0..12 {
+                        let kj = self.k[j * n + m];
+                        e5 += self.tab.er[j] * kj;
+                        e3 += (self.tab.b[j] - self.tab.bh[j]) * kj;
+                    }
+                    err5 += (e5 / sk).powi(2);
+                    err3 += (e3 / sk).powi(2);
+                }
+                let mut deno = err5 + 0.01 * err3;
+                if deno <= 0.0 {
+                    deno = 1.0;
+                }
+                h.abs() * err5 * (1.0 / (n as f64 * deno)).sqrt()
+            }
+        };
+        if !err.is_finite() {
+            return StepResult::NonFinite;
+        }
+        let fac = (0.9 * err.max(1e-10).powf(-self.tab.expo)).clamp(0.2, 10.0);
+        if err <= 1.0 {
+            // Accept: keep the old step for dense output.
+            self.t_old = self.t;
+            self.h_old = h;
+            self.y_old.copy_from_slice(&self.y);
+            self.y.copy_from_slice(&self.ynew);
+            self.t = t_new;
+            // Move f(t_new) into stage 0 but keep the step's stages for dense output: the
+            // old stage 0 is saved in `cont` row 0 scratch first.
+            self.dense_ready = false;
+            self.accepted += 1;
+            let fac = if self.reject_last { fac.min(1.0) } else { fac };
+            self.reject_last = false;
+            self.h = (h * fac).abs().min(h_max) * h.signum();
+            StepResult::Accepted
+        } else {
+            self.rejected += 1;
+            self.reject_last = true;
+            self.h = h * fac.min(1.0);
+            StepResult::Rejected
+        }
+    }
+
+    /// Finishes an accepted step: computes the dense output (if `dense`) and moves
+    /// `f(t, y)` into stage 0 for the next step.
+    pub fn finish_step(&mut self, f: &mut impl FnMut(f64, &[f64], &mut [f64]), dense: bool) {
+        if dense {
+            self.compute_dense(f);
+        }
+        let n = self.n;
+        let fsal = if self.tab.method == Method::Dopri5 { 6 } else { 12 };
+        self.k.copy_within(fsal * n..fsal * n + n, 0);
+    }
+
+    fn compute_dense(&mut self, f: &mut impl FnMut(f64, &[f64], &mut [f64])) {
+        let n = self.n;
+        let h = self.h_old;
+        let fsal = if self.tab.method == Method::Dopri5 { 6 } else { 12 };
+        if self.tab.method == Method::Dop853 {
+            // Three extra stages 13..15 at the old step.
+            for i in 13..16 {
+                for m in 0..n {
+                    let mut acc = 0.0;
+                    for j in 0..i {
+                        let aij = self.tab.a(i, j);
+                        if aij != 0.0 {
+                            acc += aij * self.k[j * n + m];
+                        }
+                    }
+                    self.ystage[m] = self.y_old[m] + h * acc;
+                }
+                let (_, tail) = self.k.split_at_mut(i * n);
+                f(self.t_old + self.tab.c[i] * h, &self.ystage, &mut tail[..n]);
+            }
+            self.rhs_evals += 3;
+        }
+        let nst = if self.tab.method == Method::Dopri5 { 7 } else { 16 };
+        for m in 0..n {
+            let y0 = self.y_old[m];
+            let ydiff = self.y[m] - y0;
+            let bspl = h * self.k[m] - ydiff;
+            self.cont[m] = y0;
+            self.cont[n + m] = ydiff;
+            self.cont[2 * n + m] = bspl;
+            self.cont[3 * n + m] = ydiff - h * self.k[fsal * n + m] - bspl;
+            for (r, row) in self.tab.d.iter().enumerate() {
+                let mut acc = 0.0;
+                for j in 0..nst {
+                    let dj = row[j];
+                    if dj != 0.0 {
+                        acc += dj * self.k[j * n + m];
+                    }
+                }
+                self.cont[(4 + r) * n + m] = h * acc;
+            }
+        }
+        self.dense_ready = true;
+    }
+
+    /// Ensures the dense output of the last accepted step exists (before `finish_step`).
+    pub fn ensure_dense(&mut self, f: &mut impl FnMut(f64, &[f64], &mut [f64])) {
+        if !self.dense_ready {
+            self.compute_dense(f);
+        }
+    }
+
+    /// Dense output at `t` within the last accepted step (Hairer's CONTD5 / CONTD8).
+    pub fn interpolate(&self, t: f64, out: &mut [f64]) {
+        let n = self.n;
+        let s = (t - self.t_old) / self.h_old;
+        let s1 = 1.0 - s;
+        let c = &self.cont;
+        for m in 0..n {
+            let inner = if self.ncont == 5 {
+                c[3 * n + m] + s1 * c[4 * n + m]
+            } else {
+                let conpar = c[4 * n + m] + s * (c[5 * n + m] + s1 * (c[6 * n + m] + s * c[7 * n + m]));
+                c[3 * n + m] + s1 * conpar
+            };
+            out[m] = c[m] + s * (c[n + m] + s1 * (c[2 * n + m] + s * inner));
+        }
+    }
+}

@@ -1,0 +1,95 @@
+//! Butcher tableaux of DOPRI5 and DOP853, taken from the `differential-equations` crate (whose
+//! coefficients are Hairer's published ones) and laid out for the stepper in [`crate::rk`].
+
+use differential_equations::tableau::ButcherTableau;
+
+/// Which embedded Runge–Kutta pair.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Method {
+    /// Dormand–Prince 5(4), 7 stages (FSAL), 4th-order dense output.
+    Dopri5,
+    /// Dormand–Prince 8(5,3), 12 stages + 3 for the 7th-order dense output.
+    Dop853,
+}
+
+impl std::str::FromStr for Method {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s.to_ascii_lowercase().as_str() {
+            "dopri5" | "rk45" => Ok(Method::Dopri5),
+            "dop853" => Ok(Method::Dop853),
+            _ => Err(format!("unknown method `{s}`: expected dopri5 or dop853")),
+        }
+    }
+}
+
+/// A tableau in the layout the stepper uses.
+#[derive(Debug, Clone)]
+pub(crate) struct Tableau {
+    pub method: Method,
+    /// Stages of the step proper (7 or 12; the last DOPRI5 stage is the FSAL one).
+    pub stages: usize,
+    /// Nodes `c`, all stages including the dense-output ones.
+    pub c: Vec<f64>,
+    /// Row-major lower-triangular `a`, `total × total`.
+    pub a: Vec<f64>,
+    /// Number of stages in all (DOP853: 16 = 12 + f(t+h) + 3).
+    pub total: usize,
+    /// Solution weights `b`.
+    pub b: Vec<f64>,
+    /// Error weights: DOPRI5 `b − b̂`; DOP853 the 5th-order estimate.
+    pub er: Vec<f64>,
+    /// DOP853 only: the 3rd-order weights `b̂₃` (the second estimate is `b − b̂₃`).
+    pub bh: Vec<f64>,
+    /// Dense-output rows `d` (DOPRI5: one row over 7 stages; DOP853: four rows over 16).
+    pub d: Vec<Vec<f64>>,
+    /// Exponent of the step-size controller, `1/(q + 1)` with `q` the lower order.
+    pub expo: f64,
+}
+
+impl Tableau {
+    pub fn new(method: Method) -> Self {
+        match method {
+            Method::Dopri5 => {
+                let t = ButcherTableau::<f64, 7>::dopri5();
+                let a = t.a.iter().flat_map(|r| r.iter().copied()).collect();
+                let bi = t.bi.expect("DOPRI5 has dense output");
+                Tableau {
+                    method,
+                    stages: 7,
+                    c: t.c.to_vec(),
+                    a,
+                    total: 7,
+                    b: t.b.to_vec(),
+                    er: t.er.expect("DOPRI5 has an error estimate").to_vec(),
+                    bh: Vec::new(),
+                    d: vec![bi[0].to_vec()],
+                    expo: 1.0 / 5.0,
+                }
+            }
+            Method::Dop853 => {
+                let t = ButcherTableau::<f64, 12, 16>::dop853();
+                let a = t.a.iter().flat_map(|r| r.iter().copied()).collect();
+                let bi = t.bi.expect("DOP853 has dense output");
+                Tableau {
+                    method,
+                    stages: 12,
+                    c: t.c.to_vec(),
+                    a,
+                    total: 16,
+                    b: t.b.to_vec(),
+                    er: t.er.expect("DOP853 has an error estimate").to_vec(),
+                    bh: t.bh.expect("DOP853 has a 3rd-order estimate").to_vec(),
+                    d: (4..8).map(|i| bi[i].to_vec()).collect(),
+                    expo: 1.0 / 8.0,
+                }
+            }
+        }
+    }
+
+    #[inline]
+    pub fn a(&self, i: usize, j: usize) -> f64 {
+        self.a[i * self.total + j]
+    }
+}

@@ -1,0 +1,147 @@
+//! The integrator against exact solutions.
+
+use skidpad_cont::{Scalar, System};
+use skidpad_sim::{simulate, Constant, Event, Input, Method, Output, SimOptions, Status};
+
+/// x' = v, v' = −ω² x: x = cos ωt, v = −ω sin ωt from (1, 0).
+struct Oscillator;
+impl System for Oscillator {
+    fn n_states(&self) -> usize {
+        2
+    }
+    fn n_params(&self) -> usize {
+        1
+    }
+    fn state_names(&self) -> Vec<String> {
+        vec!["x".into(), "v".into()]
+    }
+    fn param_names(&self) -> Vec<String> {
+        vec!["omega".into()]
+    }
+    fn rhs<S: Scalar>(&self, x: &[S], p: &[S], f: &mut [S]) {
+        f[0] = x[1];
+        f[1] = -x[0] * p[0] * p[0];
+    }
+}
+
+/// y' = u(t) with a step input: y = max(0, t − 1) · 2.
+struct Integrator;
+impl System for Integrator {
+    fn n_states(&self) -> usize {
+        1
+    }
+    fn n_params(&self) -> usize {
+        1
+    }
+    fn state_names(&self) -> Vec<String> {
+        vec!["y".into()]
+    }
+    fn param_names(&self) -> Vec<String> {
+        vec!["u".into()]
+    }
+    fn rhs<S: Scalar>(&self, _x: &[S], p: &[S], f: &mut [S]) {
+        f[0] = p[0];
+    }
+}
+
+struct Step;
+impl Input for Step {
+    fn params(&self, t: f64, p: &mut [f64]) {
+        p[0] = if t >= 1.0 { 2.0 } else { 0.0 };
+    }
+    fn breakpoints(&self) -> Vec<f64> {
+        vec![1.0]
+    }
+}
+
+struct XZero;
+impl Event for XZero {
+    fn name(&self) -> &str {
+        "x=0"
+    }
+    fn value(&self, _t: f64, y: &[f64]) -> f64 {
+        y[0]
+    }
+}
+
+fn opts(method: Method, rtol: f64, output: Output) -> SimOptions {
+    SimOptions {
+        method,
+        rtol,
+        atol: rtol * 1e-2,
+        output,
+        ..Default::default()
+    }
+}
+
+#[test]
+fn endpoint_and_dense_output_accuracy() {
+    let w = 2.0;
+    for method in [Method::Dopri5, Method::Dop853] {
+        for rtol in [1e-6, 1e-9, 1e-12] {
+            let tr = simulate(&Oscillator, &Constant(vec![w]), &[1.0, 0.0], 0.0, 10.0, &opts(method, rtol, Output::Every(0.037)), &[]).unwrap();
+            assert_eq!(tr.status, Status::Completed);
+            assert_eq!(tr.t_final(), 10.0);
+            let mut worst: f64 = 0.0;
+            for (t, y) in tr.t.iter().zip(&tr.y) {
+                worst = worst.max((y[0] - (w * t).cos()).abs()).max((y[1] + w * (w * t).sin()).abs() / w);
+            }
+            // Global error over 3 periods stays within a modest multiple of the tolerance.
+            assert!(worst < 200.0 * rtol, "{method:?} rtol {rtol}: worst {worst:e}");
+            assert!(tr.stats.rhs_evals > 0 && tr.stats.accepted_steps > 0);
+        }
+    }
+}
+
+#[test]
+fn dop853_is_cheaper_than_dopri5_at_tight_tolerance() {
+    let run = |m| simulate(&Oscillator, &Constant(vec![2.0]), &[1.0, 0.0], 0.0, 10.0, &opts(m, 1e-10, Output::End), &[]).unwrap().stats.rhs_evals;
+    assert!(run(Method::Dop853) < run(Method::Dopri5));
+}
+
+#[test]
+fn event_located_to_round_off() {
+    for method in [Method::Dopri5, Method::Dop853] {
+        let tr = simulate(&Oscillator, &Constant(vec![1.0]), &[1.0, 0.0], 0.0, 10.0, &opts(method, 1e-10, Output::Every(0.1)), &[&XZero]).unwrap();
+        match tr.status {
+            Status::Event { ref name, t } => {
+                assert_eq!(name, "x=0");
+                assert!((t - std::f64::consts::FRAC_PI_2).abs() < 1e-8, "{method:?} {t}");
+                assert_eq!(tr.t_final(), t);
+            }
+            ref s => panic!("{s:?}"),
+        }
+        // samples stop before the event
+        assert!(tr.t.windows(2).all(|w| w[1] > w[0]));
+    }
+}
+
+#[test]
+fn restarts_at_input_discontinuities() {
+    let tr = simulate(&Integrator, &Step, &[0.0], 0.0, 3.0, &opts(Method::Dop853, 1e-10, Output::Every(0.5)), &[]).unwrap();
+    for (t, y) in tr.t.iter().zip(&tr.y) {
+        let exact = 2.0 * (t - 1.0).max(0.0);
+        assert!((y[0] - exact).abs() < 1e-12, "t={t}: {} vs {exact}", y[0]);
+    }
+}
+
+#[test]
+fn bad_options_are_errors() {
+    let c = Constant(vec![1.0]);
+    let bad = |o: SimOptions| simulate(&Oscillator, &c, &[1.0, 0.0], 0.0, 1.0, &o, &[]).unwrap_err().to_string();
+    assert!(bad(SimOptions { rtol: -1.0, ..Default::default() }).contains("rtol"));
+    assert!(bad(SimOptions { atol: f64::NAN, ..Default::default() }).contains("atol"));
+    assert!(bad(SimOptions { output: Output::Every(0.0), ..Default::default() }).contains("dt"));
+    let e = simulate(&Oscillator, &c, &[1.0], 0.0, 1.0, &SimOptions::default(), &[]).unwrap_err();
+    assert!(e.to_string().contains("length"));
+    let e = simulate(&Oscillator, &c, &[1.0, 0.0], 0.0, -1.0, &SimOptions::default(), &[]).unwrap_err();
+    assert!(e.to_string().contains("t_end"));
+}
+
+#[test]
+fn step_budget_is_a_failure_status() {
+    let o = SimOptions { max_steps: 3, ..Default::default() };
+    let tr = simulate(&Oscillator, &Constant(vec![50.0]), &[1.0, 0.0], 0.0, 10.0, &o, &[]).unwrap();
+    assert!(matches!(tr.status, Status::Failed { ref reason, .. } if reason.contains("budget")), "{:?}", tr.status);
+    assert!(tr.y.iter().flatten().all(|v| v.is_finite()));
+}

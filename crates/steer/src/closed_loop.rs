@@ -1,0 +1,258 @@
+//! The car as a simulated system: plant (canonical or single-track), ground-plane path, and
+//! optionally the MCS controller with its reference model and adaptive gains.
+//!
+//! State layout: `[plant₁, plant₂, ψ, X, Y]`, followed with MCS by
+//! `[ref₁, ref₂, K_I,1, K_I,2, K_R,I]`. Parameters: `[ρ, V, μ]` with `ρ` the driver's steering
+//! angle.
+//!
+//! **Measured canonical state of the real plant.** The MCS law designed on (10) needs
+//! `x = (α_r, α_r')` from the measured `β`, `r`. `α_r = −β + a_r r/V` (Eq. (6)); for `α_r'` we
+//! use the design model's own map `α_r' = r − l F_r(α_r)/(m a_f V)`, which is the exact
+//! derivative for the plant (10) was derived from (`J = m a_f a_r`, where the front force
+//! cancels). The exact derivative of the real plant would contain
+//! `F_f(δ_f)·(a_f a_r/(J V) − 1/(m V))` and so depend on the control `δ_f` itself — an
+//! algebraic loop. The map above avoids it; the neglected term is part of the unknown plant
+//! dynamics that MCS adapts to (it vanishes when `J = m a_f a_r`).
+//!
+//! **Nonlinear reference.** Reference (ii) is the single-track model (1)–(3) on the
+//! high-friction road driven by `ρ`; its canonical state is `α_r,m = −β_m + a_r r_m/V` and the
+//! exact derivative `α_r,m' = −β_m' + a_r r_m'/V` (known, since its input `ρ` is).
+//! `C_e` comes from `P` of the high-friction canonical model linearised at the origin.
+
+use crate::{Controller, Plant, Reference};
+use skidpad_cont::{Scalar, System};
+use skidpad_mcs::{McsDesign, ReferenceModel};
+use skidpad_vehicle::{Canonical, Car, ModelKind, SingleTrack};
+
+/// The linear reference model (10) linearised at the origin (`F_r ≈ C_r* α_r`) for `car`
+/// at speed `v`: `A_m = [[0, 1], [a1 − c C_r, a2 − l C_r/(m a_f V)]]`, `B_m = [0, b]`.
+pub fn linear_canonical_reference(car: &Car, v: f64) -> ReferenceModel {
+    let can = Canonical { car: *car };
+    let (a1, a2, b, c) = can.coefficients(v, 1.0);
+    let veh = &car.vehicle;
+    let cr = car.rear_stiffness();
+    let a21 = a1 - c * cr;
+    let a22 = a2 - veh.wheelbase() * cr / (veh.mass * veh.a_f * v);
+    ReferenceModel {
+        n: 2,
+        a_m: vec![0.0, 1.0, a21, a22],
+        b_m: vec![0.0, b],
+    }
+}
+
+/// The single-track model (1)–(3) of `car` with `J = m a_f a_r`, linearised at the origin, in
+/// `(β, r)`: the untransformed twin of [`linear_canonical_reference`] (same behaviour, other
+/// coordinates). Exact derivatives by dual numbers.
+pub fn linear_single_track_reference(car: &Car, v: f64) -> ReferenceModel {
+    let mut c = *car;
+    c.vehicle.yaw_inertia = c.vehicle.ideal_yaw_inertia();
+    let st = SingleTrack::new(c, ModelKind::Full).expect("full model");
+    let mut a_m = vec![0.0; 4];
+    let mut b_m = vec![0.0; 2];
+    for dir in 0..3 {
+        let e = |k: usize| num_dual::Dual64::new(0.0, if k == dir { 1.0 } else { 0.0 });
+        let x = [e(0), e(1)];
+        let p = [e(2), num_dual::Dual64::from(v), num_dual::Dual64::from(1.0)];
+        let mut f = [num_dual::Dual64::from(0.0); 2];
+        st.rhs(&x, &p, &mut f);
+        for i in 0..2 {
+            if dir < 2 {
+                a_m[i * 2 + dir] = f[i].eps;
+            } else {
+                b_m[i] = f[i].eps;
+            }
+        }
+    }
+    ReferenceModel { n: 2, a_m, b_m }
+}
+
+/// The simulated car (open or closed loop).
+#[derive(Debug, Clone)]
+pub struct CarSystem {
+    /// Plant car (its road's tyres).
+    pub car: Car,
+    /// Plant model.
+    pub plant: Plant,
+    /// Controller.
+    pub controller: Controller,
+    /// Reference kind (with MCS).
+    pub reference: Reference,
+    /// Reference car for the nonlinear reference (high-friction road).
+    pub ref_car: Car,
+    /// The MCS design (with MCS).
+    pub design: Option<McsDesign>,
+    full: SingleTrack,
+    can: Canonical,
+    ref_full: SingleTrack,
+}
+
+/// Number of states of the plant + path block.
+pub const PLANT_STATES: usize = 5;
+
+impl CarSystem {
+    /// Assembles a car system. `design` must be given with MCS.
+    pub fn new(car: Car, plant: Plant, controller: Controller, reference: Reference, ref_car: Car, design: Option<McsDesign>) -> Self {
+        Self {
+            full: SingleTrack::new(car, ModelKind::Full).expect("full model"),
+            can: Canonical { car },
+            ref_full: SingleTrack::new(ref_car, ModelKind::Full).expect("full model"),
+            car,
+            plant,
+            controller,
+            reference,
+            ref_car,
+            design,
+        }
+    }
+
+    /// Whether the MCS block is present.
+    pub fn controlled(&self) -> bool {
+        self.controller == Controller::Mcs
+    }
+
+    /// Physical `(β, r)` of the plant.
+    pub fn beta_r<S: Scalar>(&self, x: &[S], v: S, mu: S) -> (S, S) {
+        match self.plant {
+            Plant::Canonical => self.can.to_single_track(x[0], x[1], v, mu),
+            Plant::Real | Plant::Untransformed => (x[0], x[1]),
+        }
+    }
+
+    /// The controller's measurement of the plant state.
+    fn measured<S: Scalar>(&self, x: &[S], v: S, mu: S) -> [S; 2] {
+        match self.plant {
+            Plant::Canonical | Plant::Untransformed => [x[0], x[1]],
+            Plant::Real => {
+                let (a, ad) = self.can.from_single_track(x[0], x[1], v, mu);
+                [a, ad]
+            }
+        }
+    }
+
+    /// The controller's measurement of the plant state (public for the steady-state system).
+    pub fn measured_pub<S: Scalar>(&self, x: &[S], v: S, mu: S) -> [S; 2] {
+        self.measured(x, v, mu)
+    }
+
+    /// Reference state in the controller's coordinates and the reference's own rates.
+    fn reference_eval<S: Scalar>(&self, xr: &[S], rho: S, v: S) -> ([S; 2], [S; 2]) {
+        let design = self.design.as_ref().expect("MCS design");
+        match self.reference {
+            Reference::Linear => {
+                let mut d = [S::from(0.0); 2];
+                design.reference.rhs(xr, rho, &mut d);
+                ([xr[0], xr[1]], d)
+            }
+            Reference::Nonlinear => {
+                let mut d = [S::from(0.0); 2];
+                self.ref_full.rhs(&xr[..2], &[rho, v, S::from(1.0)], &mut d);
+                let xm = match self.plant {
+                    Plant::Untransformed => [xr[0], xr[1]],
+                    _ => {
+                        let ar = self.ref_car.vehicle.a_r;
+                        [-xr[0] + xr[1] * ar / v, -d[0] + d[1] * ar / v]
+                    }
+                };
+                (xm, d)
+            }
+        }
+    }
+
+    /// Applied steering `δ_f`, the MCS output error `y_e` and the gain rates at a state.
+    pub fn control<S: Scalar>(&self, x: &[S], rho: S, v: S, mu: S, dk: &mut [S; 3]) -> (S, S) {
+        if !self.controlled() {
+            return (rho, S::from(0.0));
+        }
+        let design = self.design.as_ref().expect("MCS design");
+        let meas = self.measured(&x[..2], v, mu);
+        let (xm, _) = self.reference_eval(&x[5..7], rho, v);
+        design.law(&meas, &xm, rho, &x[7..9], x[9], dk)
+    }
+
+    /// Effective gains `(K₁, K₂, K_R)` (integral part plus the proportional `β_w y_e` part).
+    pub fn gains(&self, x: &[f64], rho: f64, v: f64, mu: f64) -> [f64; 3] {
+        let Some(design) = &self.design else {
+            return [0.0; 3];
+        };
+        let meas = self.measured(&x[..2], v, mu);
+        let (xm, _) = self.reference_eval(&x[5..7], rho, v);
+        let mut dk = [0.0; 3];
+        let (_, ye) = design.law(&meas, &xm, rho, &x[7..9], x[9], &mut dk);
+        let bw = design.weights.beta_w;
+        [x[7] + bw * ye * meas[0], x[8] + bw * ye * meas[1], x[9] + bw * ye * rho]
+    }
+
+    /// The reference's physical `(β_m, r_m)` (for tracking errors): for the linear canonical
+    /// reference through the inverse map with the linear rear tyre.
+    pub fn reference_beta_r(&self, x: &[f64], v: f64) -> Option<(f64, f64)> {
+        if !self.controlled() {
+            return None;
+        }
+        let xr = &x[5..7];
+        match (self.reference, self.plant) {
+            (Reference::Nonlinear, _) | (Reference::Linear, Plant::Untransformed) => Some((xr[0], xr[1])),
+            (Reference::Linear, _) => {
+                let veh = &self.car.vehicle;
+                let fr = self.car.rear_stiffness() * xr[0];
+                let r = xr[1] + veh.wheelbase() * fr / (veh.mass * veh.a_f * v);
+                Some((r * veh.a_r / v - xr[0], r))
+            }
+        }
+    }
+}
+
+impl System for CarSystem {
+    fn n_states(&self) -> usize {
+        if self.controlled() {
+            10
+        } else {
+            PLANT_STATES
+        }
+    }
+    fn n_params(&self) -> usize {
+        3
+    }
+    fn state_names(&self) -> Vec<String> {
+        let mut v: Vec<String> = match self.plant {
+            Plant::Canonical => vec!["alpha_r".into(), "alpha_r_dot".into()],
+            _ => vec!["beta".into(), "r".into()],
+        };
+        v.extend(["psi".into(), "X".into(), "Y".into()]);
+        if self.controlled() {
+            let r: [&str; 2] = match (self.reference, self.plant) {
+                (Reference::Nonlinear, _) => ["beta_m", "r_m"],
+                (Reference::Linear, Plant::Untransformed) => ["beta_m", "r_m"],
+                (Reference::Linear, _) => ["alpha_r_m", "alpha_r_dot_m"],
+            };
+            v.extend(r.iter().map(|s| s.to_string()));
+            v.extend(["k_i1".into(), "k_i2".into(), "k_ri".into()]);
+        }
+        v
+    }
+    fn param_names(&self) -> Vec<String> {
+        vec!["delta".into(), "speed".into(), "mu".into()]
+    }
+    fn rhs<S: Scalar>(&self, x: &[S], p: &[S], f: &mut [S]) {
+        let (rho, v, mu) = (p[0], p[1], p[2]);
+        let mut dk = [S::from(0.0); 3];
+        let (delta_f, _) = self.control(x, rho, v, mu, &mut dk);
+        let pp = [delta_f, v, mu];
+        match self.plant {
+            Plant::Canonical => self.can.rhs(&x[..2], &pp, &mut f[..2]),
+            Plant::Real | Plant::Untransformed => self.full.rhs(&x[..2], &pp, &mut f[..2]),
+        }
+        let (beta, r) = self.beta_r(&x[..2], v, mu);
+        let (s, c) = (x[2] + beta).sin_cos();
+        f[2] = r;
+        f[3] = v * c;
+        f[4] = v * s;
+        if self.controlled() {
+            let (_, d) = self.reference_eval(&x[5..7], rho, v);
+            f[5] = d[0];
+            f[6] = d[1];
+            f[7] = dk[0];
+            f[8] = dk[1];
+            f[9] = dk[2];
+        }
+    }
+}

@@ -1,0 +1,385 @@
+//! # skidpad-steer — active steering
+//!
+//! Steering programs ([`Steering`]), the car as a simulated system with its ground-plane path
+//! ([`closed_loop::CarSystem`]), the MCS active-steering loops of Catino, Santini & di Bernardo
+//! (CDC 2003, Sections 4–5), and [`run`], which simulates one manoeuvre and reports what a
+//! reader checks: spun or not and when, final state, peak applied steering, tracking error.
+
+pub mod closed_loop;
+pub mod optimise;
+pub mod steady;
+pub mod steering;
+
+use closed_loop::{linear_canonical_reference, linear_single_track_reference, CarSystem};
+use serde::{Deserialize, Serialize};
+use skidpad_mcs::{McsDesign, McsError, McsWeights};
+use skidpad_sim::{simulate, Event, Input, Output, SimError, SimOptions, SimStats, Status};
+use skidpad_vehicle::{Car, Road};
+pub use steering::{Steering, SteeringError};
+
+/// Which plant is simulated.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Plant {
+    /// The phase-canonical model (10)–(11) (`J = m a_f a_r`, linear front tyre).
+    Canonical,
+    /// The real plant (1)–(3); with MCS, the controller designed on (10) sees `(α_r, α_r')`.
+    Real,
+    /// The real plant with MCS applied directly in `(β, r)`, `C_e` tuned numerically (Fig. 11).
+    Untransformed,
+}
+
+impl std::str::FromStr for Plant {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "canonical" => Ok(Plant::Canonical),
+            "real" => Ok(Plant::Real),
+            "untransformed" => Ok(Plant::Untransformed),
+            _ => Err(format!("unknown plant `{s}`: expected canonical, real or untransformed")),
+        }
+    }
+}
+
+/// Controller.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Controller {
+    /// The driver's steering goes straight to the wheels.
+    None,
+    /// MCS active steering.
+    Mcs,
+}
+
+impl std::str::FromStr for Controller {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "none" => Ok(Controller::None),
+            "mcs" => Ok(Controller::Mcs),
+            _ => Err(format!("unknown controller `{s}`: expected none or mcs")),
+        }
+    }
+}
+
+/// MCS reference model.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Reference {
+    /// (i) the linearised canonical model (10) of the plant car (linear `F_r`).
+    Linear,
+    /// (ii) the nonlinear single-track model (1)–(3) on the high-friction road.
+    Nonlinear,
+}
+
+impl std::str::FromStr for Reference {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "linear" => Ok(Reference::Linear),
+            "nonlinear" => Ok(Reference::Nonlinear),
+            _ => Err(format!("unknown reference `{s}`: expected linear or nonlinear")),
+        }
+    }
+}
+
+/// Default MCS weights: `α = 10⁵`, `β_w = 6·10³`, no leakage. The paper gives none; these
+/// were chosen from a scan of `α ∈ {3·10⁴, 10⁵, 3·10⁵}`, `β_w ∈ {10³ … 10⁴}` on the real plant
+/// at δ = 0.02, 0.03, 0.04 rad: none of these spins; larger `α` tracks better but gives larger
+/// `δ_f` spikes, larger `β_w` damps the spike but stiffens the loop (more integration steps).
+/// This pair keeps the `δ_f` peaks at the size of the paper's Figs. 8–10 (≈ 0.04–0.09 rad).
+pub const DEFAULT_WEIGHTS: McsWeights = McsWeights {
+    alpha: 1.0e5,
+    beta_w: 6.0e3,
+    sigma: 0.0,
+};
+
+/// One manoeuvre.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SimSpec {
+    /// The plant car.
+    pub car: Car,
+    /// The driver's steering.
+    pub steering: Steering,
+    /// Controller.
+    pub controller: Controller,
+    /// Plant model.
+    pub plant: Plant,
+    /// Reference model (with MCS).
+    pub reference: Reference,
+    /// Adaptation weights.
+    pub weights: McsWeights,
+    /// `C_e` override (the untransformed plant needs one; see [`optimise`]).
+    pub c_e: Option<Vec<f64>>,
+    /// Car for the nonlinear reference (the paper's car on the high-friction road).
+    pub ref_car: Car,
+    /// End time [s].
+    pub t_end: f64,
+    /// Integrator options (`output` sets the sampling).
+    pub options: SimOptions,
+}
+
+impl SimSpec {
+    /// The paper's car on `road`, uncontrolled, real plant, 4 s, sampled every 0.01 s.
+    pub fn new(road: Road, steering: Steering) -> Self {
+        Self {
+            car: Car::paper(road),
+            steering,
+            controller: Controller::None,
+            plant: Plant::Real,
+            reference: Reference::Linear,
+            weights: DEFAULT_WEIGHTS,
+            c_e: None,
+            ref_car: Car::paper(Road::High),
+            t_end: 4.0,
+            options: SimOptions::default(),
+        }
+    }
+
+    /// With MCS, `plant` and `reference`.
+    pub fn controlled(mut self, plant: Plant, reference: Reference) -> Self {
+        self.controller = Controller::Mcs;
+        self.plant = plant;
+        self.reference = reference;
+        self
+    }
+}
+
+/// Errors of [`run`].
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SteerError {
+    /// Invalid MCS design or weights.
+    #[error(transparent)]
+    Mcs(#[from] McsError),
+    /// Invalid integrator options.
+    #[error(transparent)]
+    Sim(#[from] SimError),
+    /// Invalid car.
+    #[error(transparent)]
+    Vehicle(#[from] skidpad_vehicle::VehicleError),
+    /// Inconsistent request.
+    #[error("{0}")]
+    Spec(String),
+}
+
+/// Outcome of a manoeuvre.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "status", rename_all = "snake_case")]
+pub enum RunStatus {
+    /// Reached `t_end`.
+    Completed,
+    /// `|β|` reached π/2 (the car spun; the model is singular there).
+    Spun {
+        /// Time of the spin.
+        t: f64,
+    },
+    /// Numerical failure.
+    Failed {
+        /// Time reached.
+        t: f64,
+        /// Cause.
+        reason: String,
+    },
+}
+
+impl RunStatus {
+    /// `completed`, `spun` or `failed`.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            RunStatus::Completed => "completed",
+            RunStatus::Spun { .. } => "spun",
+            RunStatus::Failed { .. } => "failed",
+        }
+    }
+}
+
+/// Sampled time series of a manoeuvre.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct Series {
+    /// Time [s].
+    pub t: Vec<f64>,
+    /// Sideslip `β` [rad].
+    pub beta: Vec<f64>,
+    /// Yaw rate `r` [rad/s].
+    pub r: Vec<f64>,
+    /// Driver's steering `δ` [rad].
+    pub delta: Vec<f64>,
+    /// Applied steering `δ_f` [rad].
+    pub delta_f: Vec<f64>,
+    /// Ground-plane position X [m].
+    #[serde(rename = "X")]
+    pub x: Vec<f64>,
+    /// Ground-plane position Y [m].
+    #[serde(rename = "Y")]
+    pub y: Vec<f64>,
+    /// Reference `β_m` (with MCS).
+    pub beta_ref: Vec<f64>,
+    /// Reference `r_m` (with MCS).
+    pub r_ref: Vec<f64>,
+    /// Effective gain `K₁` (with MCS).
+    pub k1: Vec<f64>,
+    /// Effective gain `K₂` (with MCS).
+    pub k2: Vec<f64>,
+    /// Effective gain `K_R` (with MCS).
+    pub k_r: Vec<f64>,
+}
+
+/// Result of [`run`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CarRun {
+    /// Outcome.
+    pub status: RunStatus,
+    /// Last time reached.
+    pub t_final: f64,
+    /// Final plant state by name (`beta`, `r` always, plus the model's own states).
+    pub final_state: Vec<(String, f64)>,
+    /// Time series.
+    pub series: Series,
+    /// Largest `|δ_f|` [rad].
+    pub peak_delta_f: f64,
+    /// RMS of `β − β_m` and `r − r_m` over the run (with MCS).
+    pub rms_tracking: Option<(f64, f64)>,
+    /// The `C_e` used (with MCS).
+    pub c_e: Option<Vec<f64>>,
+    /// Integrator statistics.
+    pub stats: SimStats,
+}
+
+struct SteerInput<'a> {
+    steering: &'a Steering,
+    v: f64,
+}
+
+impl Input for SteerInput<'_> {
+    fn params(&self, t: f64, p: &mut [f64]) {
+        p[0] = self.steering.value(t);
+        p[1] = self.v;
+        p[2] = 1.0;
+    }
+    fn breakpoints(&self) -> Vec<f64> {
+        self.steering.breakpoints()
+    }
+}
+
+struct Spin<'a> {
+    sys: &'a CarSystem,
+    v: f64,
+}
+
+impl Event for Spin<'_> {
+    fn name(&self) -> &str {
+        "spun"
+    }
+    fn value(&self, _t: f64, y: &[f64]) -> f64 {
+        let (beta, _) = self.sys.beta_r(&y[..2], self.v, 1.0);
+        std::f64::consts::FRAC_PI_2 - beta.abs()
+    }
+}
+
+/// Builds the MCS design for a spec (reference model, `P`, `C_e`).
+pub fn design_for(spec: &SimSpec) -> Result<McsDesign, SteerError> {
+    let v = spec.car.vehicle.speed;
+    let reference = match (spec.plant, spec.reference) {
+        (Plant::Untransformed, Reference::Linear) => linear_single_track_reference(&spec.car, v),
+        (Plant::Untransformed, Reference::Nonlinear) => linear_single_track_reference(&spec.ref_car, v),
+        (_, Reference::Linear) => linear_canonical_reference(&spec.car, v),
+        (_, Reference::Nonlinear) => linear_canonical_reference(&spec.ref_car, v),
+    };
+    let mut design = McsDesign::new(reference, None, spec.weights)?;
+    if let Some(c) = &spec.c_e {
+        design = design.with_c_e(c.clone())?;
+    }
+    Ok(design)
+}
+
+/// Assembles the simulated system of a spec.
+pub fn system_for(spec: &SimSpec) -> Result<CarSystem, SteerError> {
+    spec.car.validate()?;
+    spec.ref_car.validate()?;
+    let design = match spec.controller {
+        Controller::Mcs => Some(design_for(spec)?),
+        Controller::None => None,
+    };
+    if spec.controller == Controller::None && spec.plant == Plant::Untransformed {
+        return Err(SteerError::Spec("plant `untransformed` only makes sense with --controller mcs (without control it is the real plant)".into()));
+    }
+    Ok(CarSystem::new(spec.car, spec.plant, spec.controller, spec.reference, spec.ref_car, design))
+}
+
+/// Initial state: at rest on the straight (`β = r = 0`, canonical state 0), gains 0.
+pub fn initial_state(sys: &CarSystem) -> Vec<f64> {
+    vec![0.0; skidpad_cont::System::n_states(sys)]
+}
+
+/// Simulates one manoeuvre.
+pub fn run(spec: &SimSpec) -> Result<CarRun, SteerError> {
+    let sys = system_for(spec)?;
+    let v = spec.car.vehicle.speed;
+    let input = SteerInput { steering: &spec.steering, v };
+    let spin = Spin { sys: &sys, v };
+    let y0 = initial_state(&sys);
+    let traj = simulate(&sys, &input, &y0, 0.0, spec.t_end, &spec.options, &[&spin])?;
+    let status = match &traj.status {
+        Status::Completed => RunStatus::Completed,
+        Status::Event { t, .. } => RunStatus::Spun { t: *t },
+        Status::Failed { t, reason } => RunStatus::Failed { t: *t, reason: reason.clone() },
+    };
+    let mut s = Series::default();
+    let mut peak: f64 = 0.0;
+    let (mut e_b, mut e_r, mut cnt) = (0.0, 0.0, 0usize);
+    for (t, y) in traj.t.iter().zip(&traj.y) {
+        let rho = spec.steering.value(*t);
+        let (beta, r) = sys.beta_r(&y[..2], v, 1.0);
+        let mut dk = [0.0; 3];
+        let (df, _) = sys.control(y, rho, v, 1.0, &mut dk);
+        s.t.push(*t);
+        s.beta.push(beta);
+        s.r.push(r);
+        s.delta.push(rho);
+        s.delta_f.push(df);
+        s.x.push(y[3]);
+        s.y.push(y[4]);
+        peak = peak.max(df.abs());
+        if let Some((bm, rm)) = sys.reference_beta_r(y, v) {
+            s.beta_ref.push(bm);
+            s.r_ref.push(rm);
+            let g = sys.gains(y, rho, v, 1.0);
+            s.k1.push(g[0]);
+            s.k2.push(g[1]);
+            s.k_r.push(g[2]);
+            e_b += (beta - bm).powi(2);
+            e_r += (r - rm).powi(2);
+            cnt += 1;
+        }
+    }
+    let last = traj.final_state().to_vec();
+    let (beta, r) = sys.beta_r(&last[..2], v, 1.0);
+    let mut final_state = vec![("beta".to_string(), beta), ("r".to_string(), r)];
+    let names = skidpad_cont::System::state_names(&sys);
+    for (n, val) in names.iter().zip(&last) {
+        if n != "beta" && n != "r" {
+            final_state.push((n.clone(), *val));
+        }
+    }
+    let rms_tracking = (cnt > 0).then(|| ((e_b / cnt as f64).sqrt(), (e_r / cnt as f64).sqrt()));
+    Ok(CarRun {
+        status,
+        t_final: traj.t_final(),
+        final_state,
+        series: s,
+        peak_delta_f: peak,
+        rms_tracking,
+        c_e: sys.design.as_ref().map(|d| d.c_e.clone()),
+        stats: traj.stats,
+    })
+}
+
+/// Options sampling every `dt` seconds with the given tolerances.
+pub fn sampled(dt: f64, rtol: f64, atol: f64) -> SimOptions {
+    SimOptions {
+        rtol,
+        atol,
+        output: Output::Every(dt),
+        ..SimOptions::default()
+    }
+}

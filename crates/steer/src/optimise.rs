@@ -1,0 +1,113 @@
+//! Numerical tuning of `C_e` for MCS on the untransformed plant (Fig. 11).
+//!
+//! Cost: the time integral over the δ = 0.02 rad step (4 s) of the squared tracking error,
+//! `∫ (β − β_m)² / β_s² + (r − r_m)² / r_s² dt` with `β_s`, `r_s` the reference's steady
+//! values (so both states weigh alike); a run that spins or fails costs 10⁶.
+//!
+//! Scaling `C_e` scales `y_e` and with it the whole adaptation, exactly like scaling `α` and
+//! `β_w`; an unconstrained search therefore drifts to huge `C_e` (a stiff, high-gain loop: in a
+//! first try it reached `C_e ≈ (−1157, 152)` and needed 10⁵ integration steps for 4 s). So the
+//! norm of `C_e` is held at the norm of `[0 1] P` of the `(β, r)` reference, the adaptation
+//! weights stay those of the canonical design, and only the direction
+//! `C_e = ‖C_e‖ (cos θ, sin θ)` is tuned, by argmin's Nelder–Mead over `θ`.
+
+use crate::{run, Plant, Reference, SimSpec, Steering};
+use argmin::core::{CostFunction, Executor, State};
+use argmin::solver::neldermead::NelderMead;
+use skidpad_vehicle::Road;
+
+/// Result of the tuning.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Tuned {
+    /// The optimum `C_e`.
+    pub c_e: Vec<f64>,
+    /// Its cost.
+    pub cost: f64,
+    /// Nelder–Mead iterations.
+    pub iterations: u64,
+    /// Cost-function evaluations (simulations).
+    pub evaluations: u64,
+}
+
+struct Cost {
+    base: SimSpec,
+    norm: f64,
+    count: std::cell::Cell<u64>,
+}
+
+impl Cost {
+    fn c_e(&self, theta: f64) -> Vec<f64> {
+        vec![self.norm * theta.cos(), self.norm * theta.sin()]
+    }
+
+    fn eval(&self, c: &[f64]) -> f64 {
+        self.count.set(self.count.get() + 1);
+        let mut spec = self.base.clone();
+        spec.c_e = Some(c.to_vec());
+        let Ok(res) = run(&spec) else {
+            return 1e6;
+        };
+        if res.status != crate::RunStatus::Completed {
+            return 1e6;
+        }
+        let s = &res.series;
+        let bs = s.beta_ref.last().copied().unwrap_or(1.0).abs().max(1e-6);
+        let rs = s.r_ref.last().copied().unwrap_or(1.0).abs().max(1e-6);
+        let mut j = 0.0;
+        for k in 1..s.t.len() {
+            let dt = s.t[k] - s.t[k - 1];
+            let e = ((s.beta[k] - s.beta_ref[k]) / bs).powi(2) + ((s.r[k] - s.r_ref[k]) / rs).powi(2);
+            j += e * dt;
+        }
+        if j.is_finite() { j } else { 1e6 }
+    }
+}
+
+impl CostFunction for Cost {
+    type Param = Vec<f64>;
+    type Output = f64;
+    fn cost(&self, p: &Self::Param) -> Result<Self::Output, argmin::core::Error> {
+        Ok(self.eval(&self.c_e(p[0])))
+    }
+}
+
+/// The base manoeuvre of the tuning: the paper's low-friction car, MCS on the untransformed
+/// plant with the linear reference, δ = 0.02 rad step, 4 s.
+pub fn tuning_spec() -> SimSpec {
+    SimSpec::new(Road::Low, Steering::Step { amplitude: 0.02, at: 0.0 }).controlled(Plant::Untransformed, Reference::Linear)
+}
+
+/// Tunes the direction of `C_e` for `base` (whose `c_e` is ignored), keeping the norm of
+/// `start`, from the direction of `start`, with Nelder–Mead.
+pub fn tune_c_e(base: &SimSpec, start: &[f64], max_iters: u64) -> Result<Tuned, String> {
+    if start.len() != 2 {
+        return Err("C_e tuning is written for two states".into());
+    }
+    let norm = (start[0] * start[0] + start[1] * start[1]).sqrt();
+    if !(norm > 0.0 && norm.is_finite()) {
+        return Err("the start C_e must be finite and non-zero".into());
+    }
+    let theta0 = start[1].atan2(start[0]);
+    let cost = Cost {
+        base: base.clone(),
+        norm,
+        count: std::cell::Cell::new(0),
+    };
+    let solver = NelderMead::new(vec![vec![theta0], vec![theta0 + 0.3]])
+        .with_sd_tolerance(1e-6)
+        .map_err(|e| e.to_string())?;
+    let res = Executor::new(cost, solver)
+        .configure(|s| s.max_iters(max_iters))
+        .run()
+        .map_err(|e| e.to_string())?;
+    let st = res.state();
+    let best = st.get_best_param().cloned().ok_or("no optimum found")?;
+    let evaluations = res.problem.problem.as_ref().map(|c| c.count.get()).unwrap_or(0);
+    let c = res.problem.problem.as_ref().map(|c| c.c_e(best[0])).ok_or("no problem")?;
+    Ok(Tuned {
+        c_e: c,
+        cost: st.get_best_cost(),
+        iterations: st.get_iter(),
+        evaluations,
+    })
+}

@@ -1,0 +1,201 @@
+//! Closed-loop steady states (Fig. 7).
+//!
+//! With MCS the closed-loop equilibria are not isolated: at a steady state `y_e = 0`, so the
+//! integral gains stop, and every gain vector on the plane `K_I·x + K_R,I·ρ = δ_f` holds the
+//! same plant state — a two-dimensional manifold of equilibria with two zero eigenvalues.
+//! We therefore separate the two questions:
+//!
+//! 1. **Where are the steady states?** The physical steady state does not depend on where on
+//!    the manifold the gains sit. It solves the reduced system in `z = (β, r, δ_f)`:
+//!    `F_plant(β, r; δ_f) = 0` and `C_e (x_m*(ρ) − x(β, r)) = 0`, with `x_m*(ρ) = −A_m⁻¹ B_m ρ`
+//!    the reference equilibrium and `x(β, r)` the measured canonical state. This is an
+//!    ordinary one-parameter problem, continued in `ρ` by the engine: isolated points, and an
+//!    LP of it would be a fold of the closed loop.
+//! 2. **Are they stable?** Stability depends on the gains, so it is judged at the gains the
+//!    loop itself converges to: a long simulation from rest gives the converged state and
+//!    gains; the closed-loop Jacobian there (plant, reference and gain states; the path states
+//!    `ψ, X, Y` do not feed back) has two zero eigenvalues along the gain manifold, and the
+//!    others decide stability. The simulated steady state must also lie on the curve of 1.
+
+use crate::closed_loop::CarSystem;
+use crate::{run, Plant, Reference, RunStatus, SimSpec, SteerError, Steering};
+use skidpad_cont::linalg::{eigenvalues, Eigenvalue, Lu};
+use skidpad_cont::{continuation, Branch, ContinuationPar, Evaluator, Problem, Scalar, System};
+use skidpad_vehicle::ModelKind;
+
+/// The reduced steady-state system of a closed loop with the linear reference.
+#[derive(Debug, Clone)]
+pub struct SteadyState {
+    sys: CarSystem,
+    /// `x_m* = g ρ` (reference equilibrium per unit input).
+    gain: [f64; 2],
+}
+
+impl SteadyState {
+    /// For an MCS car system with the linear reference.
+    pub fn new(sys: CarSystem) -> Result<Self, SteerError> {
+        let d = sys.design.as_ref().ok_or_else(|| SteerError::Spec("steady states need MCS".into()))?;
+        if sys.reference != Reference::Linear {
+            return Err(SteerError::Spec("closed-loop steady states are computed for the linear reference".into()));
+        }
+        let r = &d.reference;
+        let lu = Lu::new(r.a_m.clone(), 2);
+        let g = lu.solve(&r.b_m).ok_or_else(|| SteerError::Spec("singular A_m".into()))?;
+        Ok(Self { sys, gain: [-g[0], -g[1]] })
+    }
+}
+
+impl System for SteadyState {
+    fn n_states(&self) -> usize {
+        3
+    }
+    fn n_params(&self) -> usize {
+        3
+    }
+    fn state_names(&self) -> Vec<String> {
+        match self.sys.plant {
+            Plant::Canonical => vec!["alpha_r".into(), "alpha_r_dot".into(), "delta_f".into()],
+            _ => vec!["beta".into(), "r".into(), "delta_f".into()],
+        }
+    }
+    fn param_names(&self) -> Vec<String> {
+        vec!["delta".into(), "speed".into(), "mu".into()]
+    }
+    fn rhs<S: Scalar>(&self, x: &[S], p: &[S], f: &mut [S]) {
+        // Plant equilibrium at δ_f, via the car system with zero gains and ρ = δ_f: the
+        // uncontrolled plant block.
+        let mut y = [S::from(0.0); 5];
+        y[0] = x[0];
+        y[1] = x[1];
+        let open = CarSystem::new(self.sys.car, self.sys.plant, crate::Controller::None, Reference::Linear, self.sys.ref_car, None);
+        let mut fy = [S::from(0.0); 5];
+        open.rhs(&y, &[x[2], p[1], p[2]], &mut fy);
+        f[0] = fy[0];
+        f[1] = fy[1];
+        let d = self.sys.design.as_ref().expect("MCS design");
+        let meas = self.sys.measured_pub(&x[..2], p[1], p[2]);
+        let rho = p[0];
+        f[2] = (rho * self.gain[0] - meas[0]) * d.c_e[0] + (rho * self.gain[1] - meas[1]) * d.c_e[1];
+    }
+}
+
+/// One simulated closed-loop steady state with its stability.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SimulatedSteadyState {
+    /// Driver's steering.
+    pub delta: f64,
+    /// Converged `β`.
+    pub beta: f64,
+    /// Converged `r`.
+    pub r: f64,
+    /// Converged `δ_f`.
+    pub delta_f: f64,
+    /// `‖F‖` of the closed loop (without path states) at the end: how converged it is.
+    pub residual: f64,
+    /// Eigenvalues of the closed loop (plant, reference, gains) at the converged gains.
+    pub eigenvalues: Vec<Eigenvalue>,
+    /// Number of eigenvalues with `|λ| < 1e-6` (the gain manifold's).
+    pub zero_eigenvalues: usize,
+    /// All other eigenvalues have negative real part.
+    pub stable: bool,
+    /// Distance of `(β, r)` from the continued curve (linear interpolation in δ).
+    pub curve_distance: f64,
+}
+
+/// The closed-loop steady-state curve of `spec` (MCS, linear reference) over `[−w, w]`.
+pub fn steady_curve(spec: &SimSpec, w: f64) -> Result<Branch, SteerError> {
+    let sys = crate::system_for(spec)?;
+    let ss = SteadyState::new(sys)?;
+    let v = spec.car.vehicle.speed;
+    let par = ContinuationPar {
+        p_min: -w,
+        p_max: w,
+        ds: 1e-3,
+        ds_max: 0.02,
+        detect_hopf: false,
+        ..Default::default()
+    };
+    continuation(&Problem::new(ss, vec![0.0, v, 1.0], 0), &[0.0, 0.0, 0.0], &par)
+        .map_err(|e| SteerError::Spec(format!("closed-loop steady-state continuation: {e}")))
+}
+
+/// Simulates the loop of `spec` at steering `delta` for `t_end` seconds and analyses the
+/// converged steady state against `curve`.
+pub fn simulated_steady_state(spec: &SimSpec, delta: f64, t_end: f64, curve: &Branch) -> Result<Option<SimulatedSteadyState>, SteerError> {
+    let mut s = spec.clone();
+    s.steering = Steering::Step { amplitude: delta, at: 0.0 };
+    s.t_end = t_end;
+    s.options.output = skidpad_sim::Output::End;
+    let res = run(&s)?;
+    if res.status != RunStatus::Completed {
+        return Ok(None);
+    }
+    let sys = crate::system_for(&s)?;
+    let v = s.car.vehicle.speed;
+    // Final full state from the run's final_state (names in order).
+    let names = sys.state_names();
+    let mut y = vec![0.0; names.len()];
+    for (k, n) in names.iter().enumerate() {
+        y[k] = res.final_state.iter().find(|(m, _)| m == n).map(|(_, v)| *v).unwrap_or(0.0);
+    }
+    if sys.plant == Plant::Canonical {
+        // final_state replaced beta/r names; restore the canonical states.
+        y[0] = res.final_state.iter().find(|(m, _)| m == "alpha_r").map(|(_, v)| *v).unwrap_or(0.0);
+        y[1] = res.final_state.iter().find(|(m, _)| m == "alpha_r_dot").map(|(_, v)| *v).unwrap_or(0.0);
+    }
+    let mut ev = Evaluator::new(&sys, &[delta, v, 1.0], 0);
+    let n = y.len();
+    let mut z = y.clone();
+    z.push(delta);
+    let mut f = vec![0.0; n];
+    let mut jac = vec![0.0; n * (n + 1)];
+    ev.f_jac(&z, &mut f, &mut jac);
+    let keep: Vec<usize> = (0..n).filter(|&i| !(2..5).contains(&i)).collect();
+    let m = keep.len();
+    let mut a = vec![0.0; m * m];
+    for (i, &ki) in keep.iter().enumerate() {
+        for (j, &kj) in keep.iter().enumerate() {
+            a[i * m + j] = jac[ki * (n + 1) + kj];
+        }
+    }
+    let residual = keep.iter().map(|&i| f[i] * f[i]).sum::<f64>().sqrt();
+    let eig = eigenvalues(&a, m).ok_or_else(|| SteerError::Spec("closed-loop eigenvalues failed".into()))?;
+    let zero = eig.iter().filter(|e| e.re.hypot(e.im) < 1e-6).count();
+    let stable = eig.iter().filter(|e| e.re.hypot(e.im) >= 1e-6).all(|e| e.re < 0.0);
+    let (beta, r) = sys.beta_r(&y[..2], v, 1.0);
+    let mut dk = [0.0; 3];
+    let (delta_f, _) = sys.control(&y, delta, v, 1.0, &mut dk);
+    // distance to the curve: nearest point by δ on the stable-ordered curve
+    let mut dist = f64::INFINITY;
+    for w in curve.points.windows(2) {
+        let (p0, p1) = (&w[0], &w[1]);
+        if (p0.param - delta) * (p1.param - delta) <= 0.0 && p1.param != p0.param {
+            let s = (delta - p0.param) / (p1.param - p0.param);
+            let (cb, cr) = if sys.plant == Plant::Canonical {
+                let c0 = skidpad_vehicle::Canonical { car: s_car(&sys) };
+                let b0 = c0.to_single_track(p0.state[0], p0.state[1], v, 1.0);
+                let b1 = c0.to_single_track(p1.state[0], p1.state[1], v, 1.0);
+                (b0.0 + s * (b1.0 - b0.0), b0.1 + s * (b1.1 - b0.1))
+            } else {
+                (p0.state[0] + s * (p1.state[0] - p0.state[0]), p0.state[1] + s * (p1.state[1] - p0.state[1]))
+            };
+            dist = dist.min(((cb - beta).powi(2) + (cr - r).powi(2)).sqrt());
+        }
+    }
+    let _ = ModelKind::Full;
+    Ok(Some(SimulatedSteadyState {
+        delta,
+        beta,
+        r,
+        delta_f,
+        residual,
+        zero_eigenvalues: zero,
+        stable,
+        eigenvalues: eig,
+        curve_distance: dist,
+    }))
+}
+
+fn s_car(sys: &CarSystem) -> skidpad_vehicle::Car {
+    sys.car
+}
