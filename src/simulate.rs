@@ -8,7 +8,10 @@ use serde_json::{json, Map, Value};
 use skidpad_mcs::McsWeights;
 use skidpad_report::{render, write_csv, Figure, LineStyle, Panel, Series};
 use skidpad_sim::{Method, Output};
-use skidpad_steer::{optimise, run, CarRun, Controller, Plant, Reference, RunStatus, SimSpec, Steering, DEFAULT_WEIGHTS};
+use skidpad_steer::{
+    optimise, run, CarRun, Controller, Plant, Reference, RunStatus, SimSpec, Steering,
+    DEFAULT_WEIGHTS,
+};
 use skidpad_vehicle::{Car, Road};
 use std::path::{Path, PathBuf};
 
@@ -34,28 +37,28 @@ pub struct SimulateArgs {
     #[arg(long, default_value = "real")]
     pub plant: Plant,
     /// End time [s].
-    #[arg(long, default_value_t = 4.0)]
+    #[arg(long, default_value_t = 4.0, allow_hyphen_values = true)]
     pub t_end: f64,
     /// Relative tolerance.
-    #[arg(long, default_value_t = 1e-8)]
+    #[arg(long, default_value_t = 1e-8, allow_hyphen_values = true)]
     pub rtol: f64,
     /// Absolute tolerance.
-    #[arg(long, default_value_t = 1e-10)]
+    #[arg(long, default_value_t = 1e-10, allow_hyphen_values = true)]
     pub atol: f64,
     /// Integrator: dop853 or dopri5.
     #[arg(long, default_value = "dop853")]
     pub method: Method,
     /// Sampling interval of the series [s].
-    #[arg(long, default_value_t = 0.01)]
+    #[arg(long, default_value_t = 0.01, allow_hyphen_values = true)]
     pub dt: f64,
     /// MCS integral weight alpha.
-    #[arg(long, default_value_t = DEFAULT_WEIGHTS.alpha)]
+    #[arg(long, default_value_t = DEFAULT_WEIGHTS.alpha, allow_hyphen_values = true)]
     pub alpha: f64,
     /// MCS proportional weight beta_w.
-    #[arg(long, default_value_t = DEFAULT_WEIGHTS.beta_w)]
+    #[arg(long, default_value_t = DEFAULT_WEIGHTS.beta_w, allow_hyphen_values = true)]
     pub beta_w: f64,
     /// MCS leakage sigma (sigma-modification; 0 = off).
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
     pub sigma: f64,
     /// Output weights C_e as `c1,c2` (default: [0 1] P; tuned by Nelder-Mead for the untransformed plant).
     #[arg(long, allow_hyphen_values = true)]
@@ -72,7 +75,9 @@ fn parse_c_e(s: &str) -> Result<Vec<f64>, CliError> {
     let v: Result<Vec<f64>, _> = s.split(',').map(|x| x.trim().parse::<f64>()).collect();
     match v {
         Ok(v) if v.len() == 2 && v.iter().all(|x| x.is_finite()) => Ok(v),
-        _ => Err(CliError::usage(anyhow!("--c-e `{s}`: expected two finite numbers `c1,c2`"))),
+        _ => Err(CliError::usage(anyhow!(
+            "--c-e `{s}`: expected two finite numbers `c1,c2`"
+        ))),
     }
 }
 
@@ -82,12 +87,15 @@ pub fn spec_from(a: &SimulateArgs) -> Result<SimSpec, CliError> {
         Some(p) => Car::from_toml_file(p).map_err(CliError::usage)?,
         None => Car::paper(a.road),
     };
-    let steering = Steering::parse(&a.steer).map_err(|e| CliError::usage(anyhow!("--steer: {e}")))?;
+    let steering =
+        Steering::parse(&a.steer).map_err(|e| CliError::usage(anyhow!("--steer: {e}")))?;
     let pos = |name: &str, v: f64| {
         if v.is_finite() && v > 0.0 {
             Ok(())
         } else {
-            Err(CliError::usage(anyhow!("--{name} = {v}: expected a finite positive number")))
+            Err(CliError::usage(anyhow!(
+                "--{name} = {v}: expected a finite positive number"
+            )))
         }
     };
     pos("t-end", a.t_end)?;
@@ -95,17 +103,28 @@ pub fn spec_from(a: &SimulateArgs) -> Result<SimSpec, CliError> {
     pos("atol", a.atol)?;
     pos("dt", a.dt)?;
     if a.t_end / a.dt > 1e7 {
-        return Err(CliError::usage(anyhow!("--dt {} over --t-end {} gives more than 10^7 samples", a.dt, a.t_end)));
+        return Err(CliError::usage(anyhow!(
+            "--dt {} over --t-end {} gives more than 10^7 samples",
+            a.dt,
+            a.t_end
+        )));
     }
     if a.t_end > 3600.0 {
-        return Err(CliError::usage(anyhow!("--t-end {} s: expected at most 3600 s", a.t_end)));
+        return Err(CliError::usage(anyhow!(
+            "--t-end {} s: expected at most 3600 s",
+            a.t_end
+        )));
     }
     let mut spec = SimSpec::new(a.road, steering);
     spec.car = car;
     spec.controller = a.controller;
     spec.plant = a.plant;
     spec.reference = a.reference;
-    spec.weights = McsWeights { alpha: a.alpha, beta_w: a.beta_w, sigma: a.sigma };
+    spec.weights = McsWeights {
+        alpha: a.alpha,
+        beta_w: a.beta_w,
+        sigma: a.sigma,
+    };
     spec.t_end = a.t_end;
     spec.options.rtol = a.rtol;
     spec.options.atol = a.atol;
@@ -119,15 +138,21 @@ pub fn spec_from(a: &SimulateArgs) -> Result<SimSpec, CliError> {
 
 /// Tunes `C_e` for an untransformed-plant spec without one (Fig. 11's procedure).
 pub fn ensure_c_e(spec: &mut SimSpec) -> Result<Option<optimise::Tuned>, CliError> {
-    if spec.controller != Controller::Mcs || spec.plant != Plant::Untransformed || spec.c_e.is_some() {
+    if spec.controller != Controller::Mcs
+        || spec.plant != Plant::Untransformed
+        || spec.c_e.is_some()
+    {
         return Ok(None);
     }
     let mut base = optimise::tuning_spec();
     base.car = spec.car;
     base.weights = spec.weights;
     base.reference = spec.reference;
-    let start = skidpad_steer::design_for(&base).map_err(CliError::usage)?.c_e;
-    let tuned = optimise::tune_c_e(&base, &start, 100).map_err(|e| CliError::runtime(anyhow!("tuning C_e: {e}")))?;
+    let start = skidpad_steer::design_for(&base)
+        .map_err(CliError::usage)?
+        .c_e;
+    let tuned = optimise::tune_c_e(&base, &start, 100)
+        .map_err(|e| CliError::runtime(anyhow!("tuning C_e: {e}")))?;
     spec.c_e = Some(tuned.c_e.clone());
     Ok(Some(tuned))
 }
@@ -183,18 +208,30 @@ pub fn run_simulate(a: &SimulateArgs) -> Result<(), CliError> {
     let tuned = ensure_c_e(&mut spec)?;
     let r = run(&spec).map_err(CliError::usage)?;
     if a.json {
-        println!("{}", serde_json::to_string_pretty(&run_json(&spec, &r, tuned.as_ref())).map_err(CliError::runtime)?);
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&run_json(&spec, &r, tuned.as_ref()))
+                .map_err(CliError::runtime)?
+        );
     } else {
         print!("{}", summary(&r));
     }
     match &r.status {
         RunStatus::Completed => eprintln!("skidpad simulate: completed at t = {}", r.t_final),
-        RunStatus::Spun { t } => eprintln!("skidpad simulate: the car spun (|beta| reached pi/2) at t = {t:.6} s"),
-        RunStatus::Failed { t, reason } => eprintln!("skidpad simulate: failed at t = {t}: {reason}"),
+        RunStatus::Spun { t } => {
+            eprintln!("skidpad simulate: the car spun (|beta| reached pi/2) at t = {t:.6} s")
+        }
+        RunStatus::Failed { t, reason } => {
+            eprintln!("skidpad simulate: failed at t = {t}: {reason}")
+        }
     }
     if let Some(dir) = &a.out {
         write_run(dir, "simulation", &r).map_err(CliError::runtime)?;
-        let fig = run_figure("skidpad simulate", &[(&r, "run".to_string())], spec.controller == Controller::Mcs);
+        let fig = run_figure(
+            "skidpad simulate",
+            &[(&r, "run".to_string())],
+            spec.controller == Controller::Mcs,
+        );
         render(&fig, &dir.join("simulation")).map_err(CliError::runtime)?;
     }
     Ok(())
@@ -240,7 +277,15 @@ pub fn write_run(dir: &Path, stem: &str, r: &CarRun) -> anyhow::Result<PathBuf> 
     }
     let rows: Vec<Vec<f64>> = (0..s.t.len())
         .map(|i| {
-            let mut v = vec![s.t[i], s.beta[i], s.r[i], s.delta[i], s.delta_f[i], s.x[i], s.y[i]];
+            let mut v = vec![
+                s.t[i],
+                s.beta[i],
+                s.r[i],
+                s.delta[i],
+                s.delta_f[i],
+                s.x[i],
+                s.y[i],
+            ];
             if controlled {
                 v.extend([s.beta_ref[i], s.r_ref[i], s.k1[i], s.k2[i], s.k_r[i]]);
             }
@@ -255,24 +300,74 @@ pub fn write_run(dir: &Path, stem: &str, r: &CarRun) -> anyhow::Result<PathBuf> 
 /// β(t), r(t), δ_f(t) and the path of several runs.
 pub fn run_figure(title: &str, runs: &[(&CarRun, String)], with_reference: bool) -> Figure {
     let mut panels = vec![
-        Panel { title: "sideslip β(t)".into(), x_label: "time [s]".into(), y_label: "β [rad]".into(), ..Default::default() },
-        Panel { title: "yaw rate r(t)".into(), x_label: "time [s]".into(), y_label: "r [rad/s]".into(), ..Default::default() },
-        Panel { title: "applied steering δ_f(t)".into(), x_label: "time [s]".into(), y_label: "δ_f [rad]".into(), ..Default::default() },
-        Panel { title: "path".into(), x_label: "X [m]".into(), y_label: "Y [m]".into(), ..Default::default() },
+        Panel {
+            title: "sideslip β(t)".into(),
+            x_label: "time [s]".into(),
+            y_label: "β [rad]".into(),
+            ..Default::default()
+        },
+        Panel {
+            title: "yaw rate r(t)".into(),
+            x_label: "time [s]".into(),
+            y_label: "r [rad/s]".into(),
+            ..Default::default()
+        },
+        Panel {
+            title: "applied steering δ_f(t)".into(),
+            x_label: "time [s]".into(),
+            y_label: "δ_f [rad]".into(),
+            ..Default::default()
+        },
+        Panel {
+            title: "path".into(),
+            x_label: "X [m]".into(),
+            y_label: "Y [m]".into(),
+            ..Default::default()
+        },
     ];
     for (i, (r, name)) in runs.iter().enumerate() {
         let s = &r.series;
-        let zip = |a: &[f64], b: &[f64]| a.iter().copied().zip(b.iter().copied()).collect::<Vec<_>>();
-        let mk = |pts, dashed: bool, label: Option<String>| Series { label, points: pts, style: if dashed { LineStyle::dashed(i) } else { LineStyle::solid(i) } };
-        panels[0].series.push(mk(zip(&s.t, &s.beta), false, Some(name.clone())));
-        panels[1].series.push(mk(zip(&s.t, &s.r), false, Some(name.clone())));
-        panels[2].series.push(mk(zip(&s.t, &s.delta_f), false, Some(name.clone())));
-        panels[3].series.push(mk(zip(&s.x, &s.y), false, Some(name.clone())));
+        let zip =
+            |a: &[f64], b: &[f64]| a.iter().copied().zip(b.iter().copied()).collect::<Vec<_>>();
+        let mk = |pts, dashed: bool, label: Option<String>| Series {
+            label,
+            points: pts,
+            style: if dashed {
+                LineStyle::dashed(i)
+            } else {
+                LineStyle::solid(i)
+            },
+        };
+        panels[0]
+            .series
+            .push(mk(zip(&s.t, &s.beta), false, Some(name.clone())));
+        panels[1]
+            .series
+            .push(mk(zip(&s.t, &s.r), false, Some(name.clone())));
+        panels[2]
+            .series
+            .push(mk(zip(&s.t, &s.delta_f), false, Some(name.clone())));
+        panels[3]
+            .series
+            .push(mk(zip(&s.x, &s.y), false, Some(name.clone())));
         if with_reference && !s.beta_ref.is_empty() {
-            panels[0].series.push(mk(zip(&s.t, &s.beta_ref), true, Some(format!("{name}: reference"))));
-            panels[1].series.push(mk(zip(&s.t, &s.r_ref), true, Some(format!("{name}: reference"))));
+            panels[0].series.push(mk(
+                zip(&s.t, &s.beta_ref),
+                true,
+                Some(format!("{name}: reference")),
+            ));
+            panels[1].series.push(mk(
+                zip(&s.t, &s.r_ref),
+                true,
+                Some(format!("{name}: reference")),
+            ));
         }
     }
     panels[0].legend = skidpad_report::Legend::LowerLeft;
-    Figure { title: title.into(), panels, columns: 2, size: (1400, 1000) }
+    Figure {
+        title: title.into(),
+        panels,
+        columns: 2,
+        size: (1400, 1000),
+    }
 }

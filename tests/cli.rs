@@ -215,6 +215,14 @@ fn paper_writes_every_figure_and_the_report() {
     assert!(csv.lines().filter(|l| l.ends_with(",LP")).count() == 2);
     let report = std::fs::read_to_string(dir.join("report.md")).unwrap();
     assert!(report.contains("0.015841"), "{report}");
+    assert!(
+        report.contains("**0 limit points**"),
+        "closed loop without folds"
+    );
+    assert!(
+        report.contains("spins (|β| reaches π/2) at t = 4.1"),
+        "{report}"
+    );
     // Re-running gives byte-identical files.
     let first = std::fs::read(dir.join("report.md")).unwrap();
     let svg = std::fs::read(dir.join("fig2.svg")).unwrap();
@@ -223,5 +231,135 @@ fn paper_writes_every_figure_and_the_report() {
         .success());
     assert_eq!(first, std::fs::read(dir.join("report.md")).unwrap());
     assert_eq!(svg, std::fs::read(dir.join("fig2.svg")).unwrap());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn simulate_json_has_the_documented_fields() {
+    let v = json(&[
+        "simulate",
+        "--road",
+        "lfr",
+        "--steer",
+        "step:0.03",
+        "--t-end",
+        "6",
+        "--json",
+    ]);
+    assert_eq!(v["status"], "spun");
+    assert!(v["spin_time"].as_f64().unwrap() > 3.0);
+    assert!(v["final_state"]["beta"].is_f64() && v["final_state"]["r"].is_f64());
+    for k in ["t", "beta", "r", "delta", "delta_f", "X", "Y"] {
+        assert!(v["series"][k].as_array().unwrap().len() > 100, "series.{k}");
+    }
+    for k in [
+        "rhs_evals",
+        "accepted_steps",
+        "rejected_steps",
+        "wall_time_s",
+    ] {
+        assert!(v["stats"][k].is_number(), "stats.{k}");
+    }
+    let v = json(&[
+        "simulate",
+        "--steer",
+        "step:0.03",
+        "--controller",
+        "mcs",
+        "--plant",
+        "real",
+        "--reference",
+        "nonlinear",
+        "--json",
+    ]);
+    assert_eq!(v["status"], "completed");
+    assert_eq!(v["t_final"], 4.0);
+    for k in ["k1", "k2", "k_r"] {
+        assert_eq!(
+            v["series"][k].as_array().unwrap().len(),
+            v["series"]["t"].as_array().unwrap().len()
+        );
+    }
+    // sampled at --dt
+    let t = v["series"]["t"].as_array().unwrap();
+    assert!((t[1].as_f64().unwrap() - 0.01).abs() < 1e-12);
+}
+
+#[test]
+fn simulate_bad_input_is_a_clear_error() {
+    for (args, needle) in [
+        (vec!["simulate", "--steer", "stp:0.1"], "expected one of"),
+        (
+            vec!["simulate", "--steer", "step:0.1", "--rtol", "-1"],
+            "rtol",
+        ),
+        (
+            vec!["simulate", "--steer", "step:0.1", "--atol", "0"],
+            "atol",
+        ),
+        (
+            vec![
+                "simulate",
+                "--steer",
+                "step:0.1",
+                "--controller",
+                "mcs",
+                "--alpha",
+                "-5",
+            ],
+            "alpha",
+        ),
+        (
+            vec![
+                "simulate",
+                "--steer",
+                "step:0.1",
+                "--controller",
+                "mcs",
+                "--c-e",
+                "1",
+            ],
+            "c-e",
+        ),
+        (
+            vec!["simulate", "--steer", "file:/nonexistent.csv"],
+            "nonexistent",
+        ),
+        (vec!["simulate", "--steer", "step:0.1", "--dt", "0"], "dt"),
+    ] {
+        let out = skidpad(&args);
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        let e = String::from_utf8_lossy(&out.stderr);
+        assert!(e.contains(needle), "{args:?}: {e}");
+    }
+}
+
+#[test]
+fn simulate_out_writes_series_and_plots() {
+    let dir = tmpdir("sim");
+    let csv = dir.join("steer.csv");
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(&csv, "t,delta\n0,0\n0.5,0.02\n4,0.02\n").unwrap();
+    let spec = format!("file:{}", csv.display());
+    let out = skidpad(&[
+        "simulate",
+        "--steer",
+        &spec,
+        "--controller",
+        "mcs",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for f in ["simulation.csv", "simulation.svg", "simulation.png"] {
+        assert!(dir.join(f).exists(), "{f}");
+    }
+    let text = std::fs::read_to_string(dir.join("simulation.csv")).unwrap();
+    assert!(text.starts_with("t,beta,r,delta,delta_f,X,Y"));
+    assert!(!text.contains("NaN"));
     let _ = std::fs::remove_dir_all(&dir);
 }

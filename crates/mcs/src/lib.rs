@@ -114,7 +114,10 @@ pub fn lyapunov(a: &[f64], q: &[f64], n: usize) -> Result<(Vec<f64>, f64), McsEr
         }
     }
     let mut res = 0.0_f64;
-    let qn = q.iter().fold(0.0_f64, |a, v| a.max(v.abs())).max(f64::MIN_POSITIVE);
+    let qn = q
+        .iter()
+        .fold(0.0_f64, |a, v| a.max(v.abs()))
+        .max(f64::MIN_POSITIVE);
     for i in 0..n {
         for j in 0..n {
             let mut r = q[i * n + j];
@@ -140,13 +143,21 @@ pub struct McsWeights {
 
 impl McsWeights {
     fn validate(&self) -> Result<(), McsError> {
-        for (name, v, pos) in [("alpha", self.alpha, true), ("beta_w", self.beta_w, true), ("sigma", self.sigma, false)] {
+        for (name, v, pos) in [
+            ("alpha", self.alpha, true),
+            ("beta_w", self.beta_w, true),
+            ("sigma", self.sigma, false),
+        ] {
             let ok = v.is_finite() && if pos { v > 0.0 } else { v >= 0.0 };
             if !ok {
                 return Err(McsError::Weight {
                     name,
                     value: v,
-                    expected: if pos { "a finite positive number" } else { "a finite number ≥ 0" },
+                    expected: if pos {
+                        "a finite positive number"
+                    } else {
+                        "a finite number ≥ 0"
+                    },
                 });
             }
         }
@@ -173,7 +184,11 @@ pub struct McsDesign {
 
 impl McsDesign {
     /// Designs MCS for `reference` with `Q` (identity when `None`) and `weights`.
-    pub fn new(reference: ReferenceModel, q: Option<Vec<f64>>, weights: McsWeights) -> Result<Self, McsError> {
+    pub fn new(
+        reference: ReferenceModel,
+        q: Option<Vec<f64>>,
+        weights: McsWeights,
+    ) -> Result<Self, McsError> {
         reference.validate()?;
         weights.validate()?;
         let n = reference.n;
@@ -195,12 +210,13 @@ impl McsDesign {
                 }
             }
         }
-        let qev = eigenvalues(&q, n).ok_or_else(|| McsError::Lyapunov("eigenvalues of Q failed".into()))?;
+        let qev = eigenvalues(&q, n)
+            .ok_or_else(|| McsError::Lyapunov("eigenvalues of Q failed".into()))?;
         if qev.iter().any(|e| e.re <= 0.0) {
             return Err(McsError::Lyapunov("Q must be positive definite".into()));
         }
         let (p, res) = lyapunov(&reference.a_m, &q, n)?;
-        if !(res < 1e-8) {
+        if res.is_nan() || res >= 1e-8 {
             return Err(McsError::Lyapunov(format!("residual {res:.3e} too large")));
         }
         let c_e = p[(n - 1) * n..].to_vec();
@@ -242,7 +258,15 @@ impl McsDesign {
     /// The MCS law at plant state `x`, reference state `x_m`, input `ρ` and integral gains
     /// `k_i` (length `n`), `kr_i`: returns `(u, y_e)` and writes the rates of the integral
     /// gains into `dk` (length `n + 1`, the last entry for `K_R`).
-    pub fn law<S: Scalar>(&self, x: &[S], xm: &[S], rho: S, k_i: &[S], kr_i: S, dk: &mut [S]) -> (S, S) {
+    pub fn law<S: Scalar>(
+        &self,
+        x: &[S],
+        xm: &[S],
+        rho: S,
+        k_i: &[S],
+        kr_i: S,
+        dk: &mut [S],
+    ) -> (S, S) {
         let n = self.n();
         let w = &self.weights;
         let mut ye = S::from(0.0);
@@ -278,18 +302,41 @@ mod tests {
 
     #[test]
     fn bad_weights_and_references_are_errors() {
-        let r = ReferenceModel { n: 2, a_m: vec![0.0, 1.0, -4.0, -2.5], b_m: vec![0.0, 4.0] };
-        let w = McsWeights { alpha: 1.0, beta_w: 1.0, sigma: 0.0 };
+        let r = ReferenceModel {
+            n: 2,
+            a_m: vec![0.0, 1.0, -4.0, -2.5],
+            b_m: vec![0.0, 4.0],
+        };
+        let w = McsWeights {
+            alpha: 1.0,
+            beta_w: 1.0,
+            sigma: 0.0,
+        };
         for (bad, name) in [
             (McsWeights { alpha: -1.0, ..w }, "alpha"),
-            (McsWeights { beta_w: f64::NAN, ..w }, "beta_w"),
+            (
+                McsWeights {
+                    beta_w: f64::NAN,
+                    ..w
+                },
+                "beta_w",
+            ),
             (McsWeights { sigma: -0.1, ..w }, "sigma"),
         ] {
-            let e = McsDesign::new(r.clone(), None, bad).unwrap_err().to_string();
+            let e = McsDesign::new(r.clone(), None, bad)
+                .unwrap_err()
+                .to_string();
             assert!(e.contains(name), "{e}");
         }
-        let unstable = ReferenceModel { n: 2, a_m: vec![0.0, 1.0, 4.0, -2.5], b_m: vec![0.0, 4.0] };
-        assert!(McsDesign::new(unstable, None, w).unwrap_err().to_string().contains("not stable"));
+        let unstable = ReferenceModel {
+            n: 2,
+            a_m: vec![0.0, 1.0, 4.0, -2.5],
+            b_m: vec![0.0, 4.0],
+        };
+        assert!(McsDesign::new(unstable, None, w)
+            .unwrap_err()
+            .to_string()
+            .contains("not stable"));
         let e = McsDesign::new(r.clone(), Some(vec![1.0, 0.0, 0.0, -1.0]), w).unwrap_err();
         assert!(e.to_string().contains("positive definite"));
         let d = McsDesign::new(r, None, w).unwrap();

@@ -193,7 +193,7 @@ pub fn simulate<M: System, I: Input>(
             expected: "at least 1e-15 (below round-off)",
         });
     }
-    if !(opts.h_max > 0.0) {
+    if opts.h_max.is_nan() || opts.h_max <= 0.0 {
         return Err(SimError::InvalidOption {
             name: "h_max",
             value: opts.h_max,
@@ -212,7 +212,10 @@ pub fn simulate<M: System, I: Input>(
     }
     let n = sys.n_states();
     if y0.len() != n {
-        return Err(SimError::InitialState(format!("length {}, expected {n}", y0.len())));
+        return Err(SimError::InitialState(format!(
+            "length {}, expected {n}",
+            y0.len()
+        )));
     }
     if y0.iter().any(|v| !v.is_finite()) {
         return Err(SimError::InitialState("non-finite entry".into()));
@@ -325,7 +328,11 @@ pub fn simulate<M: System, I: Input>(
             while dt.is_finite() {
                 let to = t0 + next_out_k as f64 * dt;
                 let slack = 1e-12 * to.abs().max(1.0);
-                let within = if fired.is_some() { to < t_stop } else { to <= t_stop + slack };
+                let within = if fired.is_some() {
+                    to < t_stop
+                } else {
+                    to <= t_stop + slack
+                };
                 if !within || to > t_end + slack {
                     break;
                 }
@@ -376,7 +383,11 @@ fn locate(st: &Stepper, ev: &dyn Event, g_a: f64, g_b: f64, buf: &mut [f64]) -> 
     let (mut fa, mut fb) = (g_a, g_b);
     let mut side = 0;
     for _ in 0..200 {
-        let tc = if fb != fa { tb - fb * (tb - ta) / (fb - fa) } else { 0.5 * (ta + tb) };
+        let tc = if fb != fa {
+            tb - fb * (tb - ta) / (fb - fa)
+        } else {
+            0.5 * (ta + tb)
+        };
         st.interpolate(tc, buf);
         let fc = ev.value(tc, buf);
         if fc == 0.0 || (tb - ta).abs() <= 4.0 * f64::EPSILON * tc.abs().max(1.0) {

@@ -45,7 +45,7 @@ pub(crate) enum StepResult {
 
 impl Stepper {
     pub fn new(method: Method, n: usize, t0: f64, y0: &[f64], rtol: f64, atol: f64) -> Self {
-        let tab = Tableau::new(method);
+        let tab = Tableau::cached(method).clone();
         let ncont = match method {
             Method::Dopri5 => 5,
             Method::Dop853 => 8,
@@ -87,7 +87,12 @@ impl Stepper {
     }
 
     /// Hairer's initial step-size guess.
-    pub fn initial_step(&mut self, f: &mut impl FnMut(f64, &[f64], &mut [f64]), h_max: f64, dir: f64) -> f64 {
+    pub fn initial_step(
+        &mut self,
+        f: &mut impl FnMut(f64, &[f64], &mut [f64]),
+        h_max: f64,
+        dir: f64,
+    ) -> f64 {
         let n = self.n;
         let order = match self.tab.method {
             Method::Dopri5 => 5.0,
@@ -133,44 +138,55 @@ impl Stepper {
         let h = self.h;
         let s = self.tab.stages;
         // Stages 1..s (stage 0 = f(t, y)).
-        let last = if self.tab.method == Method::Dopri5 { s - 1 } else { s };
+        let last = if self.tab.method == Method::Dopri5 {
+            s - 1
+        } else {
+            s
+        };
+        // Stage sums in axpy form (contiguous inner loops over the state).
         for i in 1..last {
-            for m in 0..n {
-                let mut acc = 0.0;
-                for j in 0..i {
-                    let aij = self.tab.a(i, j);
-                    if aij != 0.0 {
-                        acc += aij * self.k[j * n + m];
-                    }
+            self.ystage.copy_from_slice(&self.y);
+            for &(j, a) in &self.tab.rows[i] {
+                let a = a * h;
+                let kj = &self.k[j * n..(j + 1) * n];
+                for (ys, kv) in self.ystage.iter_mut().zip(kj) {
+                    *ys += a * kv;
                 }
-                self.ystage[m] = self.y[m] + h * acc;
             }
-            let (head, tail) = self.k.split_at_mut(i * n);
-            let _ = head;
+            let (_, tail) = self.k.split_at_mut(i * n);
             f(self.t + self.tab.c[i] * h, &self.ystage, &mut tail[..n]);
         }
         self.rhs_evals += (last - 1) as u64;
         // New solution.
-        for m in 0..n {
-            let mut acc = 0.0;
-            for j in 0..s {
-                let bj = self.tab.b[j];
-                if bj != 0.0 && j < last {
-                    acc += bj * self.k[j * n + m];
+        self.ynew.copy_from_slice(&self.y);
+        for j in 0..last.min(s) {
+            let b = self.tab.b[j] * h;
+            if b != 0.0 {
+                let kj = &self.k[j * n..(j + 1) * n];
+                for (yn, kv) in self.ynew.iter_mut().zip(kj) {
+                    *yn += b * kv;
                 }
             }
-            self.ynew[m] = self.y[m] + h * acc;
         }
         let t_new = self.t + h;
         // f(t+h, y_new): DOPRI5's 7th stage (FSAL), DOP853's 13th stage.
-        let fsal = if self.tab.method == Method::Dopri5 { s - 1 } else { s };
+        let fsal = if self.tab.method == Method::Dopri5 {
+            s - 1
+        } else {
+            s
+        };
         {
             let (head, tail) = self.k.split_at_mut(fsal * n);
             let _ = head;
             f(t_new, &self.ynew, &mut tail[..n]);
         }
         self.rhs_evals += 1;
-        if !self.ynew.iter().chain(&self.k[fsal * n..fsal * n + n]).all(|v| v.is_finite()) {
+        if !self
+            .ynew
+            .iter()
+            .chain(&self.k[fsal * n..fsal * n + n])
+            .all(|v| v.is_finite())
+        {
             return StepResult::NonFinite;
         }
         // Error estimate.
@@ -240,14 +256,22 @@ impl Stepper {
             self.compute_dense(f);
         }
         let n = self.n;
-        let fsal = if self.tab.method == Method::Dopri5 { 6 } else { 12 };
+        let fsal = if self.tab.method == Method::Dopri5 {
+            6
+        } else {
+            12
+        };
         self.k.copy_within(fsal * n..fsal * n + n, 0);
     }
 
     fn compute_dense(&mut self, f: &mut impl FnMut(f64, &[f64], &mut [f64])) {
         let n = self.n;
         let h = self.h_old;
-        let fsal = if self.tab.method == Method::Dopri5 { 6 } else { 12 };
+        let fsal = if self.tab.method == Method::Dopri5 {
+            6
+        } else {
+            12
+        };
         if self.tab.method == Method::Dop853 {
             // Three extra stages 13..15 at the old step.
             for i in 13..16 {
@@ -266,7 +290,11 @@ impl Stepper {
             }
             self.rhs_evals += 3;
         }
-        let nst = if self.tab.method == Method::Dopri5 { 7 } else { 16 };
+        let nst = if self.tab.method == Method::Dopri5 {
+            7
+        } else {
+            16
+        };
         for m in 0..n {
             let y0 = self.y_old[m];
             let ydiff = self.y[m] - y0;
@@ -306,7 +334,8 @@ impl Stepper {
             let inner = if self.ncont == 5 {
                 c[3 * n + m] + s1 * c[4 * n + m]
             } else {
-                let conpar = c[4 * n + m] + s * (c[5 * n + m] + s1 * (c[6 * n + m] + s * c[7 * n + m]));
+                let conpar =
+                    c[4 * n + m] + s * (c[5 * n + m] + s1 * (c[6 * n + m] + s * c[7 * n + m]));
                 c[3 * n + m] + s1 * conpar
             };
             out[m] = c[m] + s * (c[n + m] + s1 * (c[2 * n + m] + s * inner));

@@ -46,9 +46,21 @@ pub(crate) struct Tableau {
     pub d: Vec<Vec<f64>>,
     /// Exponent of the step-size controller, `1/(q + 1)` with `q` the lower order.
     pub expo: f64,
+    /// Non-zero entries `(j, a_ij)` of each row of `a` (the stage loops skip the zeros).
+    pub rows: Vec<Vec<(usize, f64)>>,
 }
 
 impl Tableau {
+    /// The tableau of `method`, built once per process.
+    pub fn cached(method: Method) -> &'static Tableau {
+        static DOPRI5: std::sync::OnceLock<Tableau> = std::sync::OnceLock::new();
+        static DOP853: std::sync::OnceLock<Tableau> = std::sync::OnceLock::new();
+        match method {
+            Method::Dopri5 => DOPRI5.get_or_init(|| Tableau::new(method)),
+            Method::Dop853 => DOP853.get_or_init(|| Tableau::new(method)),
+        }
+    }
+
     pub fn new(method: Method) -> Self {
         match method {
             Method::Dopri5 => {
@@ -66,7 +78,9 @@ impl Tableau {
                     bh: Vec::new(),
                     d: vec![bi[0].to_vec()],
                     expo: 1.0 / 5.0,
+                    rows: Vec::new(),
                 }
+                .with_rows()
             }
             Method::Dop853 => {
                 let t = ButcherTableau::<f64, 12, 16>::dop853();
@@ -83,9 +97,25 @@ impl Tableau {
                     bh: t.bh.expect("DOP853 has a 3rd-order estimate").to_vec(),
                     d: (4..8).map(|i| bi[i].to_vec()).collect(),
                     expo: 1.0 / 8.0,
+                    rows: Vec::new(),
                 }
+                .with_rows()
             }
         }
+    }
+
+    fn with_rows(mut self) -> Self {
+        self.rows = (0..self.total)
+            .map(|i| {
+                (0..i)
+                    .filter_map(|j| {
+                        let a = self.a[i * self.total + j];
+                        (a != 0.0).then_some((j, a))
+                    })
+                    .collect()
+            })
+            .collect();
+        self
     }
 
     #[inline]

@@ -79,15 +79,29 @@ fn endpoint_and_dense_output_accuracy() {
     let w = 2.0;
     for method in [Method::Dopri5, Method::Dop853] {
         for rtol in [1e-6, 1e-9, 1e-12] {
-            let tr = simulate(&Oscillator, &Constant(vec![w]), &[1.0, 0.0], 0.0, 10.0, &opts(method, rtol, Output::Every(0.037)), &[]).unwrap();
+            let tr = simulate(
+                &Oscillator,
+                &Constant(vec![w]),
+                &[1.0, 0.0],
+                0.0,
+                10.0,
+                &opts(method, rtol, Output::Every(0.037)),
+                &[],
+            )
+            .unwrap();
             assert_eq!(tr.status, Status::Completed);
             assert_eq!(tr.t_final(), 10.0);
             let mut worst: f64 = 0.0;
             for (t, y) in tr.t.iter().zip(&tr.y) {
-                worst = worst.max((y[0] - (w * t).cos()).abs()).max((y[1] + w * (w * t).sin()).abs() / w);
+                worst = worst
+                    .max((y[0] - (w * t).cos()).abs())
+                    .max((y[1] + w * (w * t).sin()).abs() / w);
             }
             // Global error over 3 periods stays within a modest multiple of the tolerance.
-            assert!(worst < 200.0 * rtol, "{method:?} rtol {rtol}: worst {worst:e}");
+            assert!(
+                worst < 200.0 * rtol,
+                "{method:?} rtol {rtol}: worst {worst:e}"
+            );
             assert!(tr.stats.rhs_evals > 0 && tr.stats.accepted_steps > 0);
         }
     }
@@ -95,18 +109,43 @@ fn endpoint_and_dense_output_accuracy() {
 
 #[test]
 fn dop853_is_cheaper_than_dopri5_at_tight_tolerance() {
-    let run = |m| simulate(&Oscillator, &Constant(vec![2.0]), &[1.0, 0.0], 0.0, 10.0, &opts(m, 1e-10, Output::End), &[]).unwrap().stats.rhs_evals;
+    let run = |m| {
+        simulate(
+            &Oscillator,
+            &Constant(vec![2.0]),
+            &[1.0, 0.0],
+            0.0,
+            10.0,
+            &opts(m, 1e-10, Output::End),
+            &[],
+        )
+        .unwrap()
+        .stats
+        .rhs_evals
+    };
     assert!(run(Method::Dop853) < run(Method::Dopri5));
 }
 
 #[test]
 fn event_located_to_round_off() {
     for method in [Method::Dopri5, Method::Dop853] {
-        let tr = simulate(&Oscillator, &Constant(vec![1.0]), &[1.0, 0.0], 0.0, 10.0, &opts(method, 1e-10, Output::Every(0.1)), &[&XZero]).unwrap();
+        let tr = simulate(
+            &Oscillator,
+            &Constant(vec![1.0]),
+            &[1.0, 0.0],
+            0.0,
+            10.0,
+            &opts(method, 1e-10, Output::Every(0.1)),
+            &[&XZero],
+        )
+        .unwrap();
         match tr.status {
             Status::Event { ref name, t } => {
                 assert_eq!(name, "x=0");
-                assert!((t - std::f64::consts::FRAC_PI_2).abs() < 1e-8, "{method:?} {t}");
+                assert!(
+                    (t - std::f64::consts::FRAC_PI_2).abs() < 1e-8,
+                    "{method:?} {t}"
+                );
                 assert_eq!(tr.t_final(), t);
             }
             ref s => panic!("{s:?}"),
@@ -118,7 +157,16 @@ fn event_located_to_round_off() {
 
 #[test]
 fn restarts_at_input_discontinuities() {
-    let tr = simulate(&Integrator, &Step, &[0.0], 0.0, 3.0, &opts(Method::Dop853, 1e-10, Output::Every(0.5)), &[]).unwrap();
+    let tr = simulate(
+        &Integrator,
+        &Step,
+        &[0.0],
+        0.0,
+        3.0,
+        &opts(Method::Dop853, 1e-10, Output::Every(0.5)),
+        &[],
+    )
+    .unwrap();
     for (t, y) in tr.t.iter().zip(&tr.y) {
         let exact = 2.0 * (t - 1.0).max(0.0);
         assert!((y[0] - exact).abs() < 1e-12, "t={t}: {} vs {exact}", y[0]);
@@ -128,20 +176,70 @@ fn restarts_at_input_discontinuities() {
 #[test]
 fn bad_options_are_errors() {
     let c = Constant(vec![1.0]);
-    let bad = |o: SimOptions| simulate(&Oscillator, &c, &[1.0, 0.0], 0.0, 1.0, &o, &[]).unwrap_err().to_string();
-    assert!(bad(SimOptions { rtol: -1.0, ..Default::default() }).contains("rtol"));
-    assert!(bad(SimOptions { atol: f64::NAN, ..Default::default() }).contains("atol"));
-    assert!(bad(SimOptions { output: Output::Every(0.0), ..Default::default() }).contains("dt"));
-    let e = simulate(&Oscillator, &c, &[1.0], 0.0, 1.0, &SimOptions::default(), &[]).unwrap_err();
+    let bad = |o: SimOptions| {
+        simulate(&Oscillator, &c, &[1.0, 0.0], 0.0, 1.0, &o, &[])
+            .unwrap_err()
+            .to_string()
+    };
+    assert!(bad(SimOptions {
+        rtol: -1.0,
+        ..Default::default()
+    })
+    .contains("rtol"));
+    assert!(bad(SimOptions {
+        atol: f64::NAN,
+        ..Default::default()
+    })
+    .contains("atol"));
+    assert!(bad(SimOptions {
+        output: Output::Every(0.0),
+        ..Default::default()
+    })
+    .contains("dt"));
+    let e = simulate(
+        &Oscillator,
+        &c,
+        &[1.0],
+        0.0,
+        1.0,
+        &SimOptions::default(),
+        &[],
+    )
+    .unwrap_err();
     assert!(e.to_string().contains("length"));
-    let e = simulate(&Oscillator, &c, &[1.0, 0.0], 0.0, -1.0, &SimOptions::default(), &[]).unwrap_err();
+    let e = simulate(
+        &Oscillator,
+        &c,
+        &[1.0, 0.0],
+        0.0,
+        -1.0,
+        &SimOptions::default(),
+        &[],
+    )
+    .unwrap_err();
     assert!(e.to_string().contains("t_end"));
 }
 
 #[test]
 fn step_budget_is_a_failure_status() {
-    let o = SimOptions { max_steps: 3, ..Default::default() };
-    let tr = simulate(&Oscillator, &Constant(vec![50.0]), &[1.0, 0.0], 0.0, 10.0, &o, &[]).unwrap();
-    assert!(matches!(tr.status, Status::Failed { ref reason, .. } if reason.contains("budget")), "{:?}", tr.status);
+    let o = SimOptions {
+        max_steps: 3,
+        ..Default::default()
+    };
+    let tr = simulate(
+        &Oscillator,
+        &Constant(vec![50.0]),
+        &[1.0, 0.0],
+        0.0,
+        10.0,
+        &o,
+        &[],
+    )
+    .unwrap();
+    assert!(
+        matches!(tr.status, Status::Failed { ref reason, .. } if reason.contains("budget")),
+        "{:?}",
+        tr.status
+    );
     assert!(tr.y.iter().flatten().all(|v| v.is_finite()));
 }

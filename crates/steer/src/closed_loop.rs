@@ -91,7 +91,14 @@ pub const PLANT_STATES: usize = 5;
 
 impl CarSystem {
     /// Assembles a car system. `design` must be given with MCS.
-    pub fn new(car: Car, plant: Plant, controller: Controller, reference: Reference, ref_car: Car, design: Option<McsDesign>) -> Self {
+    pub fn new(
+        car: Car,
+        plant: Plant,
+        controller: Controller,
+        reference: Reference,
+        ref_car: Car,
+        design: Option<McsDesign>,
+    ) -> Self {
         Self {
             full: SingleTrack::new(car, ModelKind::Full).expect("full model"),
             can: Canonical { car },
@@ -169,6 +176,16 @@ impl CarSystem {
         design.law(&meas, &xm, rho, &x[7..9], x[9], dk)
     }
 
+    /// Tracking error `x_m − x` in the controller's coordinates (with MCS).
+    pub fn tracking_error(&self, x: &[f64], rho: f64, v: f64, mu: f64) -> Option<[f64; 2]> {
+        if !self.controlled() {
+            return None;
+        }
+        let meas = self.measured(&x[..2], v, mu);
+        let (xm, _) = self.reference_eval(&x[5..7], rho, v);
+        Some([xm[0] - meas[0], xm[1] - meas[1]])
+    }
+
     /// Effective gains `(K₁, K₂, K_R)` (integral part plus the proportional `β_w y_e` part).
     pub fn gains(&self, x: &[f64], rho: f64, v: f64, mu: f64) -> [f64; 3] {
         let Some(design) = &self.design else {
@@ -179,7 +196,11 @@ impl CarSystem {
         let mut dk = [0.0; 3];
         let (_, ye) = design.law(&meas, &xm, rho, &x[7..9], x[9], &mut dk);
         let bw = design.weights.beta_w;
-        [x[7] + bw * ye * meas[0], x[8] + bw * ye * meas[1], x[9] + bw * ye * rho]
+        [
+            x[7] + bw * ye * meas[0],
+            x[8] + bw * ye * meas[1],
+            x[9] + bw * ye * rho,
+        ]
     }
 
     /// The reference's physical `(β_m, r_m)` (for tracking errors): for the linear canonical
@@ -190,7 +211,9 @@ impl CarSystem {
         }
         let xr = &x[5..7];
         match (self.reference, self.plant) {
-            (Reference::Nonlinear, _) | (Reference::Linear, Plant::Untransformed) => Some((xr[0], xr[1])),
+            (Reference::Nonlinear, _) | (Reference::Linear, Plant::Untransformed) => {
+                Some((xr[0], xr[1]))
+            }
             (Reference::Linear, _) => {
                 let veh = &self.car.vehicle;
                 let fr = self.car.rear_stiffness() * xr[0];

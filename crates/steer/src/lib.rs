@@ -36,7 +36,9 @@ impl std::str::FromStr for Plant {
             "canonical" => Ok(Plant::Canonical),
             "real" => Ok(Plant::Real),
             "untransformed" => Ok(Plant::Untransformed),
-            _ => Err(format!("unknown plant `{s}`: expected canonical, real or untransformed")),
+            _ => Err(format!(
+                "unknown plant `{s}`: expected canonical, real or untransformed"
+            )),
         }
     }
 }
@@ -78,7 +80,9 @@ impl std::str::FromStr for Reference {
         match s {
             "linear" => Ok(Reference::Linear),
             "nonlinear" => Ok(Reference::Nonlinear),
-            _ => Err(format!("unknown reference `{s}`: expected linear or nonlinear")),
+            _ => Err(format!(
+                "unknown reference `{s}`: expected linear or nonlinear"
+            )),
         }
     }
 }
@@ -241,6 +245,8 @@ pub struct CarRun {
     pub rms_tracking: Option<(f64, f64)>,
     /// The `C_e` used (with MCS).
     pub c_e: Option<Vec<f64>>,
+    /// Final tracking error `x_m − x` in the controller's coordinates (with MCS).
+    pub final_tracking_error: Option<[f64; 2]>,
     /// Integrator statistics.
     pub stats: SimStats,
 }
@@ -281,7 +287,9 @@ pub fn design_for(spec: &SimSpec) -> Result<McsDesign, SteerError> {
     let v = spec.car.vehicle.speed;
     let reference = match (spec.plant, spec.reference) {
         (Plant::Untransformed, Reference::Linear) => linear_single_track_reference(&spec.car, v),
-        (Plant::Untransformed, Reference::Nonlinear) => linear_single_track_reference(&spec.ref_car, v),
+        (Plant::Untransformed, Reference::Nonlinear) => {
+            linear_single_track_reference(&spec.ref_car, v)
+        }
         (_, Reference::Linear) => linear_canonical_reference(&spec.car, v),
         (_, Reference::Nonlinear) => linear_canonical_reference(&spec.ref_car, v),
     };
@@ -303,7 +311,14 @@ pub fn system_for(spec: &SimSpec) -> Result<CarSystem, SteerError> {
     if spec.controller == Controller::None && spec.plant == Plant::Untransformed {
         return Err(SteerError::Spec("plant `untransformed` only makes sense with --controller mcs (without control it is the real plant)".into()));
     }
-    Ok(CarSystem::new(spec.car, spec.plant, spec.controller, spec.reference, spec.ref_car, design))
+    Ok(CarSystem::new(
+        spec.car,
+        spec.plant,
+        spec.controller,
+        spec.reference,
+        spec.ref_car,
+        design,
+    ))
 }
 
 /// Initial state: at rest on the straight (`β = r = 0`, canonical state 0), gains 0.
@@ -315,14 +330,20 @@ pub fn initial_state(sys: &CarSystem) -> Vec<f64> {
 pub fn run(spec: &SimSpec) -> Result<CarRun, SteerError> {
     let sys = system_for(spec)?;
     let v = spec.car.vehicle.speed;
-    let input = SteerInput { steering: &spec.steering, v };
+    let input = SteerInput {
+        steering: &spec.steering,
+        v,
+    };
     let spin = Spin { sys: &sys, v };
     let y0 = initial_state(&sys);
     let traj = simulate(&sys, &input, &y0, 0.0, spec.t_end, &spec.options, &[&spin])?;
     let status = match &traj.status {
         Status::Completed => RunStatus::Completed,
         Status::Event { t, .. } => RunStatus::Spun { t: *t },
-        Status::Failed { t, reason } => RunStatus::Failed { t: *t, reason: reason.clone() },
+        Status::Failed { t, reason } => RunStatus::Failed {
+            t: *t,
+            reason: reason.clone(),
+        },
     };
     let mut s = Series::default();
     let mut peak: f64 = 0.0;
@@ -362,6 +383,8 @@ pub fn run(spec: &SimSpec) -> Result<CarRun, SteerError> {
         }
     }
     let rms_tracking = (cnt > 0).then(|| ((e_b / cnt as f64).sqrt(), (e_r / cnt as f64).sqrt()));
+    let final_tracking_error =
+        sys.tracking_error(&last, spec.steering.value(traj.t_final()), v, 1.0);
     Ok(CarRun {
         status,
         t_final: traj.t_final(),
@@ -370,6 +393,7 @@ pub fn run(spec: &SimSpec) -> Result<CarRun, SteerError> {
         peak_delta_f: peak,
         rms_tracking,
         c_e: sys.design.as_ref().map(|d| d.c_e.clone()),
+        final_tracking_error,
         stats: traj.stats,
     })
 }

@@ -56,10 +56,15 @@ impl Cost {
         let mut j = 0.0;
         for k in 1..s.t.len() {
             let dt = s.t[k] - s.t[k - 1];
-            let e = ((s.beta[k] - s.beta_ref[k]) / bs).powi(2) + ((s.r[k] - s.r_ref[k]) / rs).powi(2);
+            let e =
+                ((s.beta[k] - s.beta_ref[k]) / bs).powi(2) + ((s.r[k] - s.r_ref[k]) / rs).powi(2);
             j += e * dt;
         }
-        if j.is_finite() { j } else { 1e6 }
+        if j.is_finite() {
+            j
+        } else {
+            1e6
+        }
     }
 }
 
@@ -74,7 +79,14 @@ impl CostFunction for Cost {
 /// The base manoeuvre of the tuning: the paper's low-friction car, MCS on the untransformed
 /// plant with the linear reference, δ = 0.02 rad step, 4 s.
 pub fn tuning_spec() -> SimSpec {
-    SimSpec::new(Road::Low, Steering::Step { amplitude: 0.02, at: 0.0 }).controlled(Plant::Untransformed, Reference::Linear)
+    SimSpec::new(
+        Road::Low,
+        Steering::Step {
+            amplitude: 0.02,
+            at: 0.0,
+        },
+    )
+    .controlled(Plant::Untransformed, Reference::Linear)
 }
 
 /// Tunes the direction of `C_e` for `base` (whose `c_e` is ignored), keeping the norm of
@@ -102,8 +114,18 @@ pub fn tune_c_e(base: &SimSpec, start: &[f64], max_iters: u64) -> Result<Tuned, 
         .map_err(|e| e.to_string())?;
     let st = res.state();
     let best = st.get_best_param().cloned().ok_or("no optimum found")?;
-    let evaluations = res.problem.problem.as_ref().map(|c| c.count.get()).unwrap_or(0);
-    let c = res.problem.problem.as_ref().map(|c| c.c_e(best[0])).ok_or("no problem")?;
+    let evaluations = res
+        .problem
+        .problem
+        .as_ref()
+        .map(|c| c.count.get())
+        .unwrap_or(0);
+    let c = res
+        .problem
+        .problem
+        .as_ref()
+        .map(|c| c.c_e(best[0]))
+        .ok_or("no problem")?;
     Ok(Tuned {
         c_e: c,
         cost: st.get_best_cost(),

@@ -34,14 +34,24 @@ pub struct SteadyState {
 impl SteadyState {
     /// For an MCS car system with the linear reference.
     pub fn new(sys: CarSystem) -> Result<Self, SteerError> {
-        let d = sys.design.as_ref().ok_or_else(|| SteerError::Spec("steady states need MCS".into()))?;
+        let d = sys
+            .design
+            .as_ref()
+            .ok_or_else(|| SteerError::Spec("steady states need MCS".into()))?;
         if sys.reference != Reference::Linear {
-            return Err(SteerError::Spec("closed-loop steady states are computed for the linear reference".into()));
+            return Err(SteerError::Spec(
+                "closed-loop steady states are computed for the linear reference".into(),
+            ));
         }
         let r = &d.reference;
         let lu = Lu::new(r.a_m.clone(), 2);
-        let g = lu.solve(&r.b_m).ok_or_else(|| SteerError::Spec("singular A_m".into()))?;
-        Ok(Self { sys, gain: [-g[0], -g[1]] })
+        let g = lu
+            .solve(&r.b_m)
+            .ok_or_else(|| SteerError::Spec("singular A_m".into()))?;
+        Ok(Self {
+            sys,
+            gain: [-g[0], -g[1]],
+        })
     }
 }
 
@@ -67,7 +77,14 @@ impl System for SteadyState {
         let mut y = [S::from(0.0); 5];
         y[0] = x[0];
         y[1] = x[1];
-        let open = CarSystem::new(self.sys.car, self.sys.plant, crate::Controller::None, Reference::Linear, self.sys.ref_car, None);
+        let open = CarSystem::new(
+            self.sys.car,
+            self.sys.plant,
+            crate::Controller::None,
+            Reference::Linear,
+            self.sys.ref_car,
+            None,
+        );
         let mut fy = [S::from(0.0); 5];
         open.rhs(&y, &[x[2], p[1], p[2]], &mut fy);
         f[0] = fy[0];
@@ -75,7 +92,8 @@ impl System for SteadyState {
         let d = self.sys.design.as_ref().expect("MCS design");
         let meas = self.sys.measured_pub(&x[..2], p[1], p[2]);
         let rho = p[0];
-        f[2] = (rho * self.gain[0] - meas[0]) * d.c_e[0] + (rho * self.gain[1] - meas[1]) * d.c_e[1];
+        f[2] =
+            (rho * self.gain[0] - meas[0]) * d.c_e[0] + (rho * self.gain[1] - meas[1]) * d.c_e[1];
     }
 }
 
@@ -115,15 +133,27 @@ pub fn steady_curve(spec: &SimSpec, w: f64) -> Result<Branch, SteerError> {
         detect_hopf: false,
         ..Default::default()
     };
-    continuation(&Problem::new(ss, vec![0.0, v, 1.0], 0), &[0.0, 0.0, 0.0], &par)
-        .map_err(|e| SteerError::Spec(format!("closed-loop steady-state continuation: {e}")))
+    continuation(
+        &Problem::new(ss, vec![0.0, v, 1.0], 0),
+        &[0.0, 0.0, 0.0],
+        &par,
+    )
+    .map_err(|e| SteerError::Spec(format!("closed-loop steady-state continuation: {e}")))
 }
 
 /// Simulates the loop of `spec` at steering `delta` for `t_end` seconds and analyses the
 /// converged steady state against `curve`.
-pub fn simulated_steady_state(spec: &SimSpec, delta: f64, t_end: f64, curve: &Branch) -> Result<Option<SimulatedSteadyState>, SteerError> {
+pub fn simulated_steady_state(
+    spec: &SimSpec,
+    delta: f64,
+    t_end: f64,
+    curve: &Branch,
+) -> Result<Option<SimulatedSteadyState>, SteerError> {
     let mut s = spec.clone();
-    s.steering = Steering::Step { amplitude: delta, at: 0.0 };
+    s.steering = Steering::Step {
+        amplitude: delta,
+        at: 0.0,
+    };
     s.t_end = t_end;
     s.options.output = skidpad_sim::Output::End;
     let res = run(&s)?;
@@ -136,12 +166,27 @@ pub fn simulated_steady_state(spec: &SimSpec, delta: f64, t_end: f64, curve: &Br
     let names = sys.state_names();
     let mut y = vec![0.0; names.len()];
     for (k, n) in names.iter().enumerate() {
-        y[k] = res.final_state.iter().find(|(m, _)| m == n).map(|(_, v)| *v).unwrap_or(0.0);
+        y[k] = res
+            .final_state
+            .iter()
+            .find(|(m, _)| m == n)
+            .map(|(_, v)| *v)
+            .unwrap_or(0.0);
     }
     if sys.plant == Plant::Canonical {
         // final_state replaced beta/r names; restore the canonical states.
-        y[0] = res.final_state.iter().find(|(m, _)| m == "alpha_r").map(|(_, v)| *v).unwrap_or(0.0);
-        y[1] = res.final_state.iter().find(|(m, _)| m == "alpha_r_dot").map(|(_, v)| *v).unwrap_or(0.0);
+        y[0] = res
+            .final_state
+            .iter()
+            .find(|(m, _)| m == "alpha_r")
+            .map(|(_, v)| *v)
+            .unwrap_or(0.0);
+        y[1] = res
+            .final_state
+            .iter()
+            .find(|(m, _)| m == "alpha_r_dot")
+            .map(|(_, v)| *v)
+            .unwrap_or(0.0);
     }
     let mut ev = Evaluator::new(&sys, &[delta, v, 1.0], 0);
     let n = y.len();
@@ -159,9 +204,13 @@ pub fn simulated_steady_state(spec: &SimSpec, delta: f64, t_end: f64, curve: &Br
         }
     }
     let residual = keep.iter().map(|&i| f[i] * f[i]).sum::<f64>().sqrt();
-    let eig = eigenvalues(&a, m).ok_or_else(|| SteerError::Spec("closed-loop eigenvalues failed".into()))?;
+    let eig = eigenvalues(&a, m)
+        .ok_or_else(|| SteerError::Spec("closed-loop eigenvalues failed".into()))?;
     let zero = eig.iter().filter(|e| e.re.hypot(e.im) < 1e-6).count();
-    let stable = eig.iter().filter(|e| e.re.hypot(e.im) >= 1e-6).all(|e| e.re < 0.0);
+    let stable = eig
+        .iter()
+        .filter(|e| e.re.hypot(e.im) >= 1e-6)
+        .all(|e| e.re < 0.0);
     let (beta, r) = sys.beta_r(&y[..2], v, 1.0);
     let mut dk = [0.0; 3];
     let (delta_f, _) = sys.control(&y, delta, v, 1.0, &mut dk);
@@ -177,7 +226,10 @@ pub fn simulated_steady_state(spec: &SimSpec, delta: f64, t_end: f64, curve: &Br
                 let b1 = c0.to_single_track(p1.state[0], p1.state[1], v, 1.0);
                 (b0.0 + s * (b1.0 - b0.0), b0.1 + s * (b1.1 - b0.1))
             } else {
-                (p0.state[0] + s * (p1.state[0] - p0.state[0]), p0.state[1] + s * (p1.state[1] - p0.state[1]))
+                (
+                    p0.state[0] + s * (p1.state[0] - p0.state[0]),
+                    p0.state[1] + s * (p1.state[1] - p0.state[1]),
+                )
             };
             dist = dist.min(((cb - beta).powi(2) + (cr - r).powi(2)).sqrt());
         }

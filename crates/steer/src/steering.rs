@@ -103,7 +103,10 @@ impl Steering {
             if parts.len() == k {
                 Ok(())
             } else {
-                Err(err(&format!("`{kind}` takes {k} comma-separated value(s), got {}", parts.len())))
+                Err(err(&format!(
+                    "`{kind}` takes {k} comma-separated value(s), got {}",
+                    parts.len()
+                )))
             }
         };
         match kind {
@@ -158,11 +161,19 @@ impl Steering {
             }
             let cells: Vec<&str> = line.split(',').map(|c| c.trim()).collect();
             if cells.len() != 2 {
-                return Err(ferr(i + 1, format!("expected two columns `t,delta`, got {}", cells.len())));
+                return Err(ferr(
+                    i + 1,
+                    format!("expected two columns `t,delta`, got {}", cells.len()),
+                ));
             }
             let parsed: Result<Vec<f64>, _> = cells.iter().map(|c| c.parse::<f64>()).collect();
             let Ok(v) = parsed else {
-                if rows.is_empty() && i == text.lines().position(|l| !l.trim().is_empty() && !l.trim().starts_with('#')).unwrap_or(0) {
+                if rows.is_empty()
+                    && i == text
+                        .lines()
+                        .position(|l| !l.trim().is_empty() && !l.trim().starts_with('#'))
+                        .unwrap_or(0)
+                {
                     continue; // header
                 }
                 return Err(ferr(i + 1, format!("`{line}` is not two numbers")));
@@ -172,7 +183,10 @@ impl Steering {
             }
             if let Some(&(tp, _)) = rows.last() {
                 if v[0] <= tp {
-                    return Err(ferr(i + 1, format!("time {} does not increase (previous {tp})", v[0])));
+                    return Err(ferr(
+                        i + 1,
+                        format!("time {} does not increase (previous {tp})", v[0]),
+                    ));
                 }
             }
             rows.push((v[0], v[1]));
@@ -204,8 +218,16 @@ impl Steering {
                     0.0
                 }
             }
-            Steering::Ramp { amplitude, duration, at } => amplitude * ((t - at) / duration).clamp(0.0, 1.0),
-            Steering::Sine { amplitude, frequency, at } => {
+            Steering::Ramp {
+                amplitude,
+                duration,
+                at,
+            } => amplitude * ((t - at) / duration).clamp(0.0, 1.0),
+            Steering::Sine {
+                amplitude,
+                frequency,
+                at,
+            } => {
                 if t >= at {
                     amplitude * (2.0 * std::f64::consts::PI * frequency * (t - at)).sin()
                 } else {
@@ -238,7 +260,9 @@ impl Steering {
 
     /// The largest `|δ|` the program reaches on `[0, t_end]` (sampled finely).
     pub fn peak(&self, t_end: f64) -> f64 {
-        (0..=4000).map(|i| self.value(t_end * i as f64 / 4000.0).abs()).fold(0.0, f64::max)
+        (0..=4000)
+            .map(|i| self.value(t_end * i as f64 / 4000.0).abs())
+            .fold(0.0, f64::max)
     }
 }
 
@@ -248,10 +272,36 @@ mod tests {
 
     #[test]
     fn parses_specs() {
-        assert_eq!(Steering::parse("step:0.03").unwrap(), Steering::Step { amplitude: 0.03, at: 0.0 });
-        assert_eq!(Steering::parse("step:0.03@0.5").unwrap(), Steering::Step { amplitude: 0.03, at: 0.5 });
-        assert_eq!(Steering::parse("sine:0.02,0.7").unwrap(), Steering::Sine { amplitude: 0.02, frequency: 0.7, at: 0.0 });
-        assert_eq!(Steering::parse("ramp:0.05,2@1").unwrap(), Steering::Ramp { amplitude: 0.05, duration: 2.0, at: 1.0 });
+        assert_eq!(
+            Steering::parse("step:0.03").unwrap(),
+            Steering::Step {
+                amplitude: 0.03,
+                at: 0.0
+            }
+        );
+        assert_eq!(
+            Steering::parse("step:0.03@0.5").unwrap(),
+            Steering::Step {
+                amplitude: 0.03,
+                at: 0.5
+            }
+        );
+        assert_eq!(
+            Steering::parse("sine:0.02,0.7").unwrap(),
+            Steering::Sine {
+                amplitude: 0.02,
+                frequency: 0.7,
+                at: 0.0
+            }
+        );
+        assert_eq!(
+            Steering::parse("ramp:0.05,2@1").unwrap(),
+            Steering::Ramp {
+                amplitude: 0.05,
+                duration: 2.0,
+                at: 1.0
+            }
+        );
         let r = Steering::parse("ramp:0.05,2@1").unwrap();
         assert_eq!(r.value(2.0), 0.025);
         assert_eq!(r.value(5.0), 0.05);
@@ -259,7 +309,20 @@ mod tests {
 
     #[test]
     fn malformed_specs_say_what_was_expected() {
-        for bad in ["", "step", "step:", "step:abc", "step:0.1,2", "sine:0.1", "sine:0.1,-1", "ramp:0.1,0", "jump:0.1", "step:0.1@-1", "step:nan", "step:0.1@x"] {
+        for bad in [
+            "",
+            "step",
+            "step:",
+            "step:abc",
+            "step:0.1,2",
+            "sine:0.1",
+            "sine:0.1,-1",
+            "ramp:0.1,0",
+            "jump:0.1",
+            "step:0.1@-1",
+            "step:nan",
+            "step:0.1@x",
+        ] {
             let e = Steering::parse(bad).unwrap_err().to_string();
             assert!(e.contains("expected one of"), "{bad}: {e}");
         }
@@ -271,13 +334,21 @@ mod tests {
         assert_eq!(s.value(0.5), 0.01);
         assert_eq!(s.value(10.0), 0.02);
         assert_eq!(s.value(-1.0), 0.0);
-        let e = Steering::from_csv_str("0,0\n1,0.02\n1,0.03\n", "s.csv").unwrap_err().to_string();
+        let e = Steering::from_csv_str("0,0\n1,0.02\n1,0.03\n", "s.csv")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("s.csv:3") && e.contains("increase"), "{e}");
-        let e = Steering::from_csv_str("0,0\n1;2\n", "s.csv").unwrap_err().to_string();
+        let e = Steering::from_csv_str("0,0\n1;2\n", "s.csv")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("s.csv:2"), "{e}");
-        let e = Steering::from_csv_str("t,delta\n", "s.csv").unwrap_err().to_string();
+        let e = Steering::from_csv_str("t,delta\n", "s.csv")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("no (t, delta) rows"), "{e}");
-        let e = Steering::from_csv_str("0,0\n1,x\n", "s.csv").unwrap_err().to_string();
+        let e = Steering::from_csv_str("0,0\n1,x\n", "s.csv")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("s.csv:2"), "{e}");
     }
 }
