@@ -98,6 +98,13 @@ pub fn run_continue(a: &ContinueArgs) -> Result<(), CliError> {
     let (car, car_name) = load_car(a.road, &a.vehicle)?;
     let (dmin, dmax) = a.param.default_window();
     let window = (a.min.unwrap_or(dmin), a.max.unwrap_or(dmax));
+    if !(window.0.is_finite() && window.1.is_finite()) || window.0 >= window.1 {
+        return Err(CliError::usage(anyhow::anyhow!(
+            "--min {} and --max {}: expected a non-empty parameter window, finite with --min < --max",
+            window.0,
+            window.1
+        )));
+    }
     if let Some(dir) = &a.out {
         prepare_out_dir(dir)?;
     }

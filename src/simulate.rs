@@ -48,6 +48,9 @@ pub struct SimulateArgs {
     /// Integrator: dop853 or dopri5.
     #[arg(long, default_value = "dop853")]
     pub method: Method,
+    /// Budget of integration steps (accepted + rejected); the run fails cleanly past it.
+    #[arg(long, default_value_t = 200_000)]
+    pub max_steps: u64,
     /// Sampling interval of the series [s].
     #[arg(long, default_value_t = 0.01, allow_hyphen_values = true)]
     pub dt: f64,
@@ -130,6 +133,12 @@ pub fn spec_from(a: &SimulateArgs) -> Result<SimSpec, CliError> {
     spec.options.atol = a.atol;
     spec.options.method = a.method;
     spec.options.output = Output::Every(a.dt);
+    if a.max_steps == 0 {
+        return Err(CliError::usage(anyhow!(
+            "--max-steps 0: expected at least 1"
+        )));
+    }
+    spec.options.max_steps = a.max_steps;
     if let Some(c) = &a.c_e {
         spec.c_e = Some(parse_c_e(c)?);
     }
@@ -233,6 +242,13 @@ pub fn run_simulate(a: &SimulateArgs) -> Result<(), CliError> {
             spec.controller == Controller::Mcs,
         );
         render(&fig, &dir.join("simulation")).map_err(CliError::runtime)?;
+    }
+    // A spin is a result (exit 0); a numerical failure is a runtime failure (exit 1), reported
+    // after the partial result has been printed and written.
+    if let RunStatus::Failed { t, reason } = &r.status {
+        return Err(CliError::runtime(anyhow!(
+            "the simulation failed at t = {t}: {reason}"
+        )));
     }
     Ok(())
 }

@@ -223,14 +223,32 @@ fn paper_writes_every_figure_and_the_report() {
         report.contains("spins (|β| reaches π/2) at t = 4.1"),
         "{report}"
     );
-    // Re-running gives byte-identical files.
-    let first = std::fs::read(dir.join("report.md")).unwrap();
-    let svg = std::fs::read(dir.join("fig2.svg")).unwrap();
+    // Re-running gives byte-identical files, every one of them, and leaves no temporaries.
+    let snapshot = |d: &std::path::Path| {
+        let mut v: Vec<(String, Vec<u8>)> = std::fs::read_dir(d)
+            .unwrap()
+            .map(|e| {
+                let e = e.unwrap();
+                (
+                    e.file_name().to_string_lossy().to_string(),
+                    std::fs::read(e.path()).unwrap(),
+                )
+            })
+            .collect();
+        v.sort();
+        v
+    };
+    let first = snapshot(&dir);
+    assert!(first.iter().all(|(n, _)| !n.starts_with(".tmp")));
     assert!(skidpad(&["paper", "--out", dir.to_str().unwrap()])
         .status
         .success());
-    assert_eq!(first, std::fs::read(dir.join("report.md")).unwrap());
-    assert_eq!(svg, std::fs::read(dir.join("fig2.svg")).unwrap());
+    let second = snapshot(&dir);
+    assert_eq!(first.len(), second.len());
+    for ((n1, b1), (n2, b2)) in first.iter().zip(&second) {
+        assert_eq!(n1, n2);
+        assert!(b1 == b2, "{n1} differs between runs");
+    }
     let _ = std::fs::remove_dir_all(&dir);
 }
 

@@ -113,26 +113,41 @@ pub enum StopReason {
     ClosedLoop,
 }
 
-impl fmt::Display for StopReason {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+impl StopReason {
+    /// One line naming the free parameter, e.g. `step size below minimum at delta = 0.0158`.
+    pub fn describe(&self, param: &str) -> String {
         match self {
             StopReason::ParameterWindow { bound } => {
-                write!(f, "parameter window reached at {bound}")
+                format!("parameter window reached at {param} = {bound}")
             }
             StopReason::PointBudget { max_points } => {
-                write!(f, "point budget reached ({max_points} points)")
+                format!("point budget reached ({max_points} points)")
             }
-            StopReason::StepSizeTooSmall { param, ds } => {
-                write!(f, "step size below minimum at p = {param} (ds = {ds:.3e})")
+            StopReason::StepSizeTooSmall { param: p, ds } => {
+                format!("step size below minimum at {param} = {p} (ds = {ds:.3e})")
             }
-            StopReason::LeftDomain { param } => {
-                write!(f, "left the model's domain of validity at p = {param}")
+            StopReason::LeftDomain { param: p } => {
+                format!("left the model's domain of validity at {param} = {p}")
             }
-            StopReason::SingularJacobian { param } => {
-                write!(f, "singular or non-finite Jacobian at p = {param}")
+            StopReason::SingularJacobian { param: p } => {
+                format!("singular or non-finite Jacobian at {param} = {p}")
             }
-            StopReason::ClosedLoop => write!(f, "branch closed on itself"),
+            StopReason::ClosedLoop => "branch closed on itself".to_string(),
         }
+    }
+
+    /// Whether the direction ended as asked (window reached or branch closed) rather than early.
+    pub fn is_normal(&self) -> bool {
+        matches!(
+            self,
+            StopReason::ParameterWindow { .. } | StopReason::ClosedLoop
+        )
+    }
+}
+
+impl fmt::Display for StopReason {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.describe("p"))
     }
 }
 
@@ -176,10 +191,10 @@ impl Branch {
     pub fn stop_summary(&self) -> String {
         let mut parts = Vec::new();
         if let Some(r) = &self.stop_forward {
-            parts.push(format!("forward: {r}"));
+            parts.push(format!("forward: {}", r.describe(&self.param_name)));
         }
         if let Some(r) = &self.stop_backward {
-            parts.push(format!("backward: {r}"));
+            parts.push(format!("backward: {}", r.describe(&self.param_name)));
         }
         parts.join("; ")
     }

@@ -219,3 +219,21 @@ mod tests {
         assert!(t.validate().unwrap_err().to_string().contains("front.E"));
     }
 }
+
+#[cfg(test)]
+mod properties {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        /// The Magic Formula is odd in α and bounded by μD, for any physical coefficient set.
+        #[test]
+        fn odd_and_bounded(b in 0.1f64..50.0, c in 0.1f64..3.0, d in 1.0f64..1e4, e in -5.0f64..1.0,
+                           alpha in -3.0f64..3.0, mu in 0.01f64..2.0) {
+            let mf = MagicFormula::new(b, c, d, e);
+            let f = mf.force(alpha, mu);
+            prop_assert!((f + mf.force(-alpha, mu)).abs() <= 1e-9 * d);
+            prop_assert!(f.abs() <= mu * d * (1.0 + 1e-12));
+        }
+    }
+}
