@@ -57,6 +57,36 @@ pub struct ContinueArgs {
     pub out: Option<PathBuf>,
 }
 
+/// Prints a JSON document, refusing one that holds a non-finite number (serde_json would write
+/// NaN as `null`): no output ever carries NaN or infinity.
+pub fn print_json(doc: &Value) -> Result<(), CliError> {
+    fn walk(v: &Value, path: &str) -> Result<(), String> {
+        match v {
+            Value::Array(a) => a.iter().enumerate().try_for_each(|(i, x)| {
+                if x.is_null() {
+                    Err(format!("{path}[{i}]"))
+                } else {
+                    walk(x, &format!("{path}[{i}]"))
+                }
+            }),
+            Value::Object(m) => m
+                .iter()
+                .try_for_each(|(k, x)| walk(x, &format!("{path}.{k}"))),
+            _ => Ok(()),
+        }
+    }
+    walk(doc, "$").map_err(|p| {
+        CliError::runtime(anyhow::anyhow!(
+            "refusing to print JSON: a non-finite value at {p}"
+        ))
+    })?;
+    println!(
+        "{}",
+        serde_json::to_string_pretty(doc).map_err(CliError::runtime)?
+    );
+    Ok(())
+}
+
 /// Creates `dir` and checks that it is a writable folder, before any work starts.
 pub fn prepare_out_dir(dir: &Path) -> Result<(), CliError> {
     if dir.exists() && !dir.is_dir() {
@@ -122,10 +152,7 @@ pub fn run_continue(a: &ContinueArgs) -> Result<(), CliError> {
     let branch = diagram(&spec).map_err(diagram_error)?;
     if a.json {
         let doc = branch_json(&branch, &car_name, a.model);
-        println!(
-            "{}",
-            serde_json::to_string_pretty(&doc).map_err(CliError::runtime)?
-        );
+        print_json(&doc)?;
     } else {
         print!(
             "{}",

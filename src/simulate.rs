@@ -217,11 +217,7 @@ pub fn run_simulate(a: &SimulateArgs) -> Result<(), CliError> {
     let tuned = ensure_c_e(&mut spec)?;
     let r = run(&spec).map_err(CliError::usage)?;
     if a.json {
-        println!(
-            "{}",
-            serde_json::to_string_pretty(&run_json(&spec, &r, tuned.as_ref()))
-                .map_err(CliError::runtime)?
-        );
+        crate::commands::print_json(&run_json(&spec, &r, tuned.as_ref()))?;
     } else {
         print!("{}", summary(&r));
     }
