@@ -32,14 +32,16 @@
 
 pub mod branch;
 pub mod fold;
+pub mod foldcurve;
 pub mod linalg;
 pub mod palc;
 pub mod system;
 
 pub use branch::{Branch, Label, Point, SpecialPoint, Stats, StopReason};
+pub use foldcurve::{fold_curve, FoldCurve, FoldLabel, FoldPoint, FoldSpecial, MooreSpence};
 pub use linalg::Eigenvalue;
 pub use palc::{
-    continuation, continuation_with_observer, solve_equilibrium, ContError, ContinuationPar,
-    Directions, Event, NoObserver, Observer, Palc, Problem, Step,
+    continuation, continuation_with_observer, project_on_curve, solve_equilibrium, ContError,
+    ContinuationPar, Directions, Event, NoObserver, Observer, Palc, Problem, Step,
 };
 pub use system::{EvalCounts, Evaluator, Scalar, System};

@@ -876,6 +876,46 @@ fn between(z: &[f64], tau: &[f64], s1: f64, c: &[f64]) -> bool {
     (-0.25..=1.25).contains(&s) && norm(&d) <= 2.0 * s1.abs()
 }
 
+/// Projects `guess = (x, p)` onto the solution curve of `F(x, p) = 0` along the hyperplane
+/// `normal · (z − guess) = 0` by Newton (the pseudo-arclength corrector), so that it works through
+/// turning points in `p`. Returns `None` when Newton does not converge.
+pub fn project_on_curve<M: System>(
+    ev: &mut Evaluator<'_, M>,
+    guess: &[f64],
+    normal: &[f64],
+    tol: f64,
+    max_iter: usize,
+) -> Option<Vec<f64>> {
+    let n = ev.n();
+    let m = n + 1;
+    let mut z = guess.to_vec();
+    let mut f = vec![0.0; n];
+    let mut jac = vec![0.0; n * m];
+    let mut last = f64::INFINITY;
+    for _ in 0..=max_iter {
+        ev.f_jac(&z, &mut f, &mut jac);
+        let res = norm(&f);
+        if !res.is_finite() {
+            return None;
+        }
+        if res <= tol && last <= tol * (1.0 + norm(&z)) {
+            return Some(z);
+        }
+        let mut big = vec![0.0; m * m];
+        big[..n * m].copy_from_slice(&jac);
+        big[n * m..].copy_from_slice(normal);
+        let mut rhs = f.clone();
+        let d: Vec<f64> = z.iter().zip(guess).map(|(a, b)| a - b).collect();
+        rhs.push(dot(normal, &d));
+        let delta = Lu::new(big, m).solve(&rhs)?;
+        for (zi, di) in z.iter_mut().zip(&delta) {
+            *zi -= di;
+        }
+        last = norm(&delta);
+    }
+    None
+}
+
 /// Newton's method for an equilibrium `F(x, p) = 0` at fixed parameters.
 ///
 /// Returns the state and the iterations, or the residual reached on failure.

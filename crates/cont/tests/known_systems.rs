@@ -4,6 +4,7 @@ use skidpad_cont::{continuation, ContinuationPar, Label, Problem, Scalar, StopRe
 
 macro_rules! system {
     ($name:ident, $n:expr, $np:expr, |$x:ident, $p:ident, $f:ident| $body:block) => {
+        #[derive(Clone)]
         struct $name;
         impl System for $name {
             fn n_states(&self) -> usize {
@@ -207,5 +208,114 @@ fn closed_branch_is_detected_with_both_folds() {
     assert!(
         (lps[0] + 1.0).abs() < 1e-12 && (lps[1] - 1.0).abs() < 1e-12,
         "{lps:?}"
+    );
+}
+
+// Cusp normal form x' = p0 + p1 x − x³ (+ y' = −y): folds p0 = ±2 (p1/3)^{3/2}, cusp at 0.
+system!(Cusp, 2, 2, |x, p, f| {
+    f[0] = p[0] + p[1] * x[0] - x[0] * x[0] * x[0];
+    f[1] = -x[1];
+});
+
+// Bogdanov–Takens normal form x' = y, y' = b1 + b2 x + x² + x y: fold b1 = b2²/4, BT at 0.
+system!(BogdanovTakens, 2, 2, |x, p, f| {
+    f[0] = x[1];
+    f[1] = p[0] + p[1] * x[0] + x[0] * x[0] + x[0] * x[1];
+});
+
+fn first_lp<M: System>(m: M, params: Vec<f64>, x0: &[f64]) -> (f64, Vec<f64>, Vec<f64>) {
+    let b = continuation(&Problem::new(m, params, 0), x0, &par(-2.0, 2.0)).unwrap();
+    let lp = b.special(Label::Lp).next().expect("an LP").clone();
+    // null vector of F_x at the LP: the state part of the branch tangent there ≈ difference of
+    // the neighbouring points
+    let i = lp.index;
+    let (a, c) = (&b.points[i - 1].state, &b.points[i + 1].state);
+    let v: Vec<f64> = a.iter().zip(c).map(|(p, q)| q - p).collect();
+    (lp.param, lp.state, v)
+}
+
+#[test]
+fn fold_curve_of_the_cusp() {
+    let (p0, x, v) = first_lp(Cusp, vec![0.0, 1.0], &[0.0, 0.0]);
+    let fc = skidpad_cont::fold_curve(
+        &Cusp,
+        &[p0, 1.0],
+        0,
+        1,
+        &x,
+        &v,
+        (-5.0, 5.0),
+        &ContinuationPar {
+            p_min: -1.0,
+            p_max: 1.0,
+            ds: 1e-3,
+            ds_max: 0.02,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    // every point satisfies p0 = ±2 (p1/3)^{3/2} (where p1 > 0)
+    for pt in &fc.points {
+        let [a, b] = pt.params;
+        if b > 1e-6 {
+            let exact = 2.0 * (b / 3.0).powf(1.5);
+            assert!(
+                (a.abs() - exact).abs() < 1e-8,
+                "{a} vs ±{exact} at p1 = {b}"
+            );
+        }
+    }
+    let cps: Vec<_> = fc
+        .special_points
+        .iter()
+        .filter(|s| s.label == skidpad_cont::FoldLabel::Cp)
+        .collect();
+    assert_eq!(cps.len(), 1, "{:?}", fc.special_points);
+    assert!(
+        cps[0].params[0].abs() < 1e-6 && cps[0].params[1].abs() < 1e-6,
+        "{:?}",
+        cps[0].params
+    );
+}
+
+#[test]
+fn fold_curve_with_bogdanov_takens() {
+    // at b2 = 1 the fold is at b1 = 1/4, x = −1/2
+    let (p0, x, v) = first_lp(BogdanovTakens, vec![0.0, 1.0], &[-1.0, 0.0]);
+    assert!((p0 - 0.25).abs() < 1e-12);
+    let fc = skidpad_cont::fold_curve(
+        &BogdanovTakens,
+        &[p0, 1.0],
+        0,
+        1,
+        &x,
+        &v,
+        (-5.0, 5.0),
+        &ContinuationPar {
+            p_min: -1.0,
+            p_max: 1.5,
+            ds: 1e-3,
+            ds_max: 0.02,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    for pt in &fc.points {
+        let [a, b] = pt.params;
+        assert!((a - b * b / 4.0).abs() < 1e-9, "{a} vs {}", b * b / 4.0);
+    }
+    let bts: Vec<_> = fc
+        .special_points
+        .iter()
+        .filter(|s| s.label == skidpad_cont::FoldLabel::Bt)
+        .collect();
+    assert_eq!(bts.len(), 1, "{:?}", fc.special_points);
+    assert!(bts[0].params[1].abs() < 1e-6, "{:?}", bts[0].params);
+    assert!(
+        fc.special_points
+            .iter()
+            .all(|s| s.label != skidpad_cont::FoldLabel::Cp),
+        "no false cusp at BT: {:?}",
+        fc.special_points
     );
 }

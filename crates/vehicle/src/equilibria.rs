@@ -226,3 +226,54 @@ pub fn diagram(spec: &DiagramSpec) -> Result<Branch, DiagramError> {
         &par,
     )?)
 }
+
+/// The fold (limit-point) curves of a car in `δ` and a second parameter (`speed` or `mu`):
+/// every LP of the one-parameter diagram in `δ` at the car's own speed and `μ = 1` is continued
+/// as a fold curve (Moore–Spence system, AD Jacobians) over `window` of the second parameter,
+/// with `δ` limited to `delta_window`. Between the two curves of the symmetric pair the car has a
+/// stable steady state connected to straight-ahead driving; outside it has none.
+pub fn fold_curves(
+    car: &Car,
+    model: ModelKind,
+    second: FreeParam,
+    window: (f64, f64),
+    delta_window: (f64, f64),
+) -> Result<Vec<skidpad_cont::FoldCurve>, DiagramError> {
+    if second == FreeParam::Delta {
+        return Err(DiagramError::Param {
+            name: "params",
+            value: f64::NAN,
+            expected: "delta with speed or mu as the second parameter",
+        });
+    }
+    let spec = DiagramSpec::new(*car, model, FreeParam::Delta).with_window(delta_window);
+    let branch = diagram(&spec)?;
+    let mvec = VehicleModel::new(*car, model);
+    let n = 2;
+    let mut curves = Vec::new();
+    let mut par = crate::equilibria::step_defaults(window);
+    par.p_min = window.0;
+    par.p_max = window.1;
+    for lp in branch.special(skidpad_cont::Label::Lp) {
+        // null vector from the neighbouring branch points (the tangent's state part)
+        let i = lp.index;
+        if i == 0 || i + 1 >= branch.points.len() {
+            continue;
+        }
+        let (a, b) = (&branch.points[i - 1], &branch.points[i + 1]);
+        let v: Vec<f64> = (0..n).map(|k| b.state[k] - a.state[k]).collect();
+        let params = vec![lp.param, spec.speed, spec.mu];
+        let fc = skidpad_cont::fold_curve(
+            &mvec,
+            &params,
+            DELTA,
+            second.index(),
+            &lp.state,
+            &v,
+            delta_window,
+            &par,
+        )?;
+        curves.push(fc);
+    }
+    Ok(curves)
+}

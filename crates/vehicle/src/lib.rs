@@ -10,7 +10,7 @@ pub mod equilibria;
 pub mod models;
 pub mod params;
 
-pub use equilibria::{diagram, DiagramError, DiagramSpec, FreeParam};
+pub use equilibria::{diagram, fold_curves, DiagramError, DiagramSpec, FreeParam};
 pub use models::{
     Canonical, FrontTyre, ModelKind, SingleTrack, Slip, VehicleModel, DELTA, MU, PARAM_NAMES, SPEED,
 };

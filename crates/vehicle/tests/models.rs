@@ -355,3 +355,90 @@ fn example_files_load() {
         assert_eq!(car, Car::paper(road), "{file}");
     }
 }
+
+#[test]
+fn fold_curve_in_delta_and_speed() {
+    let car = Car::paper(Road::Low);
+    let curves = skidpad_vehicle::fold_curves(
+        &car,
+        ModelKind::Full,
+        skidpad_vehicle::FreeParam::Speed,
+        (5.0, 60.0),
+        (-0.5, 0.5),
+    )
+    .unwrap();
+    assert_eq!(curves.len(), 2);
+    let b = branch(VehicleModel::new(car, ModelKind::Full), 1e-3);
+    let lps: Vec<f64> = b.special(Label::Lp).map(|s| s.param).collect();
+    for fc in &curves {
+        // passes through the one-parameter LP at V = 20
+        let near = fc
+            .points
+            .iter()
+            .min_by(|p, q| {
+                (p.params[1] - 20.0)
+                    .abs()
+                    .total_cmp(&(q.params[1] - 20.0).abs())
+            })
+            .unwrap();
+        assert!((near.params[1] - 20.0).abs() < 1e-9, "{:?}", near.params);
+        assert!(
+            lps.iter().any(|l| (l - near.params[0]).abs() < 1e-9),
+            "{:?} vs {lps:?}",
+            near.params
+        );
+        // and agrees with a direct solve of the fold system at several speeds
+        for target in [8.0, 15.0, 30.0, 45.0] {
+            let Some(w) = fc
+                .points
+                .windows(2)
+                .find(|w| (w[0].params[1] - target) * (w[1].params[1] - target) <= 0.0)
+            else {
+                continue;
+            };
+            let s = (target - w[0].params[1]) / (w[1].params[1] - w[0].params[1]);
+            let guess = [
+                w[0].state[0] + s * (w[1].state[0] - w[0].state[0]),
+                w[0].state[1] + s * (w[1].state[1] - w[0].state[1]),
+                w[0].params[0] + s * (w[1].params[0] - w[0].params[0]),
+            ];
+            let m = VehicleModel::new(car, ModelKind::Full);
+            let z = direct_fold(&m, guess, target);
+            // The curve's own defining system (Moore–Spence) solved at exactly that speed from
+            // the interpolated curve point, against the separately written det-formulation.
+            let v: Vec<f64> = (0..2).map(|k| w[0].state[k] - w[1].state[k]).collect();
+            let ms = skidpad_cont::MooreSpence {
+                system: m,
+                pa: DELTA,
+                c: {
+                    let n = (v[0] * v[0] + v[1] * v[1]).sqrt();
+                    vec![v[0] / n, v[1] / n]
+                },
+            };
+            let nv = ms.c.clone();
+            let y0 = vec![guess[0], guess[1], nv[0], nv[1], guess[2]];
+            let (y, _) = solve_equilibrium(&ms, &[0.0, target, 1.0], &y0, 1e-13, 50).unwrap();
+            assert!(
+                (z[2] - y[4]).abs() <= 1e-12,
+                "V = {target}: direct {} vs fold curve {}",
+                z[2],
+                y[4]
+            );
+            assert!(
+                (z[2] - guess[2]).abs() < 1e-4,
+                "the curve passes within interpolation error"
+            );
+        }
+    }
+    // the folds move out with lower speed: |δ_fold| larger at 8 m/s than at 40 m/s
+    let at = |v: f64| {
+        curves[0]
+            .points
+            .iter()
+            .min_by(|p, q| (p.params[1] - v).abs().total_cmp(&(q.params[1] - v).abs()))
+            .unwrap()
+            .params[0]
+            .abs()
+    };
+    assert!(at(8.0) > at(40.0));
+}
