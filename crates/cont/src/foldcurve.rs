@@ -199,19 +199,36 @@ fn fold_quantities<M: System>(
     })
 }
 
-/// Continues the fold curve through a limit point `(x0, params)` (with `params[pa]` at the
-/// fold and `v0` its null vector) in the parameters `pa` (carried as a state) and `pb` (free),
-/// within the window of `par` for `pb` and `pa_window` for `pa`.
+/// Where a fold curve starts: a limit point of a one-parameter branch.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FoldStart {
+    /// All parameter values, `params[pa]` at the fold.
+    pub params: Vec<f64>,
+    /// The parameter of the one-parameter branch (carried as a state on the curve).
+    pub pa: usize,
+    /// The second parameter (free on the curve).
+    pub pb: usize,
+    /// State at the fold.
+    pub x0: Vec<f64>,
+    /// An approximate null vector of `F_x` there.
+    pub v0: Vec<f64>,
+}
+
+/// Continues the fold curve from `start` in the parameters `pa` (carried as a state) and `pb`
+/// (free), within the window of `par` for `pb` and `pa_window` for `pa`.
 pub fn fold_curve<M: System + Clone>(
     system: &M,
-    params: &[f64],
-    pa: usize,
-    pb: usize,
-    x0: &[f64],
-    v0: &[f64],
+    start: &FoldStart,
     pa_window: (f64, f64),
     par: &ContinuationPar,
 ) -> Result<FoldCurve, ContError> {
+    let (params, pa, pb, x0, v0) = (
+        &start.params[..],
+        start.pa,
+        start.pb,
+        &start.x0[..],
+        &start.v0[..],
+    );
     let n = system.n_states();
     let nv = norm(v0);
     if nv.is_nan() || nv <= 0.0 {

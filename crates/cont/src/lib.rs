@@ -38,7 +38,9 @@ pub mod palc;
 pub mod system;
 
 pub use branch::{Branch, Label, Point, SpecialPoint, Stats, StopReason};
-pub use foldcurve::{fold_curve, FoldCurve, FoldLabel, FoldPoint, FoldSpecial, MooreSpence};
+pub use foldcurve::{
+    fold_curve, FoldCurve, FoldLabel, FoldPoint, FoldSpecial, FoldStart, MooreSpence,
+};
 pub use linalg::Eigenvalue;
 pub use palc::{
     continuation, continuation_with_observer, project_on_curve, solve_equilibrium, ContError,

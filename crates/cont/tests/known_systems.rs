@@ -237,13 +237,16 @@ fn first_lp<M: System>(m: M, params: Vec<f64>, x0: &[f64]) -> (f64, Vec<f64>, Ve
 #[test]
 fn fold_curve_of_the_cusp() {
     let (p0, x, v) = first_lp(Cusp, vec![0.0, 1.0], &[0.0, 0.0]);
+    let start = skidpad_cont::FoldStart {
+        params: vec![p0, 1.0],
+        pa: 0,
+        pb: 1,
+        x0: x,
+        v0: v,
+    };
     let fc = skidpad_cont::fold_curve(
         &Cusp,
-        &[p0, 1.0],
-        0,
-        1,
-        &x,
-        &v,
+        &start,
         (-5.0, 5.0),
         &ContinuationPar {
             p_min: -1.0,
@@ -283,13 +286,16 @@ fn fold_curve_with_bogdanov_takens() {
     // at b2 = 1 the fold is at b1 = 1/4, x = −1/2
     let (p0, x, v) = first_lp(BogdanovTakens, vec![0.0, 1.0], &[-1.0, 0.0]);
     assert!((p0 - 0.25).abs() < 1e-12);
+    let start = skidpad_cont::FoldStart {
+        params: vec![p0, 1.0],
+        pa: 0,
+        pb: 1,
+        x0: x,
+        v0: v,
+    };
     let fc = skidpad_cont::fold_curve(
         &BogdanovTakens,
-        &[p0, 1.0],
-        0,
-        1,
-        &x,
-        &v,
+        &start,
         (-5.0, 5.0),
         &ContinuationPar {
             p_min: -1.0,

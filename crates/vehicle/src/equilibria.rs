@@ -263,16 +263,14 @@ pub fn fold_curves(
         let (a, b) = (&branch.points[i - 1], &branch.points[i + 1]);
         let v: Vec<f64> = (0..n).map(|k| b.state[k] - a.state[k]).collect();
         let params = vec![lp.param, spec.speed, spec.mu];
-        let fc = skidpad_cont::fold_curve(
-            &mvec,
-            &params,
-            DELTA,
-            second.index(),
-            &lp.state,
-            &v,
-            delta_window,
-            &par,
-        )?;
+        let start = skidpad_cont::FoldStart {
+            params,
+            pa: DELTA,
+            pb: second.index(),
+            x0: lp.state.clone(),
+            v0: v,
+        };
+        let fc = skidpad_cont::fold_curve(&mvec, &start, delta_window, &par)?;
         curves.push(fc);
     }
     Ok(curves)
