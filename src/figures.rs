@@ -293,6 +293,7 @@ pub fn paper(out: &Path) -> Result<Vec<PathBuf>> {
     ];
     let mut text = report_md(&rows);
     files.extend(crate::figures_cl::closed_loop_figures(out, &mut text)?);
+    files.extend(beyond(out, &mut text)?);
     write_atomic(&report, text.as_bytes())?;
     files.push(report);
     Ok(files)
@@ -379,4 +380,84 @@ fn report_md(rows: &[(&str, &str, &Branch)]) -> String {
         );
     }
     s
+}
+
+/// "Beyond the paper": stability maps (fold curves) in (δ, V) and (δ, μ) for both roads.
+fn beyond(out: &Path, report: &mut String) -> Result<Vec<PathBuf>> {
+    let mut files = Vec::new();
+    let _ = writeln!(report, "\n## Beyond the paper\n");
+    let _ = writeln!(
+        report,
+        "### Stability maps: fold curves in two parameters (`map_speed.*`, `map_mu.*`)\n"
+    );
+    let _ = writeln!(report, "Each limit point of the one-parameter diagram at V = 20 m/s, μ = 1 is continued in a second parameter as the branch of the Moore–Spence system (F = 0, F_x v = 0, cᵀv = 1) with exact AD Jacobians; between the ± pair of curves the car has a stable steady state connected to straight-ahead driving, outside it has none. Cusp (CP) and Bogdanov–Takens (BT) points are monitored on each curve.\n");
+    for (second, window) in [(FreeParam::Speed, (5.0, 60.0)), (FreeParam::Mu, (0.2, 1.5))] {
+        let mut all = Vec::new();
+        for road in Road::ALL {
+            let curves = skidpad_vehicle::fold_curves(
+                &Car::paper(road),
+                ModelKind::Full,
+                second,
+                window,
+                (-0.5, 0.5),
+            )
+            .with_context(|| format!("fold curves in (delta, {})", second.name()))?;
+            files.extend(crate::map::write_curves(
+                out,
+                &format!("map_{}_{}", second.name(), road.short_name()),
+                &curves,
+            )?);
+            let _ = writeln!(
+                report,
+                "- {} in (δ, {}): {} curves, {} points, {} CP/BT points; stop: {}.",
+                road.long_name(),
+                second.name(),
+                curves.len(),
+                curves.iter().map(|c| c.points.len()).sum::<usize>(),
+                curves.iter().map(|c| c.special_points.len()).sum::<usize>(),
+                curves
+                    .first()
+                    .map(|c| c.branch.stop_summary())
+                    .unwrap_or_default()
+            );
+            let mut rows = String::new();
+            if let Some(c) = curves
+                .iter()
+                .find(|c| c.points.iter().any(|p| p.params[0] > 0.0))
+            {
+                let samples: &[f64] = if second == FreeParam::Speed {
+                    &[5.0, 10.0, 20.0, 30.0, 40.0, 60.0]
+                } else {
+                    &[0.2, 0.5, 0.8, 1.0, 1.2, 1.5]
+                };
+                for &v in samples {
+                    if let Some(w) = c.points.windows(2).find(|w| {
+                        (w[0].params[1] - v) * (w[1].params[1] - v) <= 0.0
+                            && w[0].params[1] != w[1].params[1]
+                    }) {
+                        let s = (v - w[0].params[1]) / (w[1].params[1] - w[0].params[1]);
+                        let d = w[0].params[0] + s * (w[1].params[0] - w[0].params[0]);
+                        let _ = write!(rows, " {} = {v}: |δ| < {:.4};", second.name(), d.abs());
+                    }
+                }
+            }
+            let _ = writeln!(report, "  stable steady states for{rows}");
+            all.push((curves, road));
+        }
+        let named: Vec<(&[skidpad_cont::FoldCurve], String)> = all
+            .iter()
+            .map(|(c, r)| (c.as_slice(), r.short_name().to_uppercase()))
+            .collect();
+        let fig = crate::map::map_figure(
+            &format!(
+                "Stability boundary in (δ, {}), real plant (1)-(3)",
+                second.name()
+            ),
+            &named,
+            second,
+        );
+        files.extend(render(&fig, &out.join(format!("map_{}", second.name())))?);
+    }
+    let _ = writeln!(report, "\nThe closed loop has no fold (Fig. 7), so it has no such boundary on these windows; a two-parameter closed-loop map, phase portraits, parameter sweeps and the robustness study are not built yet.");
+    Ok(files)
 }

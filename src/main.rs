@@ -6,6 +6,7 @@
 mod commands;
 mod figures;
 mod figures_cl;
+mod map;
 mod simulate;
 
 use clap::{Parser, Subcommand};
@@ -30,6 +31,8 @@ enum Command {
     Continue(commands::ContinueArgs),
     /// Simulate a manoeuvre, open loop or with MCS active steering.
     Simulate(simulate::SimulateArgs),
+    /// Stability boundary: fold curves in (delta, speed) or (delta, mu).
+    Map(map::MapArgs),
     /// Draw the Magic Formula tyre characteristics (paper Fig. 4).
     Tire {
         /// Output folder.
@@ -82,6 +85,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Continue(args) => commands::run_continue(&args),
         Command::Simulate(args) => simulate::run_simulate(&args),
+        Command::Map(args) => map::run_map(&args),
         Command::Tire { out } => commands::run_tire(&out),
         Command::Paper { out } => commands::run_paper(&out),
     };

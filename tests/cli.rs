@@ -381,3 +381,28 @@ fn simulate_out_writes_series_and_plots() {
     assert!(!text.contains("NaN"));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn map_json_has_params_objects() {
+    let v = json(&["map", "--road", "lfr", "--params", "delta,speed", "--json"]);
+    let curves = v["curves"].as_array().unwrap();
+    assert_eq!(curves.len(), 2);
+    for c in curves {
+        let pts = c["points"].as_array().unwrap();
+        assert!(pts.len() > 20);
+        for p in pts {
+            assert!(p["params"]["delta"].is_f64() && p["params"]["speed"].is_f64());
+            assert!(p["state"]["beta"].is_f64() && p["state"]["r"].is_f64());
+        }
+        assert!(c["stop_reason"].as_str().unwrap().contains("speed = 60"));
+    }
+    let v = json(&[
+        "map", "--params", "delta,mu", "--min", "-0.5,0.2", "--max", "0.5,1.5", "--json",
+    ]);
+    assert!(v["curves"][0]["points"][0]["params"]["mu"].is_f64());
+    let out = skidpad(&["map", "--params", "delta,beta"]);
+    assert_eq!(out.status.code(), Some(2));
+    let out = skidpad(&["map", "--controller", "mcs"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("no fold"));
+}

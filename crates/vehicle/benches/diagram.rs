@@ -55,3 +55,20 @@ fn rhs_and_jacobian(bencher: divan::Bencher) {
         j
     });
 }
+
+/// The (δ, V) fold curve of the low-friction car over V ∈ [5, 60] (one of the ± pair,
+/// starting from the LP at V = 20), including the one-parameter diagram that finds its start.
+#[divan::bench]
+fn lfr_fold_curve_delta_speed(bencher: divan::Bencher) {
+    let car = Car::paper(Road::Low);
+    bencher.bench(|| {
+        skidpad_vehicle::fold_curves(
+            black_box(&car),
+            ModelKind::Full,
+            skidpad_vehicle::FreeParam::Speed,
+            (5.0, 60.0),
+            (-0.5, 0.5),
+        )
+        .unwrap()
+    });
+}
