@@ -458,6 +458,200 @@ fn beyond(out: &Path, report: &mut String) -> Result<Vec<PathBuf>> {
         );
         files.extend(render(&fig, &out.join(format!("map_{}", second.name())))?);
     }
-    let _ = writeln!(report, "\nThe closed loop has no fold (Fig. 7), so it has no such boundary on these windows; a two-parameter closed-loop map, phase portraits, parameter sweeps and the robustness study are not built yet.");
+    let _ = writeln!(
+        report,
+        "\nThe closed loop has no fold (Fig. 7), so it has no such boundary on these windows.\n"
+    );
+    files.extend(robustness(out, report)?);
+    Ok(files)
+}
+
+/// The robustness study and the brute-force spin map.
+fn robustness(out: &Path, report: &mut String) -> Result<Vec<PathBuf>> {
+    use skidpad_steer::sweep::{header, run_one, Design, SweepParam};
+    use skidpad_steer::{Plant, Reference, SimSpec, Steering};
+    let mut files = Vec::new();
+    let nominal = Car::paper(Road::Low);
+    let n = 400u64;
+    let ranges = vec![
+        (
+            SweepParam::Mass,
+            0.8 * nominal.vehicle.mass,
+            1.2 * nominal.vehicle.mass,
+        ),
+        (
+            SweepParam::YawInertia,
+            0.8 * nominal.vehicle.yaw_inertia,
+            1.2 * nominal.vehicle.yaw_inertia,
+        ),
+        (SweepParam::Mu, 0.7, 1.3),
+        (SweepParam::Speed, 10.0, 40.0),
+    ];
+    let design = Design::MonteCarlo {
+        ranges,
+        samples: n,
+        seed: 2003,
+    };
+    let _ = writeln!(
+        report,
+        "### Robustness of MCS with fixed weights (`robustness_open.csv`, `robustness_mcs.csv`)\n"
+    );
+    let _ = writeln!(report, "{n} seeded Monte Carlo cars (seed 2003): mass and yaw inertia ±20 %, friction scale ±30 %, speed 10–40 m/s, each given the δ = 0.03 rad step for 6 s from rest on the low-friction road; the controller (real plant, linear reference, weights α = {:e}, β_w = {:e}) is designed once on the nominal car at 20 m/s and not retuned.\n", skidpad_steer::DEFAULT_WEIGHTS.alpha, skidpad_steer::DEFAULT_WEIGHTS.beta_w);
+    let _ = writeln!(report, "| loop | runs | spun | share spun | failed | median spin time [s] |\n|---|---|---|---|---|---|");
+    for (name, controlled) in [("open loop", false), ("MCS", true)] {
+        let mut base = SimSpec::new(
+            Road::Low,
+            Steering::Step {
+                amplitude: 0.03,
+                at: 0.0,
+            },
+        );
+        base.t_end = 6.0;
+        base.options.output = skidpad_sim::Output::Every(0.05);
+        if controlled {
+            base = base.controlled(Plant::Real, Reference::Linear);
+            base.design_car = Some(nominal);
+        }
+        use rayon::prelude::*;
+        let rows: Vec<_> = (0..n)
+            .into_par_iter()
+            .map(|i| run_one(&base, &design, i))
+            .collect();
+        let p = out.join(format!(
+            "robustness_{}.csv",
+            if controlled { "mcs" } else { "open" }
+        ));
+        let mut text = header(&design);
+        text.push('\n');
+        for r in &rows {
+            text.push_str(&r.csv());
+            text.push('\n');
+        }
+        write_atomic(&p, text.as_bytes())?;
+        files.push(p);
+        let spun: Vec<f64> = rows.iter().filter_map(|r| r.spin_time).collect();
+        let failed = rows
+            .iter()
+            .filter(|r| r.status == "failed" || r.status == "invalid")
+            .count();
+        let mut sorted = spun.clone();
+        sorted.sort_by(f64::total_cmp);
+        let median = sorted
+            .get(sorted.len() / 2)
+            .map(|t| format!("{t:.2}"))
+            .unwrap_or("—".into());
+        let _ = writeln!(
+            report,
+            "| {name} | {n} | {} | {:.1} % | {failed} | {median} |",
+            spun.len(),
+            100.0 * spun.len() as f64 / n as f64
+        );
+    }
+
+    // Brute-force spin map over (δ, V) against the fold curve.
+    let (nd, nv) = (24usize, 15usize);
+    let grid = Design::Grid(vec![
+        (SweepParam::Delta, 0.004, 0.096, nd),
+        (SweepParam::Speed, 6.0, 40.0, nv),
+    ]);
+    let mut base = SimSpec::new(
+        Road::Low,
+        Steering::Step {
+            amplitude: 0.03,
+            at: 0.0,
+        },
+    );
+    base.t_end = 10.0;
+    base.options.output = skidpad_sim::Output::End;
+    use rayon::prelude::*;
+    let rows: Vec<_> = (0..grid.len())
+        .into_par_iter()
+        .map(|i| run_one(&base, &grid, i))
+        .collect();
+    let p = out.join("spin_map.csv");
+    let mut text = header(&grid);
+    text.push('\n');
+    for r in &rows {
+        text.push_str(&r.csv());
+        text.push('\n');
+    }
+    write_atomic(&p, text.as_bytes())?;
+    files.push(p);
+    let curves = skidpad_vehicle::fold_curves(
+        &nominal,
+        ModelKind::Full,
+        FreeParam::Speed,
+        (5.0, 60.0),
+        (-0.5, 0.5),
+    )?;
+    let upper = curves
+        .iter()
+        .find(|c| c.points.iter().any(|q| q.params[0] > 0.0))
+        .context("positive fold curve")?;
+    let fold_at = |v: f64| -> Option<f64> {
+        upper
+            .points
+            .windows(2)
+            .find(|w| {
+                (w[0].params[1] - v) * (w[1].params[1] - v) <= 0.0
+                    && w[0].params[1] != w[1].params[1]
+            })
+            .map(|w| {
+                let s = (v - w[0].params[1]) / (w[1].params[1] - w[0].params[1]);
+                w[0].params[0] + s * (w[1].params[0] - w[0].params[0])
+            })
+    };
+    let (mut beyond_spun, mut beyond_kept, mut inside_spun, mut inside_kept) = (0, 0, 0, 0);
+    let mut panel = Panel {
+        title: "step steer from rest, 10 s: spun (orange) or not (blue); line: fold curve".into(),
+        x_label: "V [m/s]".into(),
+        y_label: "δ [rad]".into(),
+        ..Default::default()
+    };
+    for r in &rows {
+        let (d, v) = (r.values[0], r.values[1]);
+        let spun = r.status == "spun";
+        let beyond = fold_at(v).is_some_and(|f| d > f);
+        match (beyond, spun) {
+            (true, true) => beyond_spun += 1,
+            (true, false) => beyond_kept += 1,
+            (false, true) => inside_spun += 1,
+            (false, false) => inside_kept += 1,
+        }
+        panel.markers.push(Marker {
+            at: (v, d),
+            text: String::new(),
+            color: if spun { 1 } else { 0 },
+        });
+    }
+    panel.series.push(Series {
+        label: Some("fold curve (LP)".into()),
+        points: upper
+            .points
+            .iter()
+            .filter(|q| q.params[0] <= 0.1)
+            .map(|q| (q.params[1], q.params[0]))
+            .collect(),
+        style: LineStyle::solid(6),
+    });
+    panel.x_range = Some((5.0, 41.0));
+    panel.y_range = Some((0.0, 0.1));
+    panel.legend = Legend::UpperRight;
+    files.extend(render(
+        &Figure {
+            title: "Spin map of the uncontrolled low-friction car against its fold curve".into(),
+            panels: vec![panel],
+            columns: 1,
+            size: (1000, 700),
+        },
+        &out.join("spin_map"),
+    )?);
+    let _ = writeln!(
+        report,
+        "\n### Spin map against the fold curve (`spin_map.*`)\n"
+    );
+    let _ = writeln!(report, "A {nd} × {nv} grid of step steers δ ∈ [0.004, 0.096] rad, V ∈ [6, 40] m/s, uncontrolled low-friction car from rest, 10 s:\n");
+    let _ = writeln!(report, "| | spun | did not spin |\n|---|---|---|\n| beyond the fold (no stable steady state) | {beyond_spun} | {beyond_kept} |\n| inside the fold (a stable steady state exists) | {inside_spun} | {inside_kept} |\n");
+    let _ = writeln!(report, "The fold curve answers whether a stable steady state *exists*; a simulation answers whether the car starting from rest *reaches* it, i.e. whether the rest state lies in its basin of attraction. Inside the fold a run can still spin when the transient overshoots out of the basin (a step is violent: the front tyre first sees the whole δ); beyond the fold every trajectory must leave eventually, but the drift is slow close to the fold (the ghost of the saddle-node), so a finite run may not have spun yet. On this grid: {beyond_kept} cell(s) beyond the fold had not spun after 10 s (slow passage near the fold), and {inside_spun} cell(s) inside the fold spun (the rest state outside the basin of the stable steady state).\n");
     Ok(files)
 }

@@ -8,6 +8,7 @@ mod figures;
 mod figures_cl;
 mod map;
 mod simulate;
+mod sweep;
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -31,6 +32,8 @@ enum Command {
     Continue(commands::ContinueArgs),
     /// Simulate a manoeuvre, open loop or with MCS active steering.
     Simulate(simulate::SimulateArgs),
+    /// Parallel, resumable, shardable sweeps of manoeuvres over a grid or Monte Carlo samples.
+    Sweep(sweep::SweepArgs),
     /// Stability boundary: fold curves in (delta, speed) or (delta, mu).
     Map(map::MapArgs),
     /// Draw the Magic Formula tyre characteristics (paper Fig. 4).
@@ -86,6 +89,7 @@ fn main() -> ExitCode {
         Command::Continue(args) => commands::run_continue(&args),
         Command::Simulate(args) => simulate::run_simulate(&args),
         Command::Map(args) => map::run_map(&args),
+        Command::Sweep(args) => sweep::run_sweep(&args),
         Command::Tire { out } => commands::run_tire(&out),
         Command::Paper { out } => commands::run_paper(&out),
     };

@@ -406,3 +406,120 @@ fn map_json_has_params_objects() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("no fold"));
 }
+
+fn sweep(csv: &std::path::Path, extra: &[&str]) -> std::process::Output {
+    let mut args = vec![
+        "sweep",
+        "--steer",
+        "step:0.03",
+        "--controller",
+        "mcs",
+        "--t-end",
+        "2",
+        "--vary",
+        "mass=1200:1800,yaw_inertia=2400:3600,mu=0.7:1.3,speed=10:40",
+        "--samples",
+        "24",
+        "--seed",
+        "7",
+        "--csv",
+        csv.to_str().unwrap(),
+    ];
+    args.extend_from_slice(extra);
+    let out = skidpad(&args);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
+}
+
+#[test]
+fn sweeps_are_reproducible_shardable_and_resumable() {
+    let dir = tmpdir("sweep");
+    std::fs::create_dir_all(&dir).unwrap();
+    let whole = dir.join("whole.csv");
+    sweep(&whole, &[]);
+    let again = dir.join("again.csv");
+    sweep(&again, &["--threads", "1"]);
+    let w = std::fs::read_to_string(&whole).unwrap();
+    assert_eq!(
+        w,
+        std::fs::read_to_string(&again).unwrap(),
+        "same seed, same rows (any thread count)"
+    );
+    assert_eq!(w.lines().count(), 25);
+    // shards concatenated and sorted by run equal the whole sweep
+    let mut rows: Vec<String> = Vec::new();
+    for i in 0..3 {
+        let p = dir.join(format!("shard{i}.csv"));
+        sweep(&p, &["--shard", &format!("{i}/3")]);
+        rows.extend(
+            std::fs::read_to_string(&p)
+                .unwrap()
+                .lines()
+                .skip(1)
+                .map(|s| s.to_string()),
+        );
+    }
+    rows.sort_by_key(|r| r.split(',').next().unwrap().parse::<u64>().unwrap());
+    let whole_rows: Vec<&str> = w.lines().skip(1).collect();
+    assert_eq!(rows, whole_rows);
+    // a sweep killed half-way (here: its file cut in the middle of a line) and resumed equals
+    // one run straight through
+    let cut = dir.join("cut.csv");
+    let half = w.len() / 2 + 7;
+    std::fs::write(&cut, &w.as_bytes()[..half]).unwrap();
+    sweep(&cut, &["--resume"]);
+    assert_eq!(std::fs::read_to_string(&cut).unwrap(), w);
+    // resuming a complete file changes nothing
+    sweep(&cut, &["--resume"]);
+    assert_eq!(std::fs::read_to_string(&cut).unwrap(), w);
+    // a file of another sweep is refused
+    std::fs::write(&cut, "run,x\n").unwrap();
+    let out = skidpad(&[
+        "sweep",
+        "--steer",
+        "step:0.03",
+        "--vary",
+        "delta=0:0.1:3",
+        "--csv",
+        cut.to_str().unwrap(),
+        "--resume",
+    ]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("different sweep"));
+    // no NaN in a sweep file
+    assert!(!w.contains("NaN") && !w.contains("inf"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn sweep_bad_specs_are_usage_errors() {
+    for (vary, extra, needle) in [
+        ("masss=1:2:3", vec![], "unknown sweep parameter"),
+        ("mass=1:2", vec![], "wrong number"),
+        ("mass=1:2:3", vec!["--samples", "5"], "wrong number"),
+        ("mass=a:2:3", vec![], "not a finite number"),
+        ("mass=1:2:3", vec!["--shard", "3/2"], "--shard"),
+    ] {
+        let mut args = vec![
+            "sweep",
+            "--steer",
+            "step:0.03",
+            "--vary",
+            vary,
+            "--csv",
+            "/tmp/never.csv",
+        ];
+        args.extend(extra);
+        let out = skidpad(&args);
+        assert_eq!(out.status.code(), Some(2), "{vary}");
+        assert!(
+            String::from_utf8_lossy(&out.stderr).contains(needle),
+            "{vary}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+}

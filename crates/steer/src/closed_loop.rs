@@ -84,6 +84,9 @@ pub struct CarSystem {
     full: SingleTrack,
     can: Canonical,
     ref_full: SingleTrack,
+    /// The controller's model of the plant (its measurement map): the plant car unless set by
+    /// [`CarSystem::with_design_car`].
+    design_can: Canonical,
 }
 
 /// Number of states of the plant + path block.
@@ -103,6 +106,7 @@ impl CarSystem {
             full: SingleTrack::new(car, ModelKind::Full).expect("full model"),
             can: Canonical { car },
             ref_full: SingleTrack::new(ref_car, ModelKind::Full).expect("full model"),
+            design_can: Canonical { car },
             car,
             plant,
             controller,
@@ -110,6 +114,13 @@ impl CarSystem {
             ref_car,
             design,
         }
+    }
+
+    /// Uses `design` as the controller's model of the car (for the measured canonical state),
+    /// as a fixed controller designed on a nominal car sees a perturbed one.
+    pub fn with_design_car(mut self, design: Car) -> Self {
+        self.design_can = Canonical { car: design };
+        self
     }
 
     /// Whether the MCS block is present.
@@ -130,7 +141,7 @@ impl CarSystem {
         match self.plant {
             Plant::Canonical | Plant::Untransformed => [x[0], x[1]],
             Plant::Real => {
-                let (a, ad) = self.can.from_single_track(x[0], x[1], v, mu);
+                let (a, ad) = self.design_can.from_single_track(x[0], x[1], v, mu);
                 [a, ad]
             }
         }

@@ -9,6 +9,7 @@ pub mod closed_loop;
 pub mod optimise;
 pub mod steady;
 pub mod steering;
+pub mod sweep;
 
 use closed_loop::{linear_canonical_reference, linear_single_track_reference, CarSystem};
 use serde::{Deserialize, Serialize};
@@ -117,6 +118,9 @@ pub struct SimSpec {
     pub c_e: Option<Vec<f64>>,
     /// Car for the nonlinear reference (the paper's car on the high-friction road).
     pub ref_car: Car,
+    /// The car the controller is designed on (reference model, measurement map); `None` = the
+    /// plant car. Set it to study a fixed controller on perturbed cars.
+    pub design_car: Option<Car>,
     /// End time [s].
     pub t_end: f64,
     /// Integrator options (`output` sets the sampling).
@@ -135,6 +139,7 @@ impl SimSpec {
             weights: DEFAULT_WEIGHTS,
             c_e: None,
             ref_car: Car::paper(Road::High),
+            design_car: None,
             t_end: 4.0,
             options: SimOptions::default(),
         }
@@ -311,14 +316,18 @@ pub fn system_for(spec: &SimSpec) -> Result<CarSystem, SteerError> {
     if spec.controller == Controller::None && spec.plant == Plant::Untransformed {
         return Err(SteerError::Spec("plant `untransformed` only makes sense with --controller mcs (without control it is the real plant)".into()));
     }
-    Ok(CarSystem::new(
+    let sys = CarSystem::new(
         spec.car,
         spec.plant,
         spec.controller,
         spec.reference,
         spec.ref_car,
         design,
-    ))
+    );
+    Ok(match spec.design_car {
+        Some(d) => sys.with_design_car(d),
+        None => sys,
+    })
 }
 
 /// Initial state: at rest on the straight (`β = r = 0`, canonical state 0), gains 0.

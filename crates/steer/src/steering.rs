@@ -249,6 +249,29 @@ impl Steering {
         }
     }
 
+    /// The same program with its amplitude set to `a` (a table is scaled so that its largest
+    /// `|δ|` becomes `|a|`, its sign following `a`).
+    pub fn with_amplitude(&self, a: f64) -> Steering {
+        match self.clone() {
+            Steering::Step { at, .. } => Steering::Step { amplitude: a, at },
+            Steering::Ramp { duration, at, .. } => Steering::Ramp {
+                amplitude: a,
+                duration,
+                at,
+            },
+            Steering::Sine { frequency, at, .. } => Steering::Sine {
+                amplitude: a,
+                frequency,
+                at,
+            },
+            Steering::Table(rows) => {
+                let peak = rows.iter().fold(0.0_f64, |m, r| m.max(r.1.abs()));
+                let k = if peak > 0.0 { a / peak } else { 0.0 };
+                Steering::Table(rows.into_iter().map(|(t, d)| (t, d * k)).collect())
+            }
+        }
+    }
+
     /// Times where `δ` or its slope jumps.
     pub fn breakpoints(&self) -> Vec<f64> {
         match self {
