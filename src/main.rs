@@ -3,6 +3,7 @@
 //!
 //! Exit codes: 0 success, 2 usage or validation error, 1 runtime failure.
 
+mod bench;
 mod commands;
 mod figures;
 mod figures_cl;
@@ -32,6 +33,8 @@ enum Command {
     Continue(commands::ContinueArgs),
     /// Simulate a manoeuvre, open loop or with MCS active steering.
     Simulate(simulate::SimulateArgs),
+    /// Time the standard problems (warm-up, repeats, median and minimum, RHS statistics).
+    Bench(bench::BenchArgs),
     /// Parallel, resumable, shardable sweeps of manoeuvres over a grid or Monte Carlo samples.
     Sweep(sweep::SweepArgs),
     /// Stability boundary: fold curves in (delta, speed) or (delta, mu).
@@ -90,6 +93,7 @@ fn main() -> ExitCode {
         Command::Simulate(args) => simulate::run_simulate(&args),
         Command::Map(args) => map::run_map(&args),
         Command::Sweep(args) => sweep::run_sweep(&args),
+        Command::Bench(args) => bench::run_bench(&args),
         Command::Tire { out } => commands::run_tire(&out),
         Command::Paper { out } => commands::run_paper(&out),
     };

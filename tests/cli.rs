@@ -523,3 +523,19 @@ fn sweep_bad_specs_are_usage_errors() {
         );
     }
 }
+
+#[test]
+fn bench_reports_every_standard_problem() {
+    let v = json(&["bench", "--json", "--sweep-runs", "8"]);
+    let probs = v["problems"].as_array().unwrap();
+    assert_eq!(probs.len(), 4);
+    for p in probs {
+        assert!(
+            p["median_s"].as_f64().unwrap() > 0.0
+                && p["min_s"].as_f64().unwrap() <= p["median_s"].as_f64().unwrap()
+        );
+        assert!(p["rhs_evals"].as_u64().unwrap() > 0);
+    }
+    assert!(probs[1]["bare_rhs_s"].as_f64().unwrap() > 0.0);
+    assert!(v["sweep"]["timings"][0]["threads"].as_u64().unwrap() == 1);
+}
