@@ -5,7 +5,7 @@ use skidpad_cont::{Branch, Label};
 use skidpad_report::{
     render, write_atomic, write_csv, Figure, Legend, LineStyle, Marker, Panel, Series,
 };
-use skidpad_vehicle::{diagram, Car, DiagramSpec, FreeParam, ModelKind, Road};
+use skidpad_vehicle::{diagram, Car, DiagramSpec, FreeParam, ModelKind, Road, VehicleModel};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -463,6 +463,45 @@ fn beyond(out: &Path, report: &mut String) -> Result<Vec<PathBuf>> {
         "\nThe closed loop has no fold (Fig. 7), so it has no such boundary on these windows.\n"
     );
     files.extend(robustness(out, report)?);
+    // Phase portrait.
+    let car = Car::paper(Road::Low);
+    let w = [(-0.3, 0.3), (-0.6, 0.6)];
+    let pt = skidpad_steer::portrait::portrait(&car, 0.01, w, 80, 20.0);
+    files.extend(render(
+        &crate::portrait::figure(&pt, &car),
+        &out.join("portrait"),
+    )?);
+    let coarse = skidpad_steer::portrait::basin_grid(
+        &VehicleModel::new(car, ModelKind::Full),
+        &[0.01, 20.0, 1.0],
+        w,
+        40,
+        20.0,
+        pt.stable_index.map(|i| pt.equilibria[i].state),
+    );
+    let _ = writeln!(
+        report,
+        "### Phase portrait at δ = 0.01 rad, low-friction road (`portrait.*`)\n"
+    );
+    for e in &pt.equilibria {
+        let _ = writeln!(
+            report,
+            "- equilibrium β = {:+.5} rad, r = {:+.5} rad/s: {:?}, eigenvalues {}",
+            e.state[0],
+            e.state[1],
+            e.kind,
+            e.eigenvalues
+                .iter()
+                .map(|x| if x.im == 0.0 {
+                    format!("{:.4}", x.re)
+                } else {
+                    format!("{:.4}{:+.4}i", x.re, x.im)
+                })
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
+    let _ = writeln!(report, "\nThe basin of the stable focus is bounded by the stable manifolds (separatrices) of the two saddles; inside the window β ∈ [−0.3, 0.3], r ∈ [−0.6, 0.6] it covers {:.2} % (area {:.5} rad²/s) on an 80 × 80 grid of initial states, {:.2} % on 40 × 40. A car pushed outside it (for instance by a large β at moderate r) does not come back to the steady turn even though the steer is below the fold.\n", 100.0 * pt.basin_fraction, pt.basin_area, 100.0 * coarse.2);
     Ok(files)
 }
 

@@ -8,6 +8,7 @@ mod commands;
 mod figures;
 mod figures_cl;
 mod map;
+mod portrait;
 mod simulate;
 mod sweep;
 
@@ -37,6 +38,8 @@ enum Command {
     Bench(bench::BenchArgs),
     /// Parallel, resumable, shardable sweeps of manoeuvres over a grid or Monte Carlo samples.
     Sweep(sweep::SweepArgs),
+    /// Phase portrait in (beta, r): equilibria, separatrices, basin of attraction.
+    Portrait(portrait::PortraitArgs),
     /// Stability boundary: fold curves in (delta, speed) or (delta, mu).
     Map(map::MapArgs),
     /// Draw the Magic Formula tyre characteristics (paper Fig. 4).
@@ -92,6 +95,7 @@ fn main() -> ExitCode {
         Command::Continue(args) => commands::run_continue(&args),
         Command::Simulate(args) => simulate::run_simulate(&args),
         Command::Map(args) => map::run_map(&args),
+        Command::Portrait(args) => portrait::run_portrait(&args),
         Command::Sweep(args) => sweep::run_sweep(&args),
         Command::Bench(args) => bench::run_bench(&args),
         Command::Tire { out } => commands::run_tire(&out),

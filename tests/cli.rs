@@ -539,3 +539,26 @@ fn bench_reports_every_standard_problem() {
     assert!(probs[1]["bare_rhs_s"].as_f64().unwrap() > 0.0);
     assert!(v["sweep"]["timings"][0]["threads"].as_u64().unwrap() == 1);
 }
+
+#[test]
+fn portrait_json_and_files() {
+    let dir = tmpdir("portrait");
+    let v = json(&["portrait", "--delta", "0.01", "--grid", "16", "--json"]);
+    assert_eq!(v["equilibria"].as_array().unwrap().len(), 3);
+    assert_eq!(v["equilibria"][1]["type"], "stable_focus");
+    assert!(v["basin"]["area"].as_f64().unwrap() > 0.0);
+    let out = skidpad(&[
+        "portrait",
+        "--delta",
+        "0.01",
+        "--grid",
+        "8",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(out.status.success());
+    assert!(dir.join("portrait.png").exists() && dir.join("portrait_separatrices.csv").exists());
+    let out = skidpad(&["portrait", "--beta", "0.3,-0.3"]);
+    assert_eq!(out.status.code(), Some(2));
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -173,6 +173,21 @@ pub struct Panel {
     pub y_range: Option<(f64, f64)>,
     /// Where the legend goes.
     pub legend: Legend,
+    /// Shaded rectangles drawn below everything else (e.g. a basin of attraction).
+    pub cells: Vec<Cell>,
+}
+
+/// A shaded rectangle.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Cell {
+    /// Lower-left corner.
+    pub from: (f64, f64),
+    /// Upper-right corner.
+    pub to: (f64, f64),
+    /// Palette colour.
+    pub color: usize,
+    /// Opacity in `[0, 1]`.
+    pub alpha: f64,
 }
 
 /// Legend position inside the axes.
@@ -271,6 +286,15 @@ fn draw_panel<DB: DrawingBackend>(
         .light_line_style(RGBColor(235, 235, 235))
         .draw()
         .map_err(|e| e.to_string())?;
+    for c in &panel.cells {
+        let col = color(c.color).mix(c.alpha.clamp(0.0, 1.0));
+        chart
+            .draw_series(std::iter::once(Rectangle::new(
+                [c.from, c.to],
+                col.filled(),
+            )))
+            .map_err(|e| e.to_string())?;
+    }
     let inside = |p: &(f64, f64)| p.0 >= x0 && p.0 <= x1 && p.1 >= y0 && p.1 <= y1;
     let mut any_label = false;
     for s in &panel.series {

@@ -7,6 +7,7 @@
 
 pub mod closed_loop;
 pub mod optimise;
+pub mod portrait;
 pub mod steady;
 pub mod steering;
 pub mod sweep;
