@@ -195,6 +195,9 @@ pub fn run_bench(a: &BenchArgs) -> Result<(), CliError> {
     let cores = std::thread::available_parallelism()
         .map(|n| n.get())
         .unwrap_or(1);
+    // The sweep runs exactly as `skidpad sweep` does by default: metrics on a 0.05 s grid.
+    let mut sweep_spec = spec.clone();
+    sweep_spec.options.output = Output::Every(0.05);
     for threads in [1, cores] {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
@@ -204,7 +207,7 @@ pub fn run_bench(a: &BenchArgs) -> Result<(), CliError> {
         let t0 = Instant::now();
         pool.install(|| {
             run_sweep(
-                &spec,
+                &sweep_spec,
                 &design,
                 Shard::ALL,
                 &Default::default(),

@@ -32,6 +32,9 @@ pub struct SweepArgs {
     /// The CSV file the rows are streamed to.
     #[arg(long)]
     pub csv: PathBuf,
+    /// Sampling interval [s] on which each run's peak δ_f and RMS tracking error are evaluated.
+    #[arg(long, default_value_t = 0.05)]
+    pub metrics_dt: f64,
     /// Worker threads (default: every core).
     #[arg(long)]
     pub threads: Option<usize>,
@@ -41,7 +44,13 @@ pub struct SweepArgs {
 pub fn run_sweep(a: &SweepArgs) -> Result<(), CliError> {
     let base = spec_from(&a.sim)?;
     let mut base = base;
-    base.options.output = skidpad_sim::Output::Every(a.sim.dt);
+    if !(a.metrics_dt.is_finite() && a.metrics_dt > 0.0) {
+        return Err(CliError::usage(anyhow!(
+            "--metrics-dt {}: expected a positive interval",
+            a.metrics_dt
+        )));
+    }
+    base.options.output = skidpad_sim::Output::Every(a.metrics_dt);
     let design = Design::parse(&a.vary, a.samples, a.seed)
         .map_err(|e| CliError::usage(anyhow!("--vary: {e}")))?;
     let shard = Shard::parse(&a.shard).map_err(|e| CliError::usage(anyhow!(e)))?;
