@@ -57,6 +57,17 @@ pub struct ContinueArgs {
     pub out: Option<PathBuf>,
 }
 
+/// Parses `lo,hi`-style pairs of finite numbers for the option `--what`.
+pub fn parse_pair(s: &str, what: &str, expected: &str) -> Result<(f64, f64), CliError> {
+    let v: Result<Vec<f64>, _> = s.split(',').map(|x| x.trim().parse::<f64>()).collect();
+    match v {
+        Ok(v) if v.len() == 2 && v.iter().all(|x| x.is_finite()) => Ok((v[0], v[1])),
+        _ => Err(CliError::usage(anyhow::anyhow!(
+            "--{what} `{s}`: expected {expected}"
+        ))),
+    }
+}
+
 /// Prints a JSON document, refusing one that holds a non-finite number (serde_json would write
 /// NaN as `null`): no output ever carries NaN or infinity.
 pub fn print_json(doc: &Value) -> Result<(), CliError> {
@@ -106,7 +117,9 @@ pub fn prepare_out_dir(dir: &Path) -> Result<(), CliError> {
     Ok(())
 }
 
-fn load_car(road: Road, vehicle: &Option<PathBuf>) -> Result<(Car, String), CliError> {
+/// The car of `--vehicle FILE` if given, else the built-in car on `--road`, with a name for
+/// outputs.
+pub fn load_car(road: Road, vehicle: &Option<PathBuf>) -> Result<(Car, String), CliError> {
     match vehicle {
         Some(p) => Car::from_toml_file(p)
             .map(|c| (c, p.display().to_string()))

@@ -505,9 +505,25 @@ fn beyond(out: &Path, report: &mut String) -> Result<Vec<PathBuf>> {
     Ok(files)
 }
 
+/// Writes sweep rows under their design's header, atomically.
+fn write_rows(
+    path: &Path,
+    design: &skidpad_steer::sweep::Design,
+    rows: &[skidpad_steer::sweep::Row],
+) -> Result<()> {
+    let mut text = skidpad_steer::sweep::header(design);
+    text.push('\n');
+    for r in rows {
+        text.push_str(&r.csv());
+        text.push('\n');
+    }
+    write_atomic(path, text.as_bytes())?;
+    Ok(())
+}
+
 /// The robustness study and the brute-force spin map.
 fn robustness(out: &Path, report: &mut String) -> Result<Vec<PathBuf>> {
-    use skidpad_steer::sweep::{header, run_one, Design, SweepParam};
+    use skidpad_steer::sweep::{run_one, Design, SweepParam};
     use skidpad_steer::{Plant, Reference, SimSpec, Steering};
     let mut files = Vec::new();
     let nominal = Car::paper(Road::Low);
@@ -560,13 +576,7 @@ fn robustness(out: &Path, report: &mut String) -> Result<Vec<PathBuf>> {
             "robustness_{}.csv",
             if controlled { "mcs" } else { "open" }
         ));
-        let mut text = header(&design);
-        text.push('\n');
-        for r in &rows {
-            text.push_str(&r.csv());
-            text.push('\n');
-        }
-        write_atomic(&p, text.as_bytes())?;
+        write_rows(&p, &design, &rows)?;
         files.push(p);
         let spun: Vec<f64> = rows.iter().filter_map(|r| r.spin_time).collect();
         let failed = rows
@@ -608,13 +618,7 @@ fn robustness(out: &Path, report: &mut String) -> Result<Vec<PathBuf>> {
         .map(|i| run_one(&base, &grid, i))
         .collect();
     let p = out.join("spin_map.csv");
-    let mut text = header(&grid);
-    text.push('\n');
-    for r in &rows {
-        text.push_str(&r.csv());
-        text.push('\n');
-    }
-    write_atomic(&p, text.as_bytes())?;
+    write_rows(&p, &grid, &rows)?;
     files.push(p);
     let curves = skidpad_vehicle::fold_curves(
         &nominal,

@@ -44,13 +44,7 @@ pub struct MapArgs {
 }
 
 fn pair(s: &str, what: &str) -> Result<(f64, f64), CliError> {
-    let v: Result<Vec<f64>, _> = s.split(',').map(|x| x.trim().parse::<f64>()).collect();
-    match v {
-        Ok(v) if v.len() == 2 && v.iter().all(|x| x.is_finite()) => Ok((v[0], v[1])),
-        _ => Err(CliError::usage(anyhow!(
-            "--{what} `{s}`: expected two finite numbers, one per parameter"
-        ))),
-    }
+    crate::commands::parse_pair(s, what, "two finite numbers, one per parameter")
 }
 
 /// Parses `--params`.
@@ -190,10 +184,7 @@ pub fn run_map(a: &MapArgs) -> Result<(), CliError> {
         )));
     }
     let second = second_param(&a.params)?;
-    let car = match &a.vehicle {
-        Some(p) => Car::from_toml_file(p).map_err(CliError::usage)?,
-        None => Car::paper(a.road),
-    };
+    let (car, _) = crate::commands::load_car(a.road, &a.vehicle)?;
     let (d0, s0) = (FreeParam::Delta.default_window(), second.default_window());
     let lo = a
         .min

@@ -48,12 +48,13 @@ pub struct PortraitArgs {
 }
 
 fn window(s: &str, what: &str) -> Result<(f64, f64), CliError> {
-    let v: Result<Vec<f64>, _> = s.split(',').map(|x| x.trim().parse::<f64>()).collect();
-    match v {
-        Ok(v) if v.len() == 2 && v.iter().all(|x| x.is_finite()) && v[0] < v[1] => Ok((v[0], v[1])),
-        _ => Err(CliError::usage(anyhow!(
+    let (lo, hi) = crate::commands::parse_pair(s, what, "`lo,hi` with lo < hi")?;
+    if lo < hi {
+        Ok((lo, hi))
+    } else {
+        Err(CliError::usage(anyhow!(
             "--{what} `{s}`: expected `lo,hi` with lo < hi"
-        ))),
+        )))
     }
 }
 
@@ -174,10 +175,7 @@ pub fn run_portrait(a: &PortraitArgs) -> Result<(), CliError> {
     if a.controller == Controller::Mcs {
         return Err(CliError::usage(anyhow!("--controller mcs: the MCS closed loop has 7 dynamic states (plant, reference, gains), so it has no (β, r) phase plane; closed-loop portraits are not built")));
     }
-    let car = match &a.vehicle {
-        Some(p) => Car::from_toml_file(p).map_err(CliError::usage)?,
-        None => Car::paper(a.road),
-    };
+    let (car, _) = crate::commands::load_car(a.road, &a.vehicle)?;
     let w = [window(&a.beta, "beta")?, window(&a.r, "r")?];
     if !a.delta.is_finite() {
         return Err(CliError::usage(anyhow!(

@@ -12,7 +12,7 @@ use skidpad_steer::{
     optimise, run, CarRun, Controller, Plant, Reference, RunStatus, SimSpec, Steering,
     DEFAULT_WEIGHTS,
 };
-use skidpad_vehicle::{Car, Road};
+use skidpad_vehicle::Road;
 use std::path::{Path, PathBuf};
 
 /// Arguments of `skidpad simulate`.
@@ -86,10 +86,7 @@ fn parse_c_e(s: &str) -> Result<Vec<f64>, CliError> {
 
 /// Builds the spec from the arguments.
 pub fn spec_from(a: &SimulateArgs) -> Result<SimSpec, CliError> {
-    let car = match &a.vehicle {
-        Some(p) => Car::from_toml_file(p).map_err(CliError::usage)?,
-        None => Car::paper(a.road),
-    };
+    let (car, _) = crate::commands::load_car(a.road, &a.vehicle)?;
     let steering =
         Steering::parse(&a.steer).map_err(|e| CliError::usage(anyhow!("--steer: {e}")))?;
     let pos = |name: &str, v: f64| {
