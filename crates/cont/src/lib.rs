@@ -33,6 +33,7 @@
 pub mod branch;
 pub mod fold;
 pub mod foldcurve;
+pub mod hopfcurve;
 pub mod linalg;
 pub mod palc;
 pub mod system;
@@ -41,6 +42,7 @@ pub use branch::{Branch, Label, Point, SpecialPoint, Stats, StopReason};
 pub use foldcurve::{
     fold_curve, FoldCurve, FoldLabel, FoldPoint, FoldSpecial, FoldStart, MooreSpence,
 };
+pub use hopfcurve::{hopf_curve, HopfCurve, HopfPoint, HopfSystem};
 pub use linalg::Eigenvalue;
 pub use palc::{
     continuation, continuation_with_observer, project_on_curve, solve_equilibrium, ContError,

@@ -325,3 +325,54 @@ fn fold_curve_with_bogdanov_takens() {
         fc.special_points
     );
 }
+
+// Brusselator x' = a − (b + 1) x + x² y, y' = b x − x² y: equilibrium (a, b/a), Hopf at b = 1 + a².
+system!(Brusselator, 2, 2, |x, p, f| {
+    let (a, b) = (p[0], p[1]);
+    f[0] = a - (b + 1.0) * x[0] + x[0] * x[0] * x[1];
+    f[1] = b * x[0] - x[0] * x[0] * x[1];
+});
+
+#[test]
+fn hopf_curve_of_the_brusselator() {
+    // one-parameter branch in b at a = 1: Hopf at b = 2, ω = a = 1
+    let b = continuation(
+        &Problem::new(Brusselator, vec![1.0, 1.0], 1),
+        &[1.0, 1.0],
+        &par(0.5, 3.0),
+    )
+    .unwrap();
+    let h = b.special(Label::Hopf).next().expect("a Hopf point").clone();
+    assert!((h.param - 2.0).abs() < 1e-12, "{}", h.param);
+    let omega = h.frequency.unwrap();
+    assert!((omega - 1.0).abs() < 1e-10);
+    // eigenvector of J = [[b − 1, a²], [−b, −a²]] = [[1, 1], [−2, −1]] for iω: v = (1, −1 + i)
+    let hc = skidpad_cont::hopf_curve(
+        &Brusselator,
+        &[1.0, 2.0],
+        1,
+        0,
+        &h.state,
+        omega,
+        &[1.0, -1.0],
+        &[0.0, 1.0],
+        &ContinuationPar {
+            p_min: 0.5,
+            p_max: 2.0,
+            ds: 1e-3,
+            ds_max: 0.05,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    assert!(hc.points.len() > 10);
+    for p in &hc.points {
+        let [bb, a] = p.params;
+        assert!(
+            (bb - (1.0 + a * a)).abs() < 1e-9,
+            "b = {bb} vs 1 + a² = {}",
+            1.0 + a * a
+        );
+        assert!((p.omega - a).abs() < 1e-9, "ω = {} vs a = {a}", p.omega);
+    }
+}
