@@ -117,7 +117,7 @@ pub fn hopf_curve<M: System + Clone>(
     let n = system.n_states();
     // Normalise: c = v_re/|v_re|², so cᵀv_re = 1; rotate v so that cᵀv_im = 0 holds after Newton.
     let nr: f64 = v_re.iter().map(|x| x * x).sum();
-    if nr.is_nan() || nr <= 0.0 || !(omega0 > 0.0) {
+    if nr.is_nan() || nr <= 0.0 || omega0.is_nan() || omega0 <= 0.0 {
         return Err(ContError::NonFinite {
             what: "Hopf eigenvector or frequency",
         });
