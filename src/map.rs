@@ -32,7 +32,8 @@ pub struct MapArgs {
     /// Upper ends of the windows, one per parameter (default 0.5, 60, 1.5).
     #[arg(long, allow_hyphen_values = true)]
     pub max: Option<String>,
-    /// Controller: none (open-loop fold curves). `mcs` is refused: the closed loop has no fold.
+    /// Controller: none (open-loop fold curves) or mcs (closed-loop steady states scanned for
+    /// folds at 12 values of the second parameter).
     #[arg(long, default_value = "none")]
     pub controller: Controller,
     /// Print one JSON document on stdout.
@@ -178,12 +179,10 @@ pub fn write_curves(dir: &Path, stem: &str, curves: &[FoldCurve]) -> anyhow::Res
 
 /// `skidpad map`.
 pub fn run_map(a: &MapArgs) -> Result<(), CliError> {
-    if a.controller == Controller::Mcs {
-        return Err(CliError::usage(anyhow!(
-            "--controller mcs: the MCS closed loop has no fold on its steady-state curve (see Fig. 7 of `skidpad paper`), so there is no fold curve to continue; two-parameter closed-loop maps are not built yet"
-        )));
-    }
     let second = second_param(&a.params)?;
+    if a.controller == Controller::Mcs {
+        return run_closed_loop_map(a, second);
+    }
     let (car, _) = crate::commands::load_car(a.road, &a.vehicle)?;
     let (d0, s0) = (FreeParam::Delta.default_window(), second.default_window());
     let lo = a
@@ -251,6 +250,88 @@ pub fn run_map(a: &MapArgs) -> Result<(), CliError> {
             second,
         );
         render(&fig, &dir.join(stem)).map_err(CliError::runtime)?;
+    }
+    Ok(())
+}
+
+/// The closed-loop counterpart: the MCS loop's steady states (the reduced system of Fig. 7,
+/// linear reference, real plant, the controller designed at each value of the second
+/// parameter) are continued in δ over the window at 12 values of the second parameter; a fold
+/// there would be a closed-loop stability boundary. Reports, per value, the folds found and the δ
+/// range the steady-state curve covers.
+fn run_closed_loop_map(a: &MapArgs, second: FreeParam) -> Result<(), CliError> {
+    use skidpad_steer::{steady::steady_curve, Plant, Reference, SimSpec, Steering};
+    let (car, _) = crate::commands::load_car(a.road, &a.vehicle)?;
+    let s0 = second.default_window();
+    let lo = a
+        .min
+        .as_deref()
+        .map(|s| pair(s, "min"))
+        .transpose()?
+        .unwrap_or((-0.1, s0.0));
+    let hi = a
+        .max
+        .as_deref()
+        .map(|s| pair(s, "max"))
+        .transpose()?
+        .unwrap_or((0.1, s0.1));
+    if lo.0 >= hi.0 || lo.1 >= hi.1 {
+        return Err(CliError::usage(anyhow!(
+            "--min {lo:?} / --max {hi:?}: each window needs min < max"
+        )));
+    }
+    let w = lo.0.abs().max(hi.0.abs());
+    let mut rows = Vec::new();
+    for k in 0..12 {
+        let v = lo.1 + (hi.1 - lo.1) * k as f64 / 11.0;
+        let mut c = car;
+        match second {
+            FreeParam::Speed => c.vehicle.speed = v,
+            FreeParam::Mu => c.mu = v,
+            FreeParam::Delta => {}
+        }
+        let mut spec = SimSpec::new(
+            a.road,
+            Steering::Step {
+                amplitude: 0.0,
+                at: 0.0,
+            },
+        )
+        .controlled(Plant::Real, Reference::Linear);
+        spec.car = c;
+        let curve = steady_curve(&spec, w).map_err(CliError::runtime)?;
+        let lps: Vec<f64> = curve
+            .special(skidpad_cont::Label::Lp)
+            .map(|s| s.param)
+            .collect();
+        let (dmin, dmax) = curve
+            .points
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+                (a.min(p.param), b.max(p.param))
+            });
+        rows.push((v, lps, dmin, dmax, curve.stop_summary()));
+    }
+    if a.json {
+        print_json(&json!({
+            "params": ["delta", second.name()],
+            "controller": "mcs",
+            "closed_loop": rows.iter().map(|(v, lps, d0, d1, stop)| json!({
+                "params": {second.name(): v},
+                "limit_points": lps.iter().map(|d| json!({"delta": d, second.name(): v})).collect::<Vec<_>>(),
+                "delta_range": [d0, d1],
+                "stop_reason": stop,
+            })).collect::<Vec<_>>(),
+        }))?;
+    } else {
+        println!("MCS closed loop (real plant, linear reference): steady states continued in delta over [-{w}, {w}] (existence and folds; their stability at the converged gains is what Fig. 7 of `skidpad paper` checks)");
+        for (v, lps, d0, d1, _) in &rows {
+            println!(
+                "  {} = {v:.4}: {} limit points; steady states for delta in [{d0:+.4}, {d1:+.4}]",
+                second.name(),
+                lps.len()
+            );
+        }
     }
     Ok(())
 }

@@ -402,9 +402,23 @@ fn map_json_has_params_objects() {
     assert!(v["curves"][0]["points"][0]["params"]["mu"].is_f64());
     let out = skidpad(&["map", "--params", "delta,beta"]);
     assert_eq!(out.status.code(), Some(2));
-    let out = skidpad(&["map", "--controller", "mcs"]);
-    assert_eq!(out.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("no fold"));
+    let v = json(&["map", "--controller", "mcs", "--json"]);
+    let rows = v["closed_loop"].as_array().unwrap();
+    assert_eq!(rows.len(), 12);
+    assert!(rows[0]["params"]["speed"].is_f64());
+    // the closed loop has no fold at the paper's speed and friction
+    let at20 = rows
+        .iter()
+        .min_by(|a, b| {
+            (a["params"]["speed"].as_f64().unwrap() - 20.0)
+                .abs()
+                .total_cmp(&(b["params"]["speed"].as_f64().unwrap() - 20.0).abs())
+        })
+        .unwrap();
+    assert!(
+        at20["limit_points"].as_array().unwrap().is_empty(),
+        "{at20}"
+    );
 }
 
 fn sweep(csv: &std::path::Path, extra: &[&str]) -> std::process::Output {
