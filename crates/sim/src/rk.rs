@@ -273,17 +273,15 @@ impl Stepper {
             12
         };
         if self.tab.method == Method::Dop853 {
-            // Three extra stages 13..15 at the old step.
+            // Three extra stages 13..15 at the old step (axpy form over the non-zero a_ij).
             for i in 13..16 {
-                for m in 0..n {
-                    let mut acc = 0.0;
-                    for j in 0..i {
-                        let aij = self.tab.a(i, j);
-                        if aij != 0.0 {
-                            acc += aij * self.k[j * n + m];
-                        }
+                self.ystage.copy_from_slice(&self.y_old);
+                for &(j, a) in &self.tab.rows[i] {
+                    let a = a * h;
+                    let kj = &self.k[j * n..(j + 1) * n];
+                    for (ys, kv) in self.ystage.iter_mut().zip(kj) {
+                        *ys += a * kv;
                     }
-                    self.ystage[m] = self.y_old[m] + h * acc;
                 }
                 let (_, tail) = self.k.split_at_mut(i * n);
                 f(self.t_old + self.tab.c[i] * h, &self.ystage, &mut tail[..n]);
@@ -303,15 +301,18 @@ impl Stepper {
             self.cont[n + m] = ydiff;
             self.cont[2 * n + m] = bspl;
             self.cont[3 * n + m] = ydiff - h * self.k[fsal * n + m] - bspl;
-            for (r, row) in self.tab.d.iter().enumerate() {
-                let mut acc = 0.0;
-                for j in 0..nst {
-                    let dj = row[j];
-                    if dj != 0.0 {
-                        acc += dj * self.k[j * n + m];
+        }
+        for (r, row) in self.tab.d.iter().enumerate() {
+            let out = &mut self.cont[(4 + r) * n..(5 + r) * n];
+            out.iter_mut().for_each(|v| *v = 0.0);
+            for (j, &dj) in row.iter().enumerate().take(nst) {
+                if dj != 0.0 {
+                    let a = h * dj;
+                    let kj = &self.k[j * n..(j + 1) * n];
+                    for (o, kv) in out.iter_mut().zip(kj) {
+                        *o += a * kv;
                     }
                 }
-                self.cont[(4 + r) * n + m] = h * acc;
             }
         }
         self.dense_ready = true;

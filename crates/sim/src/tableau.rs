@@ -117,9 +117,4 @@ impl Tableau {
             .collect();
         self
     }
-
-    #[inline]
-    pub fn a(&self, i: usize, j: usize) -> f64 {
-        self.a[i * self.total + j]
-    }
 }
