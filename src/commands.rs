@@ -10,15 +10,30 @@ use skidpad_cont::{Branch, ContinuationPar};
 use skidpad_vehicle::{diagram, Car, DiagramError, DiagramSpec, FreeParam, ModelKind, Road};
 use std::path::{Path, PathBuf};
 
-/// Arguments of `skidpad continue`.
+/// Which car: the paper's on a road, or one from a TOML file (shared by every subcommand).
 #[derive(Debug, Args)]
-pub struct ContinueArgs {
+pub struct CarArgs {
     /// Road of the built-in car: lfr (low friction) or hfr (high friction).
     #[arg(long, default_value = "lfr")]
     pub road: Road,
     /// Car file (TOML) instead of the built-in car; overrides --road.
     #[arg(long)]
     pub vehicle: Option<PathBuf>,
+}
+
+impl CarArgs {
+    /// Loads the car and a name for outputs.
+    pub fn load(&self) -> Result<(Car, String), CliError> {
+        load_car(self.road, &self.vehicle)
+    }
+}
+
+/// Arguments of `skidpad continue`.
+#[derive(Debug, Args)]
+pub struct ContinueArgs {
+    /// The car: built-in on a road, or from a file.
+    #[command(flatten)]
+    pub car: CarArgs,
     /// Model: full, linear-slip, linear-front or canonical.
     #[arg(long, default_value = "full")]
     pub model: ModelKind,
@@ -138,7 +153,7 @@ fn diagram_error(e: DiagramError) -> CliError {
 
 /// `skidpad continue`.
 pub fn run_continue(a: &ContinueArgs) -> Result<(), CliError> {
-    let (car, car_name) = load_car(a.road, &a.vehicle)?;
+    let (car, car_name) = a.car.load()?;
     let (dmin, dmax) = a.param.default_window();
     let window = (a.min.unwrap_or(dmin), a.max.unwrap_or(dmax));
     if !(window.0.is_finite() && window.1.is_finite()) || window.0 >= window.1 {

@@ -1,5 +1,6 @@
 //! `skidpad map`: stability boundaries as fold curves in two parameters.
 
+use crate::commands::CarArgs;
 use crate::commands::{prepare_out_dir, print_json};
 use crate::CliError;
 use anyhow::anyhow;
@@ -8,18 +9,15 @@ use serde_json::{json, Map, Value};
 use skidpad_cont::FoldCurve;
 use skidpad_report::{render, write_csv, Figure, LineStyle, Marker, Panel, Series};
 use skidpad_steer::Controller;
-use skidpad_vehicle::{fold_curves, Car, FreeParam, ModelKind, Road};
+use skidpad_vehicle::{fold_curves, Car, FreeParam, ModelKind};
 use std::path::{Path, PathBuf};
 
 /// Arguments of `skidpad map`.
 #[derive(Debug, Args)]
 pub struct MapArgs {
-    /// Road of the built-in car: lfr or hfr.
-    #[arg(long, default_value = "lfr")]
-    pub road: Road,
-    /// Car file (TOML) instead of the built-in car.
-    #[arg(long)]
-    pub vehicle: Option<PathBuf>,
+    /// The car: built-in on a road, or from a file.
+    #[command(flatten)]
+    pub car: CarArgs,
     /// Model: full, linear-slip, linear-front or canonical.
     #[arg(long, default_value = "full")]
     pub model: ModelKind,
@@ -183,7 +181,7 @@ pub fn run_map(a: &MapArgs) -> Result<(), CliError> {
     if a.controller == Controller::Mcs {
         return run_closed_loop_map(a, second);
     }
-    let (car, _) = crate::commands::load_car(a.road, &a.vehicle)?;
+    let (car, _) = a.car.load()?;
     let (d0, s0) = (FreeParam::Delta.default_window(), second.default_window());
     let lo = a
         .min
@@ -261,7 +259,7 @@ pub fn run_map(a: &MapArgs) -> Result<(), CliError> {
 /// range the steady-state curve covers.
 fn run_closed_loop_map(a: &MapArgs, second: FreeParam) -> Result<(), CliError> {
     use skidpad_steer::{steady::steady_curve, Plant, Reference, SimSpec, Steering};
-    let (car, _) = crate::commands::load_car(a.road, &a.vehicle)?;
+    let (car, _) = a.car.load()?;
     let s0 = second.default_window();
     let lo = a
         .min
@@ -291,7 +289,7 @@ fn run_closed_loop_map(a: &MapArgs, second: FreeParam) -> Result<(), CliError> {
             FreeParam::Delta => {}
         }
         let mut spec = SimSpec::new(
-            a.road,
+            a.car.road,
             Steering::Step {
                 amplitude: 0.0,
                 at: 0.0,

@@ -1,5 +1,6 @@
 //! `skidpad portrait`.
 
+use crate::commands::CarArgs;
 use crate::commands::{prepare_out_dir, print_json};
 use crate::CliError;
 use anyhow::anyhow;
@@ -9,18 +10,15 @@ use skidpad_cont::System;
 use skidpad_report::{render, write_csv, Cell, Figure, LineStyle, Marker, Panel, Series};
 use skidpad_steer::portrait::{portrait, EqType, Portrait};
 use skidpad_steer::Controller;
-use skidpad_vehicle::{Car, ModelKind, Road, VehicleModel};
+use skidpad_vehicle::{Car, ModelKind, VehicleModel};
 use std::path::PathBuf;
 
 /// Arguments of `skidpad portrait`.
 #[derive(Debug, Args)]
 pub struct PortraitArgs {
-    /// Road of the built-in car: lfr or hfr.
-    #[arg(long, default_value = "lfr")]
-    pub road: Road,
-    /// Car file (TOML) instead of the built-in car.
-    #[arg(long)]
-    pub vehicle: Option<PathBuf>,
+    /// The car: built-in on a road, or from a file.
+    #[command(flatten)]
+    pub car: CarArgs,
     /// Steering angle [rad].
     #[arg(long, default_value_t = 0.01, allow_hyphen_values = true)]
     pub delta: f64,
@@ -175,7 +173,7 @@ pub fn run_portrait(a: &PortraitArgs) -> Result<(), CliError> {
     if a.controller == Controller::Mcs {
         return Err(CliError::usage(anyhow!("--controller mcs: the MCS closed loop has 7 dynamic states (plant, reference, gains), so it has no (β, r) phase plane; closed-loop portraits are not built")));
     }
-    let (car, _) = crate::commands::load_car(a.road, &a.vehicle)?;
+    let (car, _) = a.car.load()?;
     let w = [window(&a.beta, "beta")?, window(&a.r, "r")?];
     if !a.delta.is_finite() {
         return Err(CliError::usage(anyhow!(

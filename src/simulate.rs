@@ -1,6 +1,7 @@
 //! `skidpad simulate`.
 
 use crate::commands::prepare_out_dir;
+use crate::commands::CarArgs;
 use crate::CliError;
 use anyhow::anyhow;
 use clap::Args;
@@ -12,18 +13,14 @@ use skidpad_steer::{
     optimise, run, CarRun, Controller, Plant, Reference, RunStatus, SimSpec, Steering,
     DEFAULT_WEIGHTS,
 };
-use skidpad_vehicle::Road;
 use std::path::{Path, PathBuf};
 
 /// Arguments of `skidpad simulate`.
 #[derive(Debug, Args)]
 pub struct SimulateArgs {
-    /// Road of the built-in car: lfr or hfr.
-    #[arg(long, default_value = "lfr")]
-    pub road: Road,
-    /// Car file (TOML) instead of the built-in car.
-    #[arg(long)]
-    pub vehicle: Option<PathBuf>,
+    /// The car: built-in on a road, or from a file.
+    #[command(flatten)]
+    pub car: CarArgs,
     /// Driver's steering: step:A[@T], ramp:A,D[@T], sine:A,F[@T] or file:PATH.csv (rad, s, Hz).
     #[arg(long, allow_hyphen_values = true)]
     pub steer: String,
@@ -86,7 +83,7 @@ fn parse_c_e(s: &str) -> Result<Vec<f64>, CliError> {
 
 /// Builds the spec from the arguments.
 pub fn spec_from(a: &SimulateArgs) -> Result<SimSpec, CliError> {
-    let (car, _) = crate::commands::load_car(a.road, &a.vehicle)?;
+    let (car, _) = a.car.load()?;
     let steering =
         Steering::parse(&a.steer).map_err(|e| CliError::usage(anyhow!("--steer: {e}")))?;
     let pos = |name: &str, v: f64| {
@@ -115,7 +112,7 @@ pub fn spec_from(a: &SimulateArgs) -> Result<SimSpec, CliError> {
             a.t_end
         )));
     }
-    let mut spec = SimSpec::new(a.road, steering);
+    let mut spec = SimSpec::new(a.car.road, steering);
     spec.car = car;
     spec.controller = a.controller;
     spec.plant = a.plant;
