@@ -299,8 +299,9 @@ pub fn special_table(b: &Branch, title: &str) -> String {
             })
             .collect();
         let nf = match (sp.normal_form, sp.frequency) {
-            (Some(a), _) => format!("a = {a:.6e}"),
-            (_, Some(w)) => format!("omega = {w:.6e}"),
+            (Some(l1), Some(w)) => format!("l1 = {l1:.6e}, omega = {w:.6e}"),
+            (Some(a), None) => format!("a = {a:.6e}"),
+            (None, Some(w)) => format!("omega = {w:.6e}"),
             _ => String::new(),
         };
         // A special point is non-hyperbolic by definition (a zero or imaginary eigenvalue).

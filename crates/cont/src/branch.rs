@@ -67,8 +67,9 @@ pub struct SpecialPoint {
     pub eigenvalues: Vec<Eigenvalue>,
     /// Index of the point in [`Branch::points`].
     pub index: usize,
-    /// Fold normal-form coefficient `a = ½ pᵀ B(q, q)` (MATCONT's convention, `‖q‖ = 1`,
-    /// `pᵀq = 1`); `None` for other labels. `a ≠ 0` means a non-degenerate fold.
+    /// Normal-form coefficient: for an LP MATCONT's `a = ½ pᵀ B(q, q)` (`‖q‖ = 1`, `pᵀq = 1`;
+    /// `a ≠ 0` means a non-degenerate fold); for an H point the first Lyapunov coefficient `l₁`
+    /// (`< 0` supercritical, `> 0` subcritical); `None` for BP.
     pub normal_form: Option<f64>,
     /// Hopf frequency `ω` for H points.
     pub frequency: Option<f64>,

@@ -35,6 +35,7 @@ pub mod fold;
 pub mod foldcurve;
 pub mod hopfcurve;
 pub mod linalg;
+pub mod lyapunov;
 pub mod palc;
 pub mod system;
 

@@ -809,6 +809,8 @@ impl<'a, M: System> Palc<'a, M> {
         }
         let mut sp = self.special_from(Label::Hopf, &yz, pt, it);
         sp.1.frequency = Some(best.1);
+        // First Lyapunov coefficient (negative: supercritical).
+        sp.1.normal_form = crate::lyapunov::first_lyapunov(&mut self.ev, &yz, best.1);
         Some(sp)
     }
 

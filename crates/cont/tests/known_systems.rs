@@ -105,6 +105,12 @@ fn hopf_located_and_neutral_saddle_rejected() {
     assert_eq!(h.len(), 1, "{:?}", b.special_points);
     assert!(h[0].param.abs() <= 1e-12, "p = {}", h[0].param);
     assert!((h[0].frequency.unwrap() - 2.0).abs() < 1e-10);
+    // supercritical: ż = (p + 2i) z − z|z|², l₁ = 2·(−1)/2 = −1
+    assert!(
+        (h[0].normal_form.unwrap() + 1.0).abs() < 1e-9,
+        "{:?}",
+        h[0].normal_form
+    );
 
     let b = continuation(
         &Problem::new(NeutralSaddle, vec![-0.5], 0),
@@ -374,5 +380,62 @@ fn hopf_curve_of_the_brusselator() {
             1.0 + a * a
         );
         assert!((p.omega - a).abs() < 1e-9, "ω = {} vs a = {a}", p.omega);
+    }
+}
+
+// Generalised Hopf normal form: ẋ = px − ωy + (ax − by)r², ẏ = ωx + py + (bx + ay)r², with
+// a, b, ω as parameters 1, 2, 3.
+system!(HopfGen, 2, 4, |x, p, f| {
+    let r2 = x[0] * x[0] + x[1] * x[1];
+    let (a, b, w) = (p[1], p[2], p[3]);
+    f[0] = x[0] * p[0] - x[1] * w + (x[0] * a - x[1] * b) * r2;
+    f[1] = x[0] * w + x[1] * p[0] + (x[0] * b + x[1] * a) * r2;
+});
+
+#[test]
+fn first_lyapunov_coefficient_of_the_normal_form() {
+    // In the complex coordinate z = x + iy: ż = (p + iω) z + (a + ib) z|z|². With ⟨q, q⟩ = 1,
+    // q = (1, −i)/√2, so z = √2 w and the coefficient of w|w|² is 2(a + ib): l₁ = 2a/ω.
+    for (a, b, w) in [(-1.0, 0.0, 2.0), (1.0, 0.3, 1.5), (-0.5, -2.0, 1.0)] {
+        let sys = HopfGen;
+        let params = [0.0, a, b, w];
+        let mut ev = skidpad_cont::Evaluator::new(&sys, &params, 0);
+        let l1 = skidpad_cont::lyapunov::first_lyapunov(&mut ev, &[0.0, 0.0, 0.0], w).unwrap();
+        assert!(
+            (l1 - 2.0 * a / w).abs() < 1e-12,
+            "a = {a}, b = {b}, ω = {w}: l1 = {l1}"
+        );
+    }
+}
+
+// The same normal form in the coordinates x = u + k u² + m u v, y = v + k v² (identity linear
+// part): quadratic terms appear, but l₁ is invariant.
+system!(HopfWarped, 2, 4, |x, p, f| {
+    let (k, m) = (0.7, -0.4);
+    let (u, v) = (x[0], x[1]);
+    let xx = u + u * u * k + u * v * m;
+    let yy = v + v * v * k;
+    let r2 = xx * xx + yy * yy;
+    let (a, b, w) = (p[1], p[2], p[3]);
+    let fx = xx * p[0] - yy * w + (xx * a - yy * b) * r2;
+    let fy = xx * w + yy * p[0] + (xx * b + yy * a) * r2;
+    // [ẋ; ẏ] = J_φ [u̇; v̇] with J_φ = [[1 + 2ku + mv, mu], [0, 1 + 2kv]]
+    let (j11, j12, j22) = (u * 2.0 * k + v * m + 1.0, u * m, v * 2.0 * k + 1.0);
+    let vdot = fy / j22;
+    f[0] = (fx - j12 * vdot) / j11;
+    f[1] = vdot;
+});
+
+#[test]
+fn first_lyapunov_coefficient_is_invariant_under_a_change_of_coordinates() {
+    for (a, b, w) in [(-1.0, 0.0, 2.0), (1.0, 0.3, 1.5)] {
+        let params = [0.0, a, b, w];
+        let mut ev = skidpad_cont::Evaluator::new(&HopfWarped, &params, 0);
+        let l1 = skidpad_cont::lyapunov::first_lyapunov(&mut ev, &[0.0, 0.0, 0.0], w).unwrap();
+        assert!(
+            (l1 - 2.0 * a / w).abs() < 1e-10,
+            "a = {a}, ω = {w}: l1 = {l1}, expected {}",
+            2.0 * a / w
+        );
     }
 }
