@@ -145,19 +145,20 @@ struct Quantities {
     w: Vec<f64>,
 }
 
-/// Unit null vectors (oriented along the hints), the CP and BT tests at `(x, p)`; the free
-/// parameter of `sys` must be index 0 (see [`Reorder`]).
+/// Unit null vectors (oriented along the hints), the CP and BT tests at `(x, params)`. Only
+/// state derivatives are taken, so which parameter the evaluator holds free (`pa`) is immaterial.
 fn fold_quantities<M: System>(
     sys: &M,
     params: &[f64],
+    pa: usize,
     x: &[f64],
     q_hint: &[f64],
     w_hint: Option<&[f64]>,
 ) -> Option<Quantities> {
     let n = sys.n_states();
-    let mut ev = Evaluator::new(sys, params, 0);
+    let mut ev = Evaluator::new(sys, params, pa);
     let mut z = x.to_vec();
-    z.push(params[0]);
+    z.push(params[pa]);
     let mut f = vec![0.0; n];
     let mut jac = vec![0.0; n * (n + 1)];
     ev.f_jac(&z, &mut f, &mut jac);
@@ -268,12 +269,7 @@ pub fn fold_curve<M: System + Clone>(
         pp[pa] = pa_v;
         pp[pb] = pt.param;
         let x = &pt.state[..n];
-        let r = Reorder {
-            sys: system,
-            first: pa,
-            n_params: pp.len(),
-        };
-        let Some(qt) = fold_quantities(&r, &reorder(&pp, pa), x, &q_prev, w_prev.as_deref()) else {
+        let Some(qt) = fold_quantities(system, &pp, pa, x, &q_prev, w_prev.as_deref()) else {
             continue;
         };
         let a_nf = if qt.bt != 0.0 {
@@ -355,19 +351,7 @@ fn w_at<M: System>(
     let mut pp = params.to_vec();
     pp[pa] = pt.state[2 * n];
     pp[pb] = pt.param;
-    let r = Reorder {
-        sys: system,
-        first: pa,
-        n_params: pp.len(),
-    };
-    fold_quantities(
-        &r,
-        &reorder(&pp, pa),
-        &pt.state[..n],
-        &pt.state[n..2 * n],
-        None,
-    )
-    .map(|q| q.w)
+    fold_quantities(system, &pp, pa, &pt.state[..n], &pt.state[n..2 * n], None).map(|q| q.w)
 }
 
 /// Bisection on the chord between two curve points for the sign change of a test function,
@@ -402,17 +386,7 @@ fn locate_codim2<M: System + Clone>(
         pp[pb] = pbv;
         let mut q = pp.clone();
         q[pa] = y[2 * n];
-        let qt = fold_quantities(
-            &Reorder {
-                sys: &ms.system,
-                first: pa,
-                n_params: q.len(),
-            },
-            &reorder(&q, pa),
-            &y[..n],
-            &y[n..2 * n],
-            w_hint,
-        )?;
+        let qt = fold_quantities(&ms.system, &q, pa, &y[..n], &y[n..2 * n], w_hint)?;
         let val = match label {
             FoldLabel::Cp => qt.cp,
             FoldLabel::Bt => qt.bt,
@@ -443,50 +417,4 @@ fn locate_codim2<M: System + Clone>(
         eigenvalues: eig,
         iterations: it,
     })
-}
-
-/// `sys` with its parameters reordered so that `first` comes first (the evaluator's free
-/// parameter is index 0 in [`fold_quantities`]).
-struct Reorder<'a, M> {
-    sys: &'a M,
-    first: usize,
-    n_params: usize,
-}
-
-fn reorder(p: &[f64], first: usize) -> Vec<f64> {
-    let mut v = vec![p[first]];
-    v.extend(
-        p.iter()
-            .enumerate()
-            .filter(|(i, _)| *i != first)
-            .map(|(_, x)| *x),
-    );
-    v
-}
-
-impl<M: System> System for Reorder<'_, M> {
-    fn n_states(&self) -> usize {
-        self.sys.n_states()
-    }
-    fn n_params(&self) -> usize {
-        self.n_params
-    }
-    fn state_names(&self) -> Vec<String> {
-        self.sys.state_names()
-    }
-    fn param_names(&self) -> Vec<String> {
-        self.sys.param_names()
-    }
-    fn rhs<S: Scalar>(&self, x: &[S], p: &[S], f: &mut [S]) {
-        let mut orig = Vec::with_capacity(self.n_params);
-        let mut rest = p[1..].iter();
-        for i in 0..self.n_params {
-            if i == self.first {
-                orig.push(p[0]);
-            } else {
-                orig.push(*rest.next().expect("parameter count"));
-            }
-        }
-        self.sys.rhs(x, &orig, f);
-    }
 }

@@ -386,41 +386,21 @@ impl<'a, M: System> Palc<'a, M> {
         tol: f64,
         max_iter: usize,
     ) -> Option<(Vec<f64>, usize)> {
-        let n = self.n;
-        let m = n + 1;
-        let mut y = guess.to_vec();
-        let mut last_step = f64::INFINITY;
-        for it in 0..=max_iter {
-            self.ev.f_jac(&y, &mut self.f, &mut self.jac);
-            let res = norm(&self.f);
-            if !res.is_finite() {
-                return None;
-            }
-            let scale = 1.0 + norm(&y);
-            if res <= tol && last_step <= tol * scale {
-                return Some((y, it));
-            }
-            if it == max_iter {
-                return None;
-            }
-            let mut big = vec![0.0; m * m];
-            big[..n * m].copy_from_slice(&self.jac);
-            big[n * m..].copy_from_slice(tau);
-            let mut rhs = self.f.clone();
-            let diff: Vec<f64> = y.iter().zip(anchor).map(|(a, b)| a - b).collect();
-            rhs.push(dot(tau, &diff) - s);
-            let Some(delta) = Lu::new(big, m).solve(&rhs) else {
-                // Exactly singular (a branch point hit on the nose): accept a point that
-                // already satisfies the equations.
-                return (res <= tol && rhs[n].abs() <= tol * scale).then_some((y, it));
-            };
-            for (yi, di) in y.iter_mut().zip(&delta) {
-                *yi -= di;
-            }
-            last_step = norm(&delta);
-            self.newton_iterations += 1;
+        let r = newton_on_hyperplane(
+            &mut self.ev,
+            guess,
+            anchor,
+            tau,
+            s,
+            tol,
+            max_iter,
+            &mut self.f,
+            &mut self.jac,
+        );
+        if let Some((_, it)) = &r {
+            self.newton_iterations += *it as u64;
         }
-        None
+        r
     }
 
     /// Chord corrector: like [`Palc::correct`] but with the matrix `[F_z(z); τᵀ]` of the
@@ -878,6 +858,57 @@ fn between(z: &[f64], tau: &[f64], s1: f64, c: &[f64]) -> bool {
     (-0.25..=1.25).contains(&s) && norm(&d) <= 2.0 * s1.abs()
 }
 
+/// Newton's method on `F(z) = 0`, `normal · (z − anchor) = s` from `guess` (the
+/// pseudo-arclength corrector; it works through turning points in `p`). On success `f` and
+/// `jac` hold `F` and `∂F/∂z` at the solution; returns it with the number of Newton updates.
+/// A matrix that is exactly singular (a branch point hit on the nose) is accepted only at a
+/// point that already satisfies the equations.
+#[allow(clippy::too_many_arguments)]
+fn newton_on_hyperplane<M: System>(
+    ev: &mut Evaluator<'_, M>,
+    guess: &[f64],
+    anchor: &[f64],
+    normal: &[f64],
+    s: f64,
+    tol: f64,
+    max_iter: usize,
+    f: &mut [f64],
+    jac: &mut [f64],
+) -> Option<(Vec<f64>, usize)> {
+    let n = ev.n();
+    let m = n + 1;
+    let mut y = guess.to_vec();
+    let mut last_step = f64::INFINITY;
+    for it in 0..=max_iter {
+        ev.f_jac(&y, f, jac);
+        let res = norm(f);
+        if !res.is_finite() {
+            return None;
+        }
+        let scale = 1.0 + norm(&y);
+        if res <= tol && last_step <= tol * scale {
+            return Some((y, it));
+        }
+        if it == max_iter {
+            return None;
+        }
+        let mut big = vec![0.0; m * m];
+        big[..n * m].copy_from_slice(jac);
+        big[n * m..].copy_from_slice(normal);
+        let mut rhs = f.to_vec();
+        let diff: Vec<f64> = y.iter().zip(anchor).map(|(a, b)| a - b).collect();
+        rhs.push(dot(normal, &diff) - s);
+        let Some(delta) = Lu::new(big, m).solve(&rhs) else {
+            return (res <= tol && rhs[n].abs() <= tol * scale).then_some((y, it));
+        };
+        for (yi, di) in y.iter_mut().zip(&delta) {
+            *yi -= di;
+        }
+        last_step = norm(&delta);
+    }
+    None
+}
+
 /// Projects `guess = (x, p)` onto the solution curve of `F(x, p) = 0` along the hyperplane
 /// `normal · (z − guess) = 0` by Newton (the pseudo-arclength corrector), so that it works through
 /// turning points in `p`. Returns `None` when Newton does not converge.
@@ -889,33 +920,11 @@ pub fn project_on_curve<M: System>(
     max_iter: usize,
 ) -> Option<Vec<f64>> {
     let n = ev.n();
-    let m = n + 1;
-    let mut z = guess.to_vec();
-    let mut f = vec![0.0; n];
-    let mut jac = vec![0.0; n * m];
-    let mut last = f64::INFINITY;
-    for _ in 0..=max_iter {
-        ev.f_jac(&z, &mut f, &mut jac);
-        let res = norm(&f);
-        if !res.is_finite() {
-            return None;
-        }
-        if res <= tol && last <= tol * (1.0 + norm(&z)) {
-            return Some(z);
-        }
-        let mut big = vec![0.0; m * m];
-        big[..n * m].copy_from_slice(&jac);
-        big[n * m..].copy_from_slice(normal);
-        let mut rhs = f.clone();
-        let d: Vec<f64> = z.iter().zip(guess).map(|(a, b)| a - b).collect();
-        rhs.push(dot(normal, &d));
-        let delta = Lu::new(big, m).solve(&rhs)?;
-        for (zi, di) in z.iter_mut().zip(&delta) {
-            *zi -= di;
-        }
-        last = norm(&delta);
-    }
-    None
+    let (mut f, mut jac) = (vec![0.0; n], vec![0.0; n * (n + 1)]);
+    newton_on_hyperplane(
+        ev, guess, guess, normal, 0.0, tol, max_iter, &mut f, &mut jac,
+    )
+    .map(|(z, _)| z)
 }
 
 /// Newton's method for an equilibrium `F(x, p) = 0` at fixed parameters.
