@@ -89,6 +89,17 @@ pub struct CarSystem {
     design_can: Canonical,
 }
 
+/// What [`CarSystem::outputs`] returns.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Outputs {
+    /// Applied steering `δ_f`.
+    pub delta_f: f64,
+    /// Effective gains `(K₁, K₂, K_R)` (with MCS).
+    pub gains: Option<[f64; 3]>,
+    /// Tracking error `x_m − x` in the controller's coordinates (with MCS).
+    pub tracking_error: Option<[f64; 2]>,
+}
+
 /// Number of states of the plant + path block.
 pub const PLANT_STATES: usize = 5;
 
@@ -137,7 +148,7 @@ impl CarSystem {
     }
 
     /// The controller's measurement of the plant state.
-    fn measured<S: Scalar>(&self, x: &[S], v: S, mu: S) -> [S; 2] {
+    pub fn measured<S: Scalar>(&self, x: &[S], v: S, mu: S) -> [S; 2] {
         match self.plant {
             Plant::Canonical | Plant::Untransformed => [x[0], x[1]],
             Plant::Real => {
@@ -145,11 +156,6 @@ impl CarSystem {
                 [a, ad]
             }
         }
-    }
-
-    /// The controller's measurement of the plant state (public for the steady-state system).
-    pub fn measured_pub<S: Scalar>(&self, x: &[S], v: S, mu: S) -> [S; 2] {
-        self.measured(x, v, mu)
     }
 
     /// Reference state in the controller's coordinates and the reference's own rates.
@@ -178,40 +184,62 @@ impl CarSystem {
 
     /// Applied steering `δ_f`, the MCS output error `y_e` and the gain rates at a state.
     pub fn control<S: Scalar>(&self, x: &[S], rho: S, v: S, mu: S, dk: &mut [S; 3]) -> (S, S) {
+        self.control_with_reference(x, rho, v, mu, dk).0
+    }
+
+    /// [`CarSystem::control`] plus the reference model's own rates, both from one evaluation of
+    /// the measurement and of the reference.
+    fn control_with_reference<S: Scalar>(
+        &self,
+        x: &[S],
+        rho: S,
+        v: S,
+        mu: S,
+        dk: &mut [S; 3],
+    ) -> ((S, S), [S; 2]) {
         if !self.controlled() {
-            return (rho, S::from(0.0));
+            return ((rho, S::from(0.0)), [S::from(0.0); 2]);
         }
         let design = self.design.as_ref().expect("MCS design");
         let meas = self.measured(&x[..2], v, mu);
-        let (xm, _) = self.reference_eval(&x[5..7], rho, v);
-        design.law(&meas, &xm, rho, &x[7..9], x[9], dk)
+        let (xm, d) = self.reference_eval(&x[5..7], rho, v);
+        (design.law(&meas, &xm, rho, &x[7..9], x[9], dk), d)
     }
 
-    /// Tracking error `x_m − x` in the controller's coordinates (with MCS).
-    pub fn tracking_error(&self, x: &[f64], rho: f64, v: f64, mu: f64) -> Option<[f64; 2]> {
-        if !self.controlled() {
-            return None;
-        }
-        let meas = self.measured(&x[..2], v, mu);
-        let (xm, _) = self.reference_eval(&x[5..7], rho, v);
-        Some([xm[0] - meas[0], xm[1] - meas[1]])
-    }
-
-    /// Effective gains `(K₁, K₂, K_R)` (integral part plus the proportional `β_w y_e` part).
-    pub fn gains(&self, x: &[f64], rho: f64, v: f64, mu: f64) -> [f64; 3] {
-        let Some(design) = &self.design else {
-            return [0.0; 3];
+    /// What a run records at a sample: the applied steering, and with MCS the effective gains
+    /// `(K₁, K₂, K_R)` (integral part plus the proportional `β_w y_e` part) and the tracking error
+    /// `x_m − x` in the controller's coordinates — from one evaluation of the law.
+    pub fn outputs(&self, x: &[f64], rho: f64, v: f64, mu: f64) -> Outputs {
+        let Some(design) = self.design.as_ref().filter(|_| self.controlled()) else {
+            return Outputs {
+                delta_f: rho,
+                gains: None,
+                tracking_error: None,
+            };
         };
         let meas = self.measured(&x[..2], v, mu);
         let (xm, _) = self.reference_eval(&x[5..7], rho, v);
         let mut dk = [0.0; 3];
-        let (_, ye) = design.law(&meas, &xm, rho, &x[7..9], x[9], &mut dk);
+        let (u, ye) = design.law(&meas, &xm, rho, &x[7..9], x[9], &mut dk);
         let bw = design.weights.beta_w;
-        [
-            x[7] + bw * ye * meas[0],
-            x[8] + bw * ye * meas[1],
-            x[9] + bw * ye * rho,
-        ]
+        Outputs {
+            delta_f: u,
+            gains: Some([
+                x[7] + bw * ye * meas[0],
+                x[8] + bw * ye * meas[1],
+                x[9] + bw * ye * rho,
+            ]),
+            tracking_error: Some([xm[0] - meas[0], xm[1] - meas[1]]),
+        }
+    }
+
+    /// The plant's own rates `(x₁', x₂')` at the applied steering `delta_f`.
+    pub fn plant_rhs<S: Scalar>(&self, x: &[S], delta_f: S, v: S, mu: S, f: &mut [S]) {
+        let pp = [delta_f, v, mu];
+        match self.plant {
+            Plant::Canonical => self.can.rhs(&x[..2], &pp, &mut f[..2]),
+            Plant::Real | Plant::Untransformed => self.full.rhs(&x[..2], &pp, &mut f[..2]),
+        }
     }
 
     /// The reference's physical `(β_m, r_m)` (for tracking errors): for the linear canonical
@@ -269,21 +297,16 @@ impl System for CarSystem {
     fn rhs<S: Scalar>(&self, x: &[S], p: &[S], f: &mut [S]) {
         let (rho, v, mu) = (p[0], p[1], p[2]);
         let mut dk = [S::from(0.0); 3];
-        let (delta_f, _) = self.control(x, rho, v, mu, &mut dk);
-        let pp = [delta_f, v, mu];
-        match self.plant {
-            Plant::Canonical => self.can.rhs(&x[..2], &pp, &mut f[..2]),
-            Plant::Real | Plant::Untransformed => self.full.rhs(&x[..2], &pp, &mut f[..2]),
-        }
+        let ((delta_f, _), dref) = self.control_with_reference(x, rho, v, mu, &mut dk);
+        self.plant_rhs(x, delta_f, v, mu, f);
         let (beta, r) = self.beta_r(&x[..2], v, mu);
         let (s, c) = (x[2] + beta).sin_cos();
         f[2] = r;
         f[3] = v * c;
         f[4] = v * s;
         if self.controlled() {
-            let (_, d) = self.reference_eval(&x[5..7], rho, v);
-            f[5] = d[0];
-            f[6] = d[1];
+            f[5] = dref[0];
+            f[6] = dref[1];
             f[7] = dk[0];
             f[8] = dk[1];
             f[9] = dk[2];

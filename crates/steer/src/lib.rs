@@ -15,7 +15,7 @@ pub mod sweep;
 use closed_loop::{linear_canonical_reference, linear_single_track_reference, CarSystem};
 use serde::{Deserialize, Serialize};
 use skidpad_mcs::{McsDesign, McsError, McsWeights};
-use skidpad_sim::{simulate, Event, Input, Output, SimError, SimOptions, SimStats, Status};
+use skidpad_sim::{simulate, Event, Input, SimError, SimOptions, SimStats, Status};
 use skidpad_vehicle::{Car, Road};
 pub use steering::{Steering, SteeringError};
 
@@ -253,6 +253,8 @@ pub struct CarRun {
     pub c_e: Option<Vec<f64>>,
     /// Final tracking error `x_m − x` in the controller's coordinates (with MCS).
     pub final_tracking_error: Option<[f64; 2]>,
+    /// The simulated system's whole final state, in its own state order.
+    pub final_y: Vec<f64>,
     /// Integrator statistics.
     pub stats: SimStats,
 }
@@ -361,8 +363,8 @@ pub fn run(spec: &SimSpec) -> Result<CarRun, SteerError> {
     for (t, y) in traj.t.iter().zip(&traj.y) {
         let rho = spec.steering.value(*t);
         let (beta, r) = sys.beta_r(&y[..2], v, 1.0);
-        let mut dk = [0.0; 3];
-        let (df, _) = sys.control(y, rho, v, 1.0, &mut dk);
+        let out = sys.outputs(y, rho, v, 1.0);
+        let df = out.delta_f;
         s.t.push(*t);
         s.beta.push(beta);
         s.r.push(r);
@@ -371,10 +373,9 @@ pub fn run(spec: &SimSpec) -> Result<CarRun, SteerError> {
         s.x.push(y[3]);
         s.y.push(y[4]);
         peak = peak.max(df.abs());
-        if let Some((bm, rm)) = sys.reference_beta_r(y, v) {
+        if let (Some((bm, rm)), Some(g)) = (sys.reference_beta_r(y, v), out.gains) {
             s.beta_ref.push(bm);
             s.r_ref.push(rm);
-            let g = sys.gains(y, rho, v, 1.0);
             s.k1.push(g[0]);
             s.k2.push(g[1]);
             s.k_r.push(g[2]);
@@ -393,8 +394,9 @@ pub fn run(spec: &SimSpec) -> Result<CarRun, SteerError> {
         }
     }
     let rms_tracking = (cnt > 0).then(|| ((e_b / cnt as f64).sqrt(), (e_r / cnt as f64).sqrt()));
-    let final_tracking_error =
-        sys.tracking_error(&last, spec.steering.value(traj.t_final()), v, 1.0);
+    let final_tracking_error = sys
+        .outputs(&last, spec.steering.value(traj.t_final()), v, 1.0)
+        .tracking_error;
     Ok(CarRun {
         status,
         t_final: traj.t_final(),
@@ -404,16 +406,7 @@ pub fn run(spec: &SimSpec) -> Result<CarRun, SteerError> {
         rms_tracking,
         c_e: sys.design.as_ref().map(|d| d.c_e.clone()),
         final_tracking_error,
+        final_y: last,
         stats: traj.stats,
     })
-}
-
-/// Options sampling every `dt` seconds with the given tolerances.
-pub fn sampled(dt: f64, rtol: f64, atol: f64) -> SimOptions {
-    SimOptions {
-        rtol,
-        atol,
-        output: Output::Every(dt),
-        ..SimOptions::default()
-    }
 }

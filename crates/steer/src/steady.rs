@@ -21,7 +21,6 @@ use crate::closed_loop::CarSystem;
 use crate::{run, Plant, Reference, RunStatus, SimSpec, SteerError, Steering};
 use skidpad_cont::linalg::{eigenvalues, Eigenvalue, Lu};
 use skidpad_cont::{continuation, Branch, ContinuationPar, Evaluator, Problem, Scalar, System};
-use skidpad_vehicle::ModelKind;
 
 /// The reduced steady-state system of a closed loop with the linear reference.
 #[derive(Debug, Clone)]
@@ -72,25 +71,10 @@ impl System for SteadyState {
         vec!["delta".into(), "speed".into(), "mu".into()]
     }
     fn rhs<S: Scalar>(&self, x: &[S], p: &[S], f: &mut [S]) {
-        // Plant equilibrium at δ_f, via the car system with zero gains and ρ = δ_f: the
-        // uncontrolled plant block.
-        let mut y = [S::from(0.0); 5];
-        y[0] = x[0];
-        y[1] = x[1];
-        let open = CarSystem::new(
-            self.sys.car,
-            self.sys.plant,
-            crate::Controller::None,
-            Reference::Linear,
-            self.sys.ref_car,
-            None,
-        );
-        let mut fy = [S::from(0.0); 5];
-        open.rhs(&y, &[x[2], p[1], p[2]], &mut fy);
-        f[0] = fy[0];
-        f[1] = fy[1];
+        // Plant equilibrium at δ_f.
+        self.sys.plant_rhs(&x[..2], x[2], p[1], p[2], &mut f[..2]);
         let d = self.sys.design.as_ref().expect("MCS design");
-        let meas = self.sys.measured_pub(&x[..2], p[1], p[2]);
+        let meas = self.sys.measured(&x[..2], p[1], p[2]);
         let rho = p[0];
         f[2] =
             (rho * self.gain[0] - meas[0]) * d.c_e[0] + (rho * self.gain[1] - meas[1]) * d.c_e[1];
@@ -162,32 +146,7 @@ pub fn simulated_steady_state(
     }
     let sys = crate::system_for(&s)?;
     let v = s.car.vehicle.speed;
-    // Final full state from the run's final_state (names in order).
-    let names = sys.state_names();
-    let mut y = vec![0.0; names.len()];
-    for (k, n) in names.iter().enumerate() {
-        y[k] = res
-            .final_state
-            .iter()
-            .find(|(m, _)| m == n)
-            .map(|(_, v)| *v)
-            .unwrap_or(0.0);
-    }
-    if sys.plant == Plant::Canonical {
-        // final_state replaced beta/r names; restore the canonical states.
-        y[0] = res
-            .final_state
-            .iter()
-            .find(|(m, _)| m == "alpha_r")
-            .map(|(_, v)| *v)
-            .unwrap_or(0.0);
-        y[1] = res
-            .final_state
-            .iter()
-            .find(|(m, _)| m == "alpha_r_dot")
-            .map(|(_, v)| *v)
-            .unwrap_or(0.0);
-    }
+    let y = res.final_y.clone();
     let mut ev = Evaluator::new(&sys, &[delta, v, 1.0], 0);
     let n = y.len();
     let mut z = y.clone();
@@ -221,7 +180,7 @@ pub fn simulated_steady_state(
         if (p0.param - delta) * (p1.param - delta) <= 0.0 && p1.param != p0.param {
             let s = (delta - p0.param) / (p1.param - p0.param);
             let (cb, cr) = if sys.plant == Plant::Canonical {
-                let c0 = skidpad_vehicle::Canonical { car: s_car(&sys) };
+                let c0 = skidpad_vehicle::Canonical { car: sys.car };
                 let b0 = c0.to_single_track(p0.state[0], p0.state[1], v, 1.0);
                 let b1 = c0.to_single_track(p1.state[0], p1.state[1], v, 1.0);
                 (b0.0 + s * (b1.0 - b0.0), b0.1 + s * (b1.1 - b0.1))
@@ -234,7 +193,6 @@ pub fn simulated_steady_state(
             dist = dist.min(((cb - beta).powi(2) + (cr - r).powi(2)).sqrt());
         }
     }
-    let _ = ModelKind::Full;
     Ok(Some(SimulatedSteadyState {
         delta,
         beta,
@@ -246,8 +204,4 @@ pub fn simulated_steady_state(
         eigenvalues: eig,
         curve_distance: dist,
     }))
-}
-
-fn s_car(sys: &CarSystem) -> skidpad_vehicle::Car {
-    sys.car
 }
