@@ -132,8 +132,10 @@ impl Steering {
             "sine" => {
                 need(2)?;
                 let frequency = num(spec, "frequency", parts[1])?;
-                if frequency <= 0.0 {
-                    return Err(err("sine frequency must be positive"));
+                // Bounded so that 2π F t stays finite over any simulated time (a proptest found
+                // F = 1.5e308 giving sin(∞) = NaN).
+                if frequency <= 0.0 || frequency > 1e6 {
+                    return Err(err("sine frequency must be positive and at most 1e6 Hz"));
                 }
                 Ok(Steering::Sine {
                     amplitude: num(spec, "amplitude", parts[0])?,
@@ -340,6 +342,7 @@ mod tests {
             "step:0.1,2",
             "sine:0.1",
             "sine:0.1,-1",
+            "sine:0.1,1e308",
             "ramp:0.1,0",
             "jump:0.1",
             "step:0.1@-1",
