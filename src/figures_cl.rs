@@ -4,7 +4,7 @@ use crate::figures::{branch_series, write_branch_csv};
 use crate::simulate::{run_figure, write_run};
 use anyhow::{Context as _, Result};
 use skidpad_cont::{Branch, Label};
-use skidpad_report::{render, write_csv, Figure, Legend, LineStyle, Marker, Panel, Series};
+use skidpad_report::{render, Figure, Legend, LineStyle, Marker, Panel, Series};
 use skidpad_steer::steady::{simulated_steady_state, steady_curve, SimulatedSteadyState};
 use skidpad_steer::{
     optimise, run, CarRun, Plant, Reference, RunStatus, SimSpec, Steering, DEFAULT_WEIGHTS,
@@ -69,17 +69,8 @@ fn table(s: &mut String, rows: &[Shown]) {
             status_text(r),
             r.t_final,
             r.peak_delta_f,
-            r.run_stats_evals()
+            r.stats.rhs_evals
         );
-    }
-}
-
-trait Evals {
-    fn run_stats_evals(&self) -> u64;
-}
-impl Evals for CarRun {
-    fn run_stats_evals(&self) -> u64 {
-        self.stats.rhs_evals
     }
 }
 
@@ -247,11 +238,8 @@ pub fn closed_loop_figures(out: &Path, report: &mut String) -> Result<Vec<PathBu
 
     // Fig. 11: untransformed plant with tuned C_e.
     let base = optimise::tuning_spec();
-    let start = skidpad_steer::design_for(&base)
-        .context("design of the (β, r) reference")?
-        .c_e;
-    let tuned =
-        optimise::tune_c_e(&base, &start, 100).map_err(|e| anyhow::anyhow!("tuning C_e: {e}"))?;
+    let (start, tuned) =
+        optimise::tune_from_design(&base, 100).map_err(|e| anyhow::anyhow!("tuning C_e: {e}"))?;
     let rows11 = vec![
         Shown {
             label: "canonical MCS weights (real plant)".into(),
@@ -448,6 +436,5 @@ fn fig7(out: &Path, report: &mut String) -> Result<Vec<PathBuf>> {
         let _ = writeln!(report, "\nNot settled from rest within 30 s: {}. There the driver asks for a reference yaw rate far beyond what the low-friction tyres can give; the integral gains wind up and δ_f grows without bound — the steady state on the curve exists, but the loop started from rest does not reach it. The paper claims stability for all steer angles; with our weights that holds on the canonical plant over |δ| ≤ 0.06 and on the real plant where listed as stable above. σ-modification (`--sigma`) bounds the gains at the price of a tracking offset.", unsettled.join(", "));
     }
     let _ = writeln!(report, "\nNo fold is left in the closed loop; the steady yaw rate grows past the open loop's fold value and then levels off, bounded by the tyres' peak forces.\n");
-    let _ = write_csv;
     Ok(files)
 }

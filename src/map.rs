@@ -46,6 +46,33 @@ fn pair(s: &str, what: &str) -> Result<(f64, f64), CliError> {
     crate::commands::parse_pair(s, what, "two finite numbers, one per parameter")
 }
 
+/// `(δ, second parameter)` values of a window end.
+type Window2 = (f64, f64);
+
+/// The `(δ, second)` windows from `--min`/`--max`, defaulting to `±delta_half` and the second
+/// parameter's default window; each must be non-empty.
+fn windows(
+    a: &MapArgs,
+    second: FreeParam,
+    delta_half: f64,
+) -> Result<(Window2, Window2), CliError> {
+    let s0 = second.default_window();
+    let get = |opt: &Option<String>, what: &str, default: (f64, f64)| {
+        opt.as_deref()
+            .map(|s| pair(s, what))
+            .transpose()
+            .map(|v| v.unwrap_or(default))
+    };
+    let lo = get(&a.min, "min", (-delta_half, s0.0))?;
+    let hi = get(&a.max, "max", (delta_half, s0.1))?;
+    if lo.0 >= hi.0 || lo.1 >= hi.1 {
+        return Err(CliError::usage(anyhow!(
+            "--min {lo:?} / --max {hi:?}: each window needs min < max"
+        )));
+    }
+    Ok((lo, hi))
+}
+
 /// Parses `--params`.
 fn second_param(s: &str) -> Result<FreeParam, CliError> {
     match s {
@@ -182,25 +209,7 @@ pub fn run_map(a: &MapArgs) -> Result<(), CliError> {
         return run_closed_loop_map(a, second);
     }
     let (car, _) = a.car.load()?;
-    let (d0, s0) = (FreeParam::Delta.default_window(), second.default_window());
-    let lo = a
-        .min
-        .as_deref()
-        .map(|s| pair(s, "min"))
-        .transpose()?
-        .unwrap_or((-0.5, s0.0));
-    let hi = a
-        .max
-        .as_deref()
-        .map(|s| pair(s, "max"))
-        .transpose()?
-        .unwrap_or((0.5, s0.1));
-    let _ = d0;
-    if lo.0 >= hi.0 || lo.1 >= hi.1 {
-        return Err(CliError::usage(anyhow!(
-            "--min {lo:?} / --max {hi:?}: each window needs min < max"
-        )));
-    }
+    let (lo, hi) = windows(a, second, 0.5)?;
     if let Some(dir) = &a.out {
         prepare_out_dir(dir)?;
     }
@@ -260,24 +269,7 @@ pub fn run_map(a: &MapArgs) -> Result<(), CliError> {
 fn run_closed_loop_map(a: &MapArgs, second: FreeParam) -> Result<(), CliError> {
     use skidpad_steer::{steady::steady_curve, Plant, Reference, SimSpec, Steering};
     let (car, _) = a.car.load()?;
-    let s0 = second.default_window();
-    let lo = a
-        .min
-        .as_deref()
-        .map(|s| pair(s, "min"))
-        .transpose()?
-        .unwrap_or((-0.1, s0.0));
-    let hi = a
-        .max
-        .as_deref()
-        .map(|s| pair(s, "max"))
-        .transpose()?
-        .unwrap_or((0.1, s0.1));
-    if lo.0 >= hi.0 || lo.1 >= hi.1 {
-        return Err(CliError::usage(anyhow!(
-            "--min {lo:?} / --max {hi:?}: each window needs min < max"
-        )));
-    }
+    let (lo, hi) = windows(a, second, 0.1)?;
     let w = lo.0.abs().max(hi.0.abs());
     let mut rows = Vec::new();
     for k in 0..12 {

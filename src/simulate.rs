@@ -151,10 +151,7 @@ pub fn ensure_c_e(spec: &mut SimSpec) -> Result<Option<optimise::Tuned>, CliErro
     base.car = spec.car;
     base.weights = spec.weights;
     base.reference = spec.reference;
-    let start = skidpad_steer::design_for(&base)
-        .map_err(CliError::usage)?
-        .c_e;
-    let tuned = optimise::tune_c_e(&base, &start, 100)
+    let (_, tuned) = optimise::tune_from_design(&base, 100)
         .map_err(|e| CliError::runtime(anyhow!("tuning C_e: {e}")))?;
     spec.c_e = Some(tuned.c_e.clone());
     Ok(Some(tuned))

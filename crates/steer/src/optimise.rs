@@ -133,3 +133,11 @@ pub fn tune_c_e(base: &SimSpec, start: &[f64], max_iters: u64) -> Result<Tuned, 
         evaluations,
     })
 }
+
+/// Tunes `C_e` for `base` starting from the `[0 1] P` of its own design (the `(β, r)` reference
+/// for the untransformed plant); returns the start and the result.
+pub fn tune_from_design(base: &SimSpec, max_iters: u64) -> Result<(Vec<f64>, Tuned), String> {
+    let start = crate::design_for(base).map_err(|e| e.to_string())?.c_e;
+    let tuned = tune_c_e(base, &start, max_iters)?;
+    Ok((start, tuned))
+}

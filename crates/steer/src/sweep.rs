@@ -448,16 +448,13 @@ pub fn sweep_to_file(
         (Default::default(), 0)
     };
     let mut f = if keep > 0 {
-        let f = std::fs::OpenOptions::new()
+        // Cut a torn last line, then append after the complete ones.
+        let mut f = std::fs::OpenOptions::new()
             .write(true)
             .open(path)
             .map_err(|e| e.to_string())?;
         f.set_len(keep).map_err(|e| e.to_string())?;
-        let mut f = std::fs::OpenOptions::new()
-            .append(true)
-            .open(path)
-            .map_err(|e| e.to_string())?;
-        f.flush().map_err(|e| e.to_string())?;
+        std::io::Seek::seek(&mut f, std::io::SeekFrom::End(0)).map_err(|e| e.to_string())?;
         f
     } else {
         let mut f = std::fs::File::create(path)
