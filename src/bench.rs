@@ -63,6 +63,18 @@ fn rhs_cost<M: System>(m: &M, states: &[Vec<f64>], p: &[f64]) -> f64 {
     t.elapsed().as_secs_f64() / (reps * states.len()) as f64
 }
 
+/// Mean bare RHS cost over the states of the 4 s trajectory from `y0` (sampled every 0.01 s):
+/// `atan`/`sin` cost depends on the argument, so a single fixed state would flatter it.
+fn trajectory_rhs_cost<M: System>(m: &M, y0: &[f64], p: &[f64]) -> Result<f64, CliError> {
+    let o = SimOptions {
+        output: Output::Every(0.01),
+        ..Default::default()
+    };
+    let samp =
+        simulate(m, &Constant(p.to_vec()), y0, 0.0, 4.0, &o, &[]).map_err(CliError::runtime)?;
+    Ok(rhs_cost(m, &samp.y, p))
+}
+
 /// `skidpad bench`.
 pub fn run_bench(a: &BenchArgs) -> Result<(), CliError> {
     if a.sweep_runs == 0 {
@@ -100,20 +112,7 @@ pub fn run_bench(a: &BenchArgs) -> Result<(), CliError> {
     let input = Constant(p.to_vec());
     let tr = simulate(&car, &input, &[0.0, 0.0], 0.0, 4.0, &o, &[]).map_err(CliError::runtime)?;
     let t = time(|| simulate(&car, &input, &[0.0, 0.0], 0.0, 4.0, &o, &[]));
-    let samp = simulate(
-        &car,
-        &input,
-        &[0.0, 0.0],
-        0.0,
-        4.0,
-        &SimOptions {
-            output: Output::Every(0.01),
-            ..Default::default()
-        },
-        &[],
-    )
-    .map_err(CliError::runtime)?;
-    let rhs = rhs_cost(&car, &samp.y, &p);
+    let rhs = trajectory_rhs_cost(&car, &[0.0, 0.0], &p)?;
     rows.push((
         "open_loop_step (LFR, delta 0.03, 4 s, DOP853 1e-8/1e-10)",
         t,
@@ -134,20 +133,7 @@ pub fn run_bench(a: &BenchArgs) -> Result<(), CliError> {
     let r = run(&spec).map_err(CliError::runtime)?;
     let t = time(|| run(&spec));
     let sys = system_for(&spec).map_err(CliError::runtime)?;
-    let samp = simulate(
-        &sys,
-        &input,
-        &initial_state(&sys),
-        0.0,
-        4.0,
-        &SimOptions {
-            output: Output::Every(0.01),
-            ..Default::default()
-        },
-        &[],
-    )
-    .map_err(CliError::runtime)?;
-    let rhs = rhs_cost(&sys, &samp.y, &p);
+    let rhs = trajectory_rhs_cost(&sys, &initial_state(&sys), &p)?;
     rows.push((
         "mcs_step (real plant, linear reference, delta 0.03, 4 s)",
         t,
