@@ -366,7 +366,9 @@ pub fn run_figure(title: &str, runs: &[(&CarRun, String)], with_reference: bool)
             ));
         }
     }
-    panels[0].legend = skidpad_report::Legend::LowerLeft;
+    // β settles negative and r positive after a left step: the opposite corners are free.
+    panels[0].legend = skidpad_report::Legend::UpperRight;
+    panels[1].legend = skidpad_report::Legend::LowerRight;
     Figure {
         title: title.into(),
         panels,
