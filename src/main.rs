@@ -3,16 +3,20 @@
 //!
 //! Exit codes: 0 success, 2 usage or validation error, 1 runtime failure.
 
-mod bench;
-mod commands;
-mod figures;
-mod figures_cl;
-mod map;
-mod portrait;
-mod simulate;
-mod sweep;
+mod cli;
+mod cmd {
+    //! One module per subcommand; each imports only `cli` and the library crates.
+    pub mod bench;
+    pub mod continue_;
+    pub mod map;
+    pub mod paper;
+    pub mod portrait;
+    pub mod simulate;
+    pub mod sweep;
+}
 
 use clap::{Parser, Subcommand};
+use cmd::{bench, continue_, map, paper, portrait, simulate, sweep};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -31,9 +35,9 @@ struct Cli {
 #[derive(Debug, Subcommand)]
 enum Command {
     /// Continue the car's equilibria in one parameter (MATCONT-style table of special points).
-    Continue(commands::ContinueArgs),
+    Continue(continue_::ContinueArgs),
     /// Simulate a manoeuvre, open loop or with MCS active steering.
-    Simulate(simulate::SimulateArgs),
+    Simulate(cli::SimulateArgs),
     /// Time the standard problems (warm-up, repeats, median and minimum, RHS statistics).
     Bench(bench::BenchArgs),
     /// Parallel, resumable, shardable sweeps of manoeuvres over a grid or Monte Carlo samples.
@@ -56,32 +60,6 @@ enum Command {
     },
 }
 
-/// An error with the exit code it maps to.
-#[derive(Debug)]
-pub struct CliError {
-    /// 2 for usage/validation, 1 for runtime failures.
-    pub code: u8,
-    /// Message (with context).
-    pub error: anyhow::Error,
-}
-
-impl CliError {
-    /// A usage or validation error (exit code 2).
-    pub fn usage(e: impl Into<anyhow::Error>) -> Self {
-        Self {
-            code: 2,
-            error: e.into(),
-        }
-    }
-    /// A runtime failure (exit code 1).
-    pub fn runtime(e: impl Into<anyhow::Error>) -> Self {
-        Self {
-            code: 1,
-            error: e.into(),
-        }
-    }
-}
-
 fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
         Ok(c) => c,
@@ -92,14 +70,14 @@ fn main() -> ExitCode {
         }
     };
     let result = match cli.command {
-        Command::Continue(args) => commands::run_continue(&args),
+        Command::Continue(args) => continue_::run_continue(&args),
         Command::Simulate(args) => simulate::run_simulate(&args),
         Command::Map(args) => map::run_map(&args),
         Command::Portrait(args) => portrait::run_portrait(&args),
         Command::Sweep(args) => sweep::run_sweep(&args),
         Command::Bench(args) => bench::run_bench(&args),
-        Command::Tire { out } => commands::run_tire(&out),
-        Command::Paper { out } => commands::run_paper(&out),
+        Command::Tire { out } => paper::run_tire(&out),
+        Command::Paper { out } => paper::run_paper(&out),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

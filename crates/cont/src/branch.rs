@@ -1,40 +1,57 @@
 //! What a continuation returns: a branch of points with stability, its special points, the
 //! reasons it stopped and the work it took.
 
-use crate::linalg::Eigenvalue;
-use crate::system::EvalCounts;
 use serde::{Deserialize, Serialize};
+use skidpad_core::{Eigenvalue, EvalCounts};
 use std::fmt;
 
-/// Special-point labels, as MATCONT and AUTO-07p name them.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
-pub enum Label {
-    /// Limit point (saddle-node, fold): `∂F/∂x` has a simple zero eigenvalue, the branch turns.
-    #[serde(rename = "LP")]
-    Lp,
-    /// Hopf point: a pair of eigenvalues `±iω`, `ω > 0`, crosses the imaginary axis.
-    #[serde(rename = "H")]
-    Hopf,
-    /// Branch point: two branches of equilibria cross.
-    #[serde(rename = "BP")]
-    Bp,
-}
-
-impl Label {
-    /// `"LP"`, `"H"` or `"BP"`.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Label::Lp => "LP",
-            Label::Hopf => "H",
-            Label::Bp => "BP",
-        }
+skidpad_core::named_enum! {
+    /// Special-point labels, as MATCONT and AUTO-07p name them.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+    pub enum Label: "special-point label" {
+        /// Limit point (saddle-node, fold): `∂F/∂x` has a simple zero eigenvalue, the branch turns.
+        #[serde(rename = "LP")]
+        Lp = "LP",
+        /// Hopf point: a pair of eigenvalues `±iω`, `ω > 0`, crosses the imaginary axis.
+        #[serde(rename = "H")]
+        Hopf = "H",
+        /// Branch point: two branches of equilibria cross.
+        #[serde(rename = "BP")]
+        Bp = "BP",
     }
 }
 
-impl fmt::Display for Label {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.as_str())
-    }
+/// How well a special point was located.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Location {
+    /// Located to the tolerance: an LP by Newton on the minimally augmented fold system, H and
+    /// BP by the zero of their test function along the branch.
+    Located,
+    /// Only bracketed: the defining system did not converge (an LP is then the zero of the
+    /// tangent's parameter component, without normal form) or the iteration budget ran out.
+    Bracketed,
+}
+
+/// What a special point carries so that it can be continued in two parameters.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum Kernel {
+    /// At an LP: `F_x q = 0`, `F_xᵀ p = 0`, `‖q‖ = 1`, `pᵀ q = 1`, `q` with its largest
+    /// component positive.
+    Fold {
+        /// Right null vector `q`.
+        q: Vec<f64>,
+        /// Left null vector `p`.
+        p: Vec<f64>,
+    },
+    /// At an H point: `F_x v = iω v` for `v = v_re + i v_im`, `‖v_re‖² + ‖v_im‖² = 1`.
+    Hopf {
+        /// Real part of the critical eigenvector.
+        v_re: Vec<f64>,
+        /// Imaginary part.
+        v_im: Vec<f64>,
+    },
 }
 
 /// One equilibrium on a branch.
@@ -77,6 +94,12 @@ pub struct SpecialPoint {
     pub residual: f64,
     /// Newton (or secant) iterations spent locating the point.
     pub iterations: usize,
+    /// Located or only bracketed.
+    pub status: Location,
+    /// Unit tangent `(ẋ, ṗ)` of the branch at the point.
+    pub tangent: Vec<f64>,
+    /// Null vectors (LP) or critical eigenvector (H); `None` for BP or when not computable.
+    pub kernel: Option<Kernel>,
 }
 
 /// Why one direction of a continuation stopped.
@@ -173,6 +196,10 @@ pub struct Stats {
 pub struct Branch {
     /// Name of the free parameter.
     pub param_name: String,
+    /// The problem's whole parameter vector, the free one at its start value.
+    pub params: Vec<f64>,
+    /// Index of the free parameter in `params`.
+    pub free: usize,
     /// Names of the states.
     pub state_names: Vec<String>,
     /// Points in order of arclength (backward half first, reversed).

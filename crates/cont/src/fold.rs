@@ -12,8 +12,8 @@
 //! equations `F(x, p) = 0`, `g(x, p) = 0`, solved here by Newton's method with the exact
 //! derivative `∂g/∂z_k = −wᵀ (∂A/∂z_k) v`, a second derivative obtained by hyper-dual numbers.
 
-use crate::linalg::{dot, norm, transpose, Lu};
-use crate::system::{Evaluator, System};
+use skidpad_core::linalg::{dot, norm, state_block, transpose, Lu};
+use skidpad_core::{Evaluator, System};
 
 /// The fold test function and its null vectors at one point.
 #[derive(Debug, Clone)]
@@ -57,15 +57,6 @@ pub struct LocatedFold {
     pub residual: f64,
     /// Normal-form coefficient `a = ½ pᵀ B(q, q)`, `‖q‖ = 1`, `pᵀ q = 1`.
     pub normal_form: f64,
-}
-
-/// Extracts the `n × n` state block of a row-major `n × (n + 1)` Jacobian.
-pub(crate) fn state_block(jac: &[f64], n: usize) -> Vec<f64> {
-    let mut a = vec![0.0; n * n];
-    for i in 0..n {
-        a[i * n..i * n + n].copy_from_slice(&jac[i * (n + 1)..i * (n + 1) + n]);
-    }
-    a
 }
 
 /// Newton's method on the minimally augmented fold system from the guess `z0`, with `v0` an

@@ -20,15 +20,14 @@
 //! Both are located by bisection on the chord between the bracketing points, each trial
 //! projected back onto the curve by Newton at fixed `p_b`.
 
-use crate::branch::{Branch, Point};
-use crate::fold::{fold_test, state_block};
-use crate::linalg::{dot, eigenvalues, norm, transpose, Eigenvalue, Lu};
-use crate::palc::{
-    continuation, project_on_curve, solve_equilibrium, ContError, ContinuationPar, Problem,
-};
-use crate::system::{Evaluator, Scalar, System};
+use crate::branch::{Branch, Kernel, Label, Point, SpecialPoint};
+use crate::fold::fold_test;
+use crate::palc::{continuation, project_on_curve, ContError, ContinuationPar, Problem};
 use num_dual::Dual;
 use serde::{Deserialize, Serialize};
+use skidpad_core::linalg::{dot, eigenvalues, norm, state_block, transpose, Eigenvalue, Lu};
+use skidpad_core::newton::solve_equilibrium;
+use skidpad_core::{Evaluator, Scalar, System};
 
 /// The Moore–Spence extended system of `M` for parameters `a` (a state here) and `b` (free).
 #[derive(Debug, Clone)]
@@ -215,9 +214,73 @@ pub struct FoldStart {
     pub v0: Vec<f64>,
 }
 
-/// Continues the fold curve from `start` in the parameters `pa` (carried as a state) and `pb`
-/// (free), within the window of `par` for `pb` and `pa_window` for `pa`.
+impl FoldStart {
+    /// The start of the fold curve through the LP `lp` of `branch` in the branch's free
+    /// parameter and `pb`. The normalisation vector of the Moore–Spence system is the secant
+    /// through the branch points on either side of the LP (the state part of the tangent
+    /// there, to the step size), or the LP's right null vector `q` when it lies at an end of
+    /// the branch.
+    pub fn at(branch: &Branch, lp: &SpecialPoint, pb: usize) -> Result<FoldStart, ContError> {
+        if lp.label != Label::Lp {
+            return Err(ContError::WrongLabel {
+                wanted: Label::Lp,
+                got: lp.label,
+            });
+        }
+        let i = lp.index;
+        let v0 = match (
+            i.checked_sub(1).and_then(|k| branch.points.get(k)),
+            branch.points.get(i + 1),
+        ) {
+            (Some(a), Some(b)) => b.state.iter().zip(&a.state).map(|(y, x)| y - x).collect(),
+            _ => match &lp.kernel {
+                Some(Kernel::Fold { q, .. }) => q.clone(),
+                _ => {
+                    return Err(ContError::NoKernel {
+                        label: lp.label,
+                        param: lp.param,
+                    })
+                }
+            },
+        };
+        let mut params = branch.params.clone();
+        if branch.free >= params.len() || pb >= params.len() || pb == branch.free {
+            return Err(ContError::Dimension {
+                what: "second parameter index",
+                got: pb,
+                expected: params.len(),
+            });
+        }
+        params[branch.free] = lp.param;
+        Ok(FoldStart {
+            params,
+            pa: branch.free,
+            pb,
+            x0: lp.state.clone(),
+            v0,
+        })
+    }
+}
+
+/// Continues the fold curve through the limit point `lp` of `branch` (a branch of `system`) in
+/// the branch's free parameter `p_a` (carried as a state) and `pb` (free), within the window of
+/// `par` for `pb` and `pa_window` for `p_a`: the BifurcationKit-style one call from
+/// `(branch, special point)`.
 pub fn fold_curve<M: System + Clone>(
+    system: &M,
+    branch: &Branch,
+    lp: &SpecialPoint,
+    pb: usize,
+    pa_window: (f64, f64),
+    par: &ContinuationPar,
+) -> Result<FoldCurve, ContError> {
+    fold_curve_from(system, &FoldStart::at(branch, lp, pb)?, pa_window, par)
+}
+
+/// Continues the fold curve from `start` (a fold found elsewhere) in the parameters `pa`
+/// (carried as a state) and `pb` (free), within the window of `par` for `pb` and `pa_window`
+/// for `pa`.
+pub fn fold_curve_from<M: System + Clone>(
     system: &M,
     start: &FoldStart,
     pa_window: (f64, f64),

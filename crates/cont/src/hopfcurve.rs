@@ -11,11 +11,12 @@
 //! generically over the scalar type (`F_x v_re`, `F_x v_im` are dual-number sweeps of `F`), so
 //! the PALC engine with exact AD Jacobians continues it unchanged.
 
-use crate::branch::Branch;
-use crate::palc::{continuation, solve_equilibrium, ContError, ContinuationPar, Problem};
-use crate::system::{Scalar, System};
+use crate::branch::{Branch, Kernel, Label, SpecialPoint};
+use crate::palc::{continuation, ContError, ContinuationPar, Problem};
 use num_dual::Dual;
 use serde::{Deserialize, Serialize};
+use skidpad_core::newton::solve_equilibrium;
+use skidpad_core::{Scalar, System};
 
 /// The Hopf extended system of `M` for parameters `pa` (a state here) and `pb` (free).
 #[derive(Debug, Clone)]
@@ -99,22 +100,97 @@ pub struct HopfCurve {
     pub branch: Branch,
 }
 
-/// Continues the Hopf curve through a Hopf point at `(x0, params)` with frequency `omega0` and
-/// an approximate eigenvector `v0 = v_re + i v_im` (`v_re`, `v_im` given separately; `F_x v = iω v`).
-/// The curve stops where `ω` reaches 0 (a Bogdanov–Takens point: it leaves the domain).
-#[allow(clippy::too_many_arguments)]
+/// Where a Hopf curve starts: a Hopf point found elsewhere.
+#[derive(Debug, Clone, PartialEq)]
+pub struct HopfStart {
+    /// All parameter values, `params[pa]` at the Hopf point.
+    pub params: Vec<f64>,
+    /// The parameter carried as a state on the curve.
+    pub pa: usize,
+    /// The second parameter (free on the curve).
+    pub pb: usize,
+    /// State at the Hopf point.
+    pub x0: Vec<f64>,
+    /// Frequency `ω > 0`.
+    pub omega: f64,
+    /// Real part of an approximate eigenvector `v`, `F_x v = iω v`.
+    pub v_re: Vec<f64>,
+    /// Imaginary part of it.
+    pub v_im: Vec<f64>,
+}
+
+impl HopfStart {
+    /// The start of the Hopf curve through the H point `h` of `branch`, in the branch's free
+    /// parameter and `pb`, from the frequency and critical eigenvector `h` carries.
+    pub fn at(branch: &Branch, h: &SpecialPoint, pb: usize) -> Result<HopfStart, ContError> {
+        if h.label != Label::Hopf {
+            return Err(ContError::WrongLabel {
+                wanted: Label::Hopf,
+                got: h.label,
+            });
+        }
+        let (Some(Kernel::Hopf { v_re, v_im }), Some(omega)) = (&h.kernel, h.frequency) else {
+            return Err(ContError::NoKernel {
+                label: h.label,
+                param: h.param,
+            });
+        };
+        let mut params = branch.params.clone();
+        if branch.free >= params.len() || pb >= params.len() || pb == branch.free {
+            return Err(ContError::Dimension {
+                what: "second parameter index",
+                got: pb,
+                expected: params.len(),
+            });
+        }
+        params[branch.free] = h.param;
+        Ok(HopfStart {
+            params,
+            pa: branch.free,
+            pb,
+            x0: h.state.clone(),
+            omega,
+            v_re: v_re.clone(),
+            v_im: v_im.clone(),
+        })
+    }
+}
+
+/// Continues the Hopf curve through the H point `h` of `branch` (a branch of `system`) in the
+/// branch's free parameter and `pb`, in one call. The curve stops where `ω` reaches 0 (a
+/// Bogdanov–Takens point: it leaves the domain).
 pub fn hopf_curve<M: System + Clone>(
     system: &M,
-    params: &[f64],
-    pa: usize,
+    branch: &Branch,
+    h: &SpecialPoint,
     pb: usize,
-    x0: &[f64],
-    omega0: f64,
-    v_re: &[f64],
-    v_im: &[f64],
     par: &ContinuationPar,
 ) -> Result<HopfCurve, ContError> {
+    hopf_curve_from(system, &HopfStart::at(branch, h, pb)?, par)
+}
+
+/// Continues the Hopf curve from `start`.
+pub fn hopf_curve_from<M: System + Clone>(
+    system: &M,
+    start: &HopfStart,
+    par: &ContinuationPar,
+) -> Result<HopfCurve, ContError> {
+    let (params, pa, pb, x0, omega0) = (
+        &start.params[..],
+        start.pa,
+        start.pb,
+        &start.x0[..],
+        start.omega,
+    );
+    let (v_re, v_im) = (&start.v_re[..], &start.v_im[..]);
     let n = system.n_states();
+    if [x0.len(), v_re.len(), v_im.len()] != [n; 3] {
+        return Err(ContError::Dimension {
+            what: "Hopf start state or eigenvector",
+            got: x0.len().max(v_re.len()).max(v_im.len()),
+            expected: n,
+        });
+    }
     // Normalise: c = v_re/|v_re|², so cᵀv_re = 1; rotate v so that cᵀv_im = 0 holds after Newton.
     let nr: f64 = v_re.iter().map(|x| x * x).sum();
     if nr.is_nan() || nr <= 0.0 || omega0.is_nan() || omega0 <= 0.0 {

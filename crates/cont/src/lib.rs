@@ -34,19 +34,20 @@ pub mod branch;
 pub mod fold;
 pub mod foldcurve;
 pub mod hopfcurve;
-pub mod linalg;
 pub mod lyapunov;
 pub mod palc;
-pub mod system;
 
-pub use branch::{Branch, Label, Point, SpecialPoint, Stats, StopReason};
+pub use branch::{Branch, Kernel, Label, Location, Point, SpecialPoint, Stats, StopReason};
 pub use foldcurve::{
-    fold_curve, FoldCurve, FoldLabel, FoldPoint, FoldSpecial, FoldStart, MooreSpence,
+    fold_curve, fold_curve_from, FoldCurve, FoldLabel, FoldPoint, FoldSpecial, FoldStart,
+    MooreSpence,
 };
-pub use hopfcurve::{hopf_curve, HopfCurve, HopfPoint, HopfSystem};
-pub use linalg::Eigenvalue;
+pub use hopfcurve::{hopf_curve, hopf_curve_from, HopfCurve, HopfPoint, HopfStart, HopfSystem};
 pub use palc::{
-    continuation, continuation_with_observer, project_on_curve, solve_equilibrium, ContError,
-    ContinuationPar, Directions, Event, NoObserver, Observer, Palc, Problem, Step,
+    continuation, continuation_with_observer, project_on_curve, ContError, ContinuationPar,
+    Directions, Event, NoObserver, Observer, Palc, Problem, Step,
 };
-pub use system::{EvalCounts, Evaluator, Scalar, System};
+/// The problem interface and the Newton solve, from the bottom layer.
+pub use skidpad_core::{
+    newton::solve_equilibrium, Eigenvalue, EvalCounts, Evaluator, Scalar, System,
+};

@@ -8,10 +8,9 @@
 //! `l₁ < 0`: supercritical (a stable cycle is born), `l₁ > 0`: subcritical. `B` and `C` are the
 //! second and third derivatives of `F` in `x`, by hyper-dual and hyper-hyper-dual numbers.
 
-use crate::fold::state_block;
-use crate::linalg::Lu;
-use crate::system::{Evaluator, System};
 use num_dual::HyperHyperDual64;
+use skidpad_core::linalg::{state_block, Lu};
+use skidpad_core::{Evaluator, System};
 
 type C = (f64, f64);
 
@@ -90,7 +89,7 @@ pub fn first_lyapunov<M: System>(ev: &mut Evaluator<'_, M>, z: &[f64], omega: f6
         eye[i * n + i] = 1.0;
     }
     let scaled = |k: f64| eye.iter().map(|v| v * k).collect::<Vec<f64>>();
-    let at = crate::linalg::transpose(&a, n);
+    let at = skidpad_core::linalg::transpose(&a, n);
     // A q = iω q  and  Aᵀ p = −iω p.
     let (mut qr, mut qi) = cnull(&a, &scaled(-omega), n)?;
     let (mut pr, mut pi) = cnull(&at, &scaled(omega), n)?;

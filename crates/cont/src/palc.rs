@@ -1,11 +1,12 @@
 //! Pseudo-arclength continuation (PALC) of equilibria, written as a state machine
 //! ([`Palc::init`], [`Palc::next_point`]) driven by [`continuation`], with an [`Observer`] hook.
 
-use crate::branch::{Branch, Label, Point, SpecialPoint, Stats, StopReason};
-use crate::fold::{locate_fold, state_block};
-use crate::linalg::{dot, eigenvalues, norm, Eigenvalue, Lu};
-use crate::system::{Evaluator, System};
+use crate::branch::{Branch, Kernel, Label, Location, Point, SpecialPoint, Stats, StopReason};
+use crate::fold::locate_fold;
 use serde::{Deserialize, Serialize};
+use skidpad_core::linalg::{dot, eigenvalues, norm, null_vector, state_block, Eigenvalue, Lu};
+use skidpad_core::newton::{newton_on, NewtonError};
+use skidpad_core::{Evaluator, System};
 use std::time::Instant;
 
 /// Which way(s) to continue from the start point.
@@ -123,6 +124,52 @@ pub enum ContError {
     /// The start point is outside the system's domain.
     #[error("the start point lies outside the model's domain of validity")]
     StartOutsideDomain,
+    /// The start point is an equilibrium but the branch has no unique tangent there
+    /// (`[F_x F_p]` is rank-deficient, or the first point could not be analysed).
+    #[error("no tangent at the start point: [F_x F_p] is rank-deficient there (a singular point), or its eigenvalues could not be computed")]
+    StartTangent,
+    /// The special point given to a two-parameter continuation has the wrong label.
+    #[error("a {wanted} curve starts from a {wanted} point, not from a {got} point")]
+    WrongLabel {
+        /// The label needed.
+        wanted: Label,
+        /// The label given.
+        got: Label,
+    },
+    /// The special point carries no null vectors (its kernel could not be computed).
+    #[error("the {label} point at {param} carries no null vector to start a curve from")]
+    NoKernel {
+        /// Its label.
+        label: Label,
+        /// Its parameter value.
+        param: f64,
+    },
+}
+
+impl From<NewtonError> for ContError {
+    fn from(e: NewtonError) -> Self {
+        match e {
+            NewtonError::Dimension {
+                what,
+                got,
+                expected,
+            } => ContError::Dimension {
+                what,
+                got,
+                expected,
+            },
+            NewtonError::NonFinite => ContError::NonFinite {
+                what: "start point or parameters",
+            },
+            NewtonError::NotConverged {
+                residual,
+                iterations,
+            } => ContError::StartNotConverged {
+                residual,
+                iterations,
+            },
+        }
+    }
 }
 
 impl ContinuationPar {
@@ -245,6 +292,20 @@ struct Tests {
     lp: f64,
     hopf: Option<f64>,
     bp: f64,
+}
+
+/// A zero of a test function located along the branch.
+struct OnBranch {
+    /// `(x, p)` there.
+    z: Vec<f64>,
+    /// The unit tangent there.
+    tangent: Vec<f64>,
+    /// The analysed point.
+    point: Point,
+    /// Test-function evaluations spent.
+    iterations: usize,
+    /// Located to tolerance (not only bracketed).
+    located: bool,
 }
 
 /// The PALC state machine for one direction.
@@ -499,8 +560,9 @@ impl<'a, M: System> Palc<'a, M> {
         Some((y, t, pt, tests))
     }
 
-    /// Illinois (modified regula falsi) on the arclength `s ∈ [0, s1]` for the test function
-    /// picked by `pick`. Returns the located point and iterations.
+    /// Illinois (modified regula falsi, [`skidpad_core::root`]) on the arclength `s ∈ [0, s1]`
+    /// for the test function picked by `pick`. Returns the located point, the iterations, and
+    /// whether the test function's zero was located to `locate_tol` (else only bracketed).
     fn locate_on_branch(
         &mut self,
         za: &[f64],
@@ -509,46 +571,30 @@ impl<'a, M: System> Palc<'a, M> {
         phi_a: f64,
         phi_b: f64,
         pick: fn(&Tests) -> f64,
-    ) -> Option<(Vec<f64>, Point, usize)> {
-        let (mut sa, mut fa, mut sb, mut fb) = (0.0, phi_a, s1, phi_b);
-        let mut side = 0i32;
-        let mut best: Option<(Vec<f64>, Point)> = None;
-        for it in 0..100 {
-            let sc = if fb != fa {
-                sb - fb * (sb - sa) / (fb - fa)
-            } else {
-                0.5 * (sa + sb)
-            };
-            let (y, _t, pt, tests) = self.point_at(za, taua, sc)?;
-            let fc = pick(&tests);
-            self.newton_iterations += 1;
-            let width = (sb - sa).abs();
-            best = Some((y, pt));
-            if fc == 0.0 || width <= self.par.locate_tol * (1.0 + s1.abs()) {
-                let (y, pt) = best?;
-                return Some((y, pt, it + 1));
-            }
-            if (fc > 0.0) == (fb > 0.0) {
-                sb = sc;
-                fb = fc;
-                if side == 1 {
-                    fa *= 0.5;
-                }
-                side = 1;
-            } else {
-                sa = sc;
-                fa = fc;
-                if side == -1 {
-                    fb *= 0.5;
-                }
-                side = -1;
-            }
-            if (sb - sa).abs() <= self.par.locate_tol * (1.0 + s1.abs()) {
-                let (y, pt) = best?;
-                return Some((y, pt, it + 1));
-            }
-        }
-        best.map(|(y, pt)| (y, pt, 100))
+    ) -> Option<OnBranch> {
+        let mut best: Option<(Vec<f64>, Vec<f64>, Point)> = None;
+        let tol = self.par.locate_tol * (1.0 + s1.abs());
+        let root = skidpad_core::root::illinois(
+            |sc| {
+                let (y, t, pt, tests) = self.point_at(za, taua, sc).ok_or(())?;
+                self.newton_iterations += 1;
+                best = Some((y, t, pt));
+                Ok::<f64, ()>(pick(&tests))
+            },
+            (0.0, s1),
+            (phi_a, phi_b),
+            |width, _| width <= tol,
+            100,
+        )
+        .ok()?;
+        let (z, tangent, point) = best?;
+        Some(OnBranch {
+            z,
+            tangent,
+            point,
+            iterations: root.iterations(),
+            located: root.is_located(),
+        })
     }
 
     /// Advances one step. New points are appended to [`Palc::points`].
@@ -741,9 +787,12 @@ impl<'a, M: System> Palc<'a, M> {
         let lf = match lf {
             // Accept only a fold that lies between the two bracketing points.
             Some(lf) if between(z, tau, s1, &lf.z) => lf,
+            // The fold system did not converge: the zero of the tangent's parameter component
+            // is reported, as only bracketed and without a normal form.
             _ => {
-                let (yz, pt, it) = self.locate_on_branch(z, tau, s1, phi_a, phi_b, |t| t.lp)?;
-                let mut sp = self.special_from(Label::Lp, &yz, pt.clone(), it);
+                let b = self.locate_on_branch(z, tau, s1, phi_a, phi_b, |t| t.lp)?;
+                let mut sp =
+                    self.special_from(Label::Lp, &b.z, b.point, b.iterations, b.tangent, false);
                 sp.1.normal_form = None;
                 return Some(sp);
             }
@@ -751,7 +800,7 @@ impl<'a, M: System> Palc<'a, M> {
         self.ev.f_jac(&lf.z, &mut self.f, &mut self.jac);
         let (t, bp) = self.tangent(tau)?;
         let (pt, _) = self.analyse(&lf.z, &t, bp)?;
-        let mut out = self.special_from(Label::Lp, &lf.z, pt, lf.iterations);
+        let mut out = self.special_from(Label::Lp, &lf.z, pt, lf.iterations, t, true);
         out.1.normal_form = Some(lf.normal_form);
         out.1.residual = lf.residual;
         Some(out)
@@ -770,8 +819,13 @@ impl<'a, M: System> Palc<'a, M> {
         phi_a: f64,
         phi_b: f64,
     ) -> Option<(f64, SpecialPoint, Point)> {
-        let (yz, pt, it) =
-            self.locate_on_branch(z, tau, s1, phi_a, phi_b, |t| t.hopf.unwrap_or(0.0))?;
+        let OnBranch {
+            z: yz,
+            tangent: t,
+            point: pt,
+            iterations: it,
+            located,
+        } = self.locate_on_branch(z, tau, s1, phi_a, phi_b, |t| t.hopf.unwrap_or(0.0))?;
         // Tell a Hopf point from a neutral saddle: the pair whose sum vanishes must be complex.
         let ev = &pt.eigenvalues;
         let mut best = (f64::INFINITY, 0.0);
@@ -787,8 +841,9 @@ impl<'a, M: System> Palc<'a, M> {
         if best.1 <= 1e-8 * scale {
             return None; // neutral saddle: real pair λ, −λ
         }
-        let mut sp = self.special_from(Label::Hopf, &yz, pt, it);
+        let mut sp = self.special_from(Label::Hopf, &yz, pt, it, t, located);
         sp.1.frequency = Some(best.1);
+        sp.1.kernel = hopf_kernel(&state_block(&self.jac, self.n), self.n, best.1);
         // First Lyapunov coefficient (negative: supercritical).
         sp.1.normal_form = crate::lyapunov::first_lyapunov(&mut self.ev, &yz, best.1);
         Some(sp)
@@ -803,8 +858,8 @@ impl<'a, M: System> Palc<'a, M> {
         phi_b: f64,
         label: Label,
     ) -> Option<(f64, SpecialPoint, Point)> {
-        let (yz, pt, it) = self.locate_on_branch(z, tau, s1, phi_a, phi_b, |t| t.bp)?;
-        Some(self.special_from(label, &yz, pt, it))
+        let b = self.locate_on_branch(z, tau, s1, phi_a, phi_b, |t| t.bp)?;
+        Some(self.special_from(label, &b.z, b.point, b.iterations, b.tangent, b.located))
     }
 
     fn special_from(
@@ -813,8 +868,14 @@ impl<'a, M: System> Palc<'a, M> {
         yz: &[f64],
         mut pt: Point,
         iterations: usize,
+        tangent: Vec<f64>,
+        located: bool,
     ) -> (f64, SpecialPoint, Point) {
         let n = self.n;
+        // `self.jac` holds the Jacobian at `yz` (the last point corrected or located).
+        let kernel = (label == Label::Lp)
+            .then(|| fold_kernel(&state_block(&self.jac, n), n))
+            .flatten();
         let mut f = vec![0.0; n];
         self.ev.f(yz, &mut f);
         pt.label = Some(label);
@@ -835,6 +896,13 @@ impl<'a, M: System> Palc<'a, M> {
             frequency: None,
             residual: norm(&f),
             iterations,
+            status: if located {
+                Location::Located
+            } else {
+                Location::Bracketed
+            },
+            tangent,
+            kernel,
         };
         (key, sp, pt)
     }
@@ -848,6 +916,46 @@ impl<'a, M: System> Palc<'a, M> {
     pub fn evaluator(&self) -> &Evaluator<'a, M> {
         &self.ev
     }
+}
+
+/// Null vectors of the state Jacobian `a` at an LP: `q` unit with its largest component
+/// positive, `p` scaled so that `pᵀ q = 1`.
+fn fold_kernel(a: &[f64], n: usize) -> Option<Kernel> {
+    let mut q = null_vector(a, n)?;
+    let big = q
+        .iter()
+        .copied()
+        .fold(0.0_f64, |m, v| if v.abs() > m.abs() { v } else { m });
+    if big < 0.0 {
+        q.iter_mut().for_each(|v| *v = -*v);
+    }
+    let mut p = null_vector(&skidpad_core::linalg::transpose(a, n), n)?;
+    let pq = dot(&p, &q);
+    if pq == 0.0 || !pq.is_finite() {
+        return None;
+    }
+    p.iter_mut().for_each(|v| *v /= pq);
+    Some(Kernel::Fold { q, p })
+}
+
+/// The critical eigenvector `v = v_re + i v_im`, `a v = iω v`, at an H point: a null vector of
+/// the real `2n × 2n` matrix `[[a, ωI], [−ωI, a]]`.
+fn hopf_kernel(a: &[f64], n: usize, omega: f64) -> Option<Kernel> {
+    let m = 2 * n;
+    let mut big = vec![0.0; m * m];
+    for i in 0..n {
+        for j in 0..n {
+            big[i * m + j] = a[i * n + j];
+            big[(n + i) * m + n + j] = a[i * n + j];
+        }
+        big[i * m + n + i] = omega;
+        big[(n + i) * m + i] = -omega;
+    }
+    let u = null_vector(&big, m)?;
+    Some(Kernel::Hopf {
+        v_re: u[..n].to_vec(),
+        v_im: u[n..].to_vec(),
+    })
 }
 
 /// Whether `c` lies on the step from `z` (tangent `tau`, step `s1`): its arclength projection
@@ -927,69 +1035,6 @@ pub fn project_on_curve<M: System>(
     .map(|(z, _)| z)
 }
 
-/// Newton's method for an equilibrium `F(x, p) = 0` at fixed parameters.
-///
-/// Returns the state and the iterations, or the residual reached on failure.
-pub fn solve_equilibrium<M: System>(
-    sys: &M,
-    params: &[f64],
-    x0: &[f64],
-    tol: f64,
-    max_iter: usize,
-) -> Result<(Vec<f64>, usize), ContError> {
-    let n = sys.n_states();
-    if x0.len() != n {
-        return Err(ContError::Dimension {
-            what: "start state",
-            got: x0.len(),
-            expected: n,
-        });
-    }
-    if params.len() != sys.n_params() {
-        return Err(ContError::Dimension {
-            what: "parameter vector",
-            got: params.len(),
-            expected: sys.n_params(),
-        });
-    }
-    if x0.iter().chain(params).any(|v| !v.is_finite()) {
-        return Err(ContError::NonFinite {
-            what: "start point or parameters",
-        });
-    }
-    let mut ev = Evaluator::new(sys, params, 0);
-    let mut z = x0.to_vec();
-    z.push(params[0]);
-    let mut f = vec![0.0; n];
-    let mut jac = vec![0.0; n * (n + 1)];
-    let mut res = f64::INFINITY;
-    for it in 0..=max_iter {
-        ev.f_jac(&z, &mut f, &mut jac);
-        res = norm(&f);
-        if !res.is_finite() {
-            break;
-        }
-        if res <= tol {
-            z.pop();
-            return Ok((z, it));
-        }
-        if it == max_iter {
-            break;
-        }
-        let a = state_block(&jac, n);
-        let Some(dx) = Lu::new(a, n).solve(&f) else {
-            break;
-        };
-        for i in 0..n {
-            z[i] -= dx[i];
-        }
-    }
-    Err(ContError::StartNotConverged {
-        residual: res,
-        iterations: max_iter,
-    })
-}
-
 /// Continues the equilibria of `problem` from the state guess `x0` at `params[free]`, in both
 /// directions (or as `par.directions` says), detecting and locating LP, H and BP points.
 pub fn continuation<M: System>(
@@ -1030,10 +1075,17 @@ pub fn continuation_with_observer<M: System>(
             p_max: par.p_max,
         });
     }
-    let (x, start_iters) = solve_equilibrium(sys, &problem.params, x0, 1e-12, 50)?;
-    let mut z0 = x.clone();
-    z0.push(p0);
     let mut ev = Evaluator::new(sys, &problem.params, problem.free);
+    if x0.len() != n {
+        return Err(ContError::Dimension {
+            what: "start state",
+            got: x0.len(),
+            expected: n,
+        });
+    }
+    let mut z0 = x0.to_vec();
+    z0.push(p0);
+    let (z0, start_iters) = newton_on(&mut ev, &z0, 1e-12, 50)?;
     if !ev.in_domain(&z0) {
         return Err(ContError::StartOutsideDomain);
     }
@@ -1059,16 +1111,12 @@ pub fn continuation_with_observer<M: System>(
             break;
         }
     }
-    let tau0 = tau0.ok_or(ContError::StartNotConverged {
-        residual: norm(&f),
-        iterations: start_iters,
-    })?;
+    let tau0 = tau0.ok_or(ContError::StartTangent)?;
     let mut stats = Stats {
         newton_iterations: start_iters as u64,
         ..Stats::default()
     };
     stats.evals = ev.counts;
-    stats.evals.jacobian_evals += start_iters as u64 + 1;
 
     let run = |sign: f64, stats: &mut Stats, obs: &mut dyn Observer| {
         let tau: Vec<f64> = tau0.iter().map(|v| sign * v).collect();
@@ -1101,10 +1149,7 @@ pub fn continuation_with_observer<M: System>(
     let mut stop_backward = None;
     let mut stop_forward = None;
     if bw {
-        let (pts, sps, r) = run(-1.0, &mut stats, obs).ok_or(ContError::StartNotConverged {
-            residual: norm(&f),
-            iterations: start_iters,
-        })?;
+        let (pts, sps, r) = run(-1.0, &mut stats, obs).ok_or(ContError::StartTangent)?;
         let len = pts.len();
         let skip_start = if fw { 1 } else { 0 };
         // reverse: index i -> len-1-i; drop the start point when the forward half follows.
@@ -1124,10 +1169,7 @@ pub fn continuation_with_observer<M: System>(
     }
     if fw {
         let offset = points.len();
-        let (pts, sps, r) = run(1.0, &mut stats, obs).ok_or(ContError::StartNotConverged {
-            residual: norm(&f),
-            iterations: start_iters,
-        })?;
+        let (pts, sps, r) = run(1.0, &mut stats, obs).ok_or(ContError::StartTangent)?;
         points.extend(pts);
         special.extend(sps.into_iter().map(|mut s| {
             s.index += offset;
@@ -1139,6 +1181,8 @@ pub fn continuation_with_observer<M: System>(
     stats.wall_time_s = t0.elapsed().as_secs_f64();
     Ok(Branch {
         param_name: sys.param_names()[problem.free].clone(),
+        params: problem.params.clone(),
+        free: problem.free,
         state_names: sys.state_names(),
         points,
         special_points: special,

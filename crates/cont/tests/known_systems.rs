@@ -1,6 +1,9 @@
 //! The engine on systems whose bifurcations are known in closed form.
 
-use skidpad_cont::{continuation, ContinuationPar, Label, Problem, Scalar, StopReason, System};
+use skidpad_cont::{
+    continuation, ContinuationPar, Kernel, Label, Location, Problem, Scalar, SpecialPoint,
+    StopReason, System,
+};
 
 macro_rules! system {
     ($name:ident, $n:expr, $np:expr, |$x:ident, $p:ident, $f:ident| $body:block) => {
@@ -229,30 +232,22 @@ system!(BogdanovTakens, 2, 2, |x, p, f| {
     f[1] = p[0] + p[1] * x[0] + x[0] * x[0] + x[0] * x[1];
 });
 
-fn first_lp<M: System>(m: M, params: Vec<f64>, x0: &[f64]) -> (f64, Vec<f64>, Vec<f64>) {
+/// The branch in `p[0]` from `x0` and its first LP.
+fn first_lp<M: System>(m: M, params: Vec<f64>, x0: &[f64]) -> (skidpad_cont::Branch, SpecialPoint) {
     let b = continuation(&Problem::new(m, params, 0), x0, &par(-2.0, 2.0)).unwrap();
     let lp = b.special(Label::Lp).next().expect("an LP").clone();
-    // null vector of F_x at the LP: the state part of the branch tangent there ≈ difference of
-    // the neighbouring points
-    let i = lp.index;
-    let (a, c) = (&b.points[i - 1].state, &b.points[i + 1].state);
-    let v: Vec<f64> = a.iter().zip(c).map(|(p, q)| q - p).collect();
-    (lp.param, lp.state, v)
+    (b, lp)
 }
 
 #[test]
 fn fold_curve_of_the_cusp() {
-    let (p0, x, v) = first_lp(Cusp, vec![0.0, 1.0], &[0.0, 0.0]);
-    let start = skidpad_cont::FoldStart {
-        params: vec![p0, 1.0],
-        pa: 0,
-        pb: 1,
-        x0: x,
-        v0: v,
-    };
+    let (branch, lp) = first_lp(Cusp, vec![0.0, 1.0], &[0.0, 0.0]);
+    assert_eq!(lp.status, Location::Located);
     let fc = skidpad_cont::fold_curve(
         &Cusp,
-        &start,
+        &branch,
+        &lp,
+        1,
         (-5.0, 5.0),
         &ContinuationPar {
             p_min: -1.0,
@@ -290,18 +285,13 @@ fn fold_curve_of_the_cusp() {
 #[test]
 fn fold_curve_with_bogdanov_takens() {
     // at b2 = 1 the fold is at b1 = 1/4, x = −1/2
-    let (p0, x, v) = first_lp(BogdanovTakens, vec![0.0, 1.0], &[-1.0, 0.0]);
-    assert!((p0 - 0.25).abs() < 1e-12);
-    let start = skidpad_cont::FoldStart {
-        params: vec![p0, 1.0],
-        pa: 0,
-        pb: 1,
-        x0: x,
-        v0: v,
-    };
+    let (branch, lp) = first_lp(BogdanovTakens, vec![0.0, 1.0], &[-1.0, 0.0]);
+    assert!((lp.param - 0.25).abs() < 1e-12);
     let fc = skidpad_cont::fold_curve(
         &BogdanovTakens,
-        &start,
+        &branch,
+        &lp,
+        1,
         (-5.0, 5.0),
         &ContinuationPar {
             p_min: -1.0,
@@ -352,16 +342,24 @@ fn hopf_curve_of_the_brusselator() {
     assert!((h.param - 2.0).abs() < 1e-12, "{}", h.param);
     let omega = h.frequency.unwrap();
     assert!((omega - 1.0).abs() < 1e-10);
-    // eigenvector of J = [[b − 1, a²], [−b, −a²]] = [[1, 1], [−2, −1]] for iω: v = (1, −1 + i)
+    // The eigenvector the point carries against the one by hand: J = [[b − 1, a²], [−b, −a²]]
+    // = [[1, 1], [−2, −1]] has J v = iω v for v = (1, −1 + i), and any complex multiple of it.
+    let Some(Kernel::Hopf { v_re, v_im }) = &h.kernel else {
+        panic!("no eigenvector: {:?}", h.kernel)
+    };
+    let (vr, vi) = ([v_re[0], v_re[1]], [v_im[0], v_im[1]]);
+    // v = c (1, −1 + i) with c = v₀ = vr[0] + i vi[0]: v₁ = c (−1 + i) = (−vr0 − vi0) + i (vr0 − vi0)
+    assert!((vr[1] - (-vr[0] - vi[0])).abs() < 1e-9, "{vr:?} {vi:?}");
+    assert!((vi[1] - (vr[0] - vi[0])).abs() < 1e-9, "{vr:?} {vi:?}");
+    assert!(
+        (vr[0].hypot(vi[0]) * 3f64.sqrt() - 1.0).abs() < 1e-9,
+        "unit norm"
+    );
     let hc = skidpad_cont::hopf_curve(
         &Brusselator,
-        &[1.0, 2.0],
-        1,
+        &b,
+        &h,
         0,
-        &h.state,
-        omega,
-        &[1.0, -1.0],
-        &[0.0, 1.0],
         &ContinuationPar {
             p_min: 0.5,
             p_max: 2.0,
@@ -372,6 +370,11 @@ fn hopf_curve_of_the_brusselator() {
     )
     .unwrap();
     assert!(hc.points.len() > 10);
+    // A fold curve cannot start from an H point.
+    assert!(matches!(
+        skidpad_cont::fold_curve(&Brusselator, &b, &h, 0, (0.0, 3.0), &par(0.5, 2.0)),
+        Err(skidpad_cont::ContError::WrongLabel { .. })
+    ));
     for p in &hc.points {
         let [bb, a] = p.params;
         assert!(
@@ -438,4 +441,32 @@ fn first_lyapunov_coefficient_is_invariant_under_a_change_of_coordinates() {
             2.0 * a / w
         );
     }
+}
+
+#[test]
+fn an_lp_carries_its_tangent_and_null_vectors() {
+    // x' = p − x², y' = −y + x²/2 at the fold p = 0, x = y = 0: F_x = [[0, 0], [0, −1]], so
+    // q = (1, 0) (largest component positive), p = (1, 0) with pᵀq = 1, and the branch turns
+    // there: its tangent is (±1, 0, 0) in (x, y, p).
+    let b = continuation(
+        &Problem::new(Fold2, vec![1.0], 0),
+        &[1.0, 0.5],
+        &par(-1.0, 1.0),
+    )
+    .unwrap();
+    let lp = b.special(Label::Lp).next().expect("an LP");
+    assert_eq!(lp.status, Location::Located);
+    let Some(Kernel::Fold { q, p }) = &lp.kernel else {
+        panic!("no null vectors: {:?}", lp.kernel)
+    };
+    for (got, want) in [(q, [1.0, 0.0]), (p, [1.0, 0.0])] {
+        assert!(
+            (got[0] - want[0]).abs() < 1e-9 && (got[1] - want[1]).abs() < 1e-9,
+            "{got:?}"
+        );
+    }
+    assert!((lp.tangent[0].abs() - 1.0).abs() < 1e-6, "{:?}", lp.tangent);
+    assert!(lp.tangent[2].abs() < 1e-6, "{:?}", lp.tangent);
+    assert_eq!(b.params, vec![1.0]);
+    assert_eq!(b.free, 0);
 }

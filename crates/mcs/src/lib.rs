@@ -16,8 +16,8 @@
 //! σ-modification (leakage, `K_I' = α y_e x − σ K_I`) is off by default.
 
 use serde::{Deserialize, Serialize};
-use skidpad_cont::linalg::{eigenvalues, Lu};
-use skidpad_cont::Scalar;
+use skidpad_core::linalg::{eigenvalues, Lu};
+use skidpad_core::Scalar;
 
 /// Errors of the MCS design.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -34,10 +34,61 @@ pub enum McsError {
     },
     /// The reference model is not usable.
     #[error("reference model: {0}")]
-    Reference(String),
+    Reference(#[from] ReferenceError),
     /// The Lyapunov equation has no (accurate) solution.
     #[error("Lyapunov equation: {0}")]
-    Lyapunov(String),
+    Lyapunov(#[from] LyapunovError),
+}
+
+/// Why a reference model is not usable.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ReferenceError {
+    /// `A_m` is not `n × n` or `B_m` not of length `n` (or `n = 0`).
+    #[error("A_m must be {n}×{n} and B_m of length {n}")]
+    Shape {
+        /// The order.
+        n: usize,
+    },
+    /// An entry is NaN or infinite.
+    #[error("non-finite entry")]
+    NonFinite,
+    /// The eigenvalue computation failed.
+    #[error("eigenvalues failed")]
+    Eigenvalues,
+    /// `A_m` has an eigenvalue with non-negative real part.
+    #[error("A_m is not stable: eigenvalue {re} {im:+}i")]
+    Unstable {
+        /// Real part.
+        re: f64,
+        /// Imaginary part.
+        im: f64,
+    },
+}
+
+/// Why the Lyapunov equation `P A + Aᵀ P = −Q` has no usable solution.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum LyapunovError {
+    /// The Kronecker system is singular.
+    #[error("singular (A has eigenvalues λᵢ + λⱼ = 0)")]
+    Singular,
+    /// `Q` has the wrong size or a non-finite entry.
+    #[error("Q must be a finite n×n matrix")]
+    QShape,
+    /// `Q` is not symmetric.
+    #[error("Q must be symmetric")]
+    QNotSymmetric,
+    /// The eigenvalues of `Q` could not be computed.
+    #[error("eigenvalues of Q failed")]
+    QEigenvalues,
+    /// `Q` is not positive definite.
+    #[error("Q must be positive definite")]
+    QNotPositiveDefinite,
+    /// The solution's relative residual is too large.
+    #[error("residual {residual:.3e} too large")]
+    Residual {
+        /// `‖P A + Aᵀ P + Q‖ / ‖Q‖`.
+        residual: f64,
+    },
 }
 
 /// A linear reference model `x_m' = A_m x_m + B_m ρ` (`A_m` row-major `n × n`).
@@ -56,20 +107,14 @@ impl ReferenceModel {
     pub fn validate(&self) -> Result<(), McsError> {
         let n = self.n;
         if n == 0 || self.a_m.len() != n * n || self.b_m.len() != n {
-            return Err(McsError::Reference(format!(
-                "A_m must be {n}×{n} and B_m of length {n}"
-            )));
+            return Err(ReferenceError::Shape { n }.into());
         }
         if self.a_m.iter().chain(&self.b_m).any(|v| !v.is_finite()) {
-            return Err(McsError::Reference("non-finite entry".into()));
+            return Err(ReferenceError::NonFinite.into());
         }
-        let ev = eigenvalues(&self.a_m, n)
-            .ok_or_else(|| McsError::Reference("eigenvalues failed".into()))?;
+        let ev = eigenvalues(&self.a_m, n).ok_or(ReferenceError::Eigenvalues)?;
         if let Some(e) = ev.iter().find(|e| e.re >= 0.0) {
-            return Err(McsError::Reference(format!(
-                "A_m is not stable: eigenvalue {} {:+}i",
-                e.re, e.im
-            )));
+            return Err(ReferenceError::Unstable { re: e.re, im: e.im }.into());
         }
         Ok(())
     }
@@ -104,9 +149,7 @@ pub fn lyapunov(a: &[f64], q: &[f64], n: usize) -> Result<(Vec<f64>, f64), McsEr
         }
     }
     let rhs: Vec<f64> = q.iter().map(|v| -v).collect();
-    let p = Lu::new(big, m)
-        .solve(&rhs)
-        .ok_or_else(|| McsError::Lyapunov("singular (A has eigenvalues λᵢ + λⱼ = 0)".into()))?;
+    let p = Lu::new(big, m).solve(&rhs).ok_or(LyapunovError::Singular)?;
     let mut ps = vec![0.0; m];
     for i in 0..n {
         for j in 0..n {
@@ -200,24 +243,23 @@ impl McsDesign {
             q
         });
         if q.len() != n * n || q.iter().any(|v| !v.is_finite()) {
-            return Err(McsError::Lyapunov("Q must be a finite n×n matrix".into()));
+            return Err(LyapunovError::QShape.into());
         }
         // Q symmetric positive definite: symmetric and all eigenvalues positive.
         for i in 0..n {
             for j in 0..n {
                 if (q[i * n + j] - q[j * n + i]).abs() > 1e-12 * (1.0 + q[i * n + j].abs()) {
-                    return Err(McsError::Lyapunov("Q must be symmetric".into()));
+                    return Err(LyapunovError::QNotSymmetric.into());
                 }
             }
         }
-        let qev = eigenvalues(&q, n)
-            .ok_or_else(|| McsError::Lyapunov("eigenvalues of Q failed".into()))?;
+        let qev = eigenvalues(&q, n).ok_or(LyapunovError::QEigenvalues)?;
         if qev.iter().any(|e| e.re <= 0.0) {
-            return Err(McsError::Lyapunov("Q must be positive definite".into()));
+            return Err(LyapunovError::QNotPositiveDefinite.into());
         }
         let (p, res) = lyapunov(&reference.a_m, &q, n)?;
         if res.is_nan() || res >= 1e-8 {
-            return Err(McsError::Lyapunov(format!("residual {res:.3e} too large")));
+            return Err(LyapunovError::Residual { residual: res }.into());
         }
         let c_e = p[(n - 1) * n..].to_vec();
         Ok(Self {

@@ -1,7 +1,7 @@
 //! MCS on a linear phase-canonical plant whose parameters the controller does not know: the
 //! tracking error must go to zero (the MCS convergence theorem for linear plants).
 
-use skidpad_cont::{Scalar, System};
+use skidpad_core::{Scalar, System};
 use skidpad_mcs::{McsDesign, McsWeights, ReferenceModel};
 use skidpad_sim::{simulate, Input, Output, SimOptions, Status};
 

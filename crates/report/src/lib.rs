@@ -30,13 +30,15 @@ pub enum ReportError {
         /// Backend message.
         message: String,
     },
-    /// A value to be written is NaN or infinite.
-    #[error("refusing to write `{path}`: column `{column}` holds a non-finite value")]
-    NonFinite {
+    /// A value to be written is NaN or infinite, or text that would break the CSV.
+    #[error("refusing to write `{path}`: column `{column}` holds {what}")]
+    Cell {
         /// Target path.
         path: String,
         /// Column name.
         column: String,
+        /// What is wrong with it.
+        what: &'static str,
     },
 }
 
@@ -80,26 +82,115 @@ fn temp_path(path: &Path) -> PathBuf {
     path.with_file_name(format!(".tmp-{}-{}", std::process::id(), name))
 }
 
-/// Writes a CSV table atomically. Every value must be finite.
-pub fn write_csv(path: &Path, header: &[&str], rows: &[Vec<f64>]) -> Result<(), ReportError> {
-    let mut s = header.join(",");
+/// One cell of a CSV table: the one place where skidpad decides how a value is written.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Value {
+    /// A number, written in shortest round-trip scientific form (`1.5e-2`); must be finite.
+    Num(f64),
+    /// An empty cell (a value that does not exist for this row).
+    Missing,
+    /// A count or index.
+    Int(u64),
+    /// A flag, written `1` or `0`.
+    Bool(bool),
+    /// Text (labels, statuses); must not hold a comma, quote or line break.
+    Text(String),
+}
+
+impl Value {
+    /// `Num` when finite, else `Missing`.
+    pub fn finite_or_missing(v: f64) -> Value {
+        if v.is_finite() {
+            Value::Num(v)
+        } else {
+            Value::Missing
+        }
+    }
+
+    /// `Num` of `Some` (finite or missing), `Missing` of `None`.
+    pub fn opt(v: Option<f64>) -> Value {
+        v.map_or(Value::Missing, Value::finite_or_missing)
+    }
+}
+
+/// Why a row could not be written as CSV.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum CellError {
+    /// The cell at this index holds NaN or infinity.
+    NonFinite(usize),
+    /// The text cell at this index holds a comma, quote or line break.
+    Text(usize),
+}
+
+/// Appends one CSV line (with its newline) to `out`.
+pub fn csv_line(values: &[Value], out: &mut String) -> Result<(), CellError> {
+    for (k, v) in values.iter().enumerate() {
+        if k > 0 {
+            out.push(',');
+        }
+        match v {
+            Value::Num(x) if x.is_finite() => {
+                let _ = write!(out, "{x:e}");
+            }
+            Value::Num(_) => return Err(CellError::NonFinite(k)),
+            Value::Missing => {}
+            Value::Int(i) => {
+                let _ = write!(out, "{i}");
+            }
+            Value::Bool(b) => out.push(if *b { '1' } else { '0' }),
+            Value::Text(t) if t.contains([',', '"', '\n', '\r']) => return Err(CellError::Text(k)),
+            Value::Text(t) => out.push_str(t),
+        }
+    }
+    out.push('\n');
+    Ok(())
+}
+
+/// The CSV text of a table: header, then one line per row.
+pub fn csv_text<H: AsRef<str>>(
+    path: &Path,
+    header: &[H],
+    rows: impl IntoIterator<Item = Vec<Value>>,
+) -> Result<String, ReportError> {
+    let mut s = header
+        .iter()
+        .map(|h| h.as_ref())
+        .collect::<Vec<_>>()
+        .join(",");
     s.push('\n');
     for row in rows {
-        for (k, v) in row.iter().enumerate() {
-            if !v.is_finite() {
-                return Err(ReportError::NonFinite {
-                    path: path.display().to_string(),
-                    column: header.get(k).unwrap_or(&"?").to_string(),
-                });
+        csv_line(&row, &mut s).map_err(|e| {
+            let (k, what) = match e {
+                CellError::NonFinite(k) => (k, "a non-finite value"),
+                CellError::Text(k) => (k, "text with a comma, quote or line break"),
+            };
+            ReportError::Cell {
+                path: path.display().to_string(),
+                column: header.get(k).map(|h| h.as_ref()).unwrap_or("?").to_string(),
+                what,
             }
-            if k > 0 {
-                s.push(',');
-            }
-            let _ = write!(s, "{v:e}");
-        }
-        s.push('\n');
+        })?;
     }
-    write_atomic(path, s.as_bytes())
+    Ok(s)
+}
+
+/// Writes a CSV table of typed cells atomically.
+pub fn write_table<H: AsRef<str>>(
+    path: &Path,
+    header: &[H],
+    rows: impl IntoIterator<Item = Vec<Value>>,
+) -> Result<(), ReportError> {
+    write_atomic(path, csv_text(path, header, rows)?.as_bytes())
+}
+
+/// Writes a CSV table of numbers atomically. Every value must be finite.
+pub fn write_csv(path: &Path, header: &[&str], rows: &[Vec<f64>]) -> Result<(), ReportError> {
+    write_table(
+        path,
+        header,
+        rows.iter()
+            .map(|r| r.iter().map(|&v| Value::Num(v)).collect()),
+    )
 }
 
 /// Line style of a series.

@@ -1,6 +1,6 @@
 //! # skidpad-sim — time simulation
 //!
-//! Adaptive explicit Runge–Kutta integration of any [`skidpad_cont::System`] driven by a
+//! Adaptive explicit Runge–Kutta integration of any [`skidpad_core::System`] driven by a
 //! time-varying parameter vector (the steering program): Dormand–Prince 5(4) and 8(5,3)
 //! ([`Method`]), dense output, terminal events located to round-off on the dense output,
 //! restarts at input discontinuities, a step budget and clean failure reporting (step-size
@@ -11,7 +11,7 @@ mod tableau;
 
 use rk::{StepResult, Stepper};
 use serde::{Deserialize, Serialize};
-use skidpad_cont::System;
+use skidpad_core::System;
 use std::time::Instant;
 pub use tableau::Method;
 
@@ -377,37 +377,23 @@ pub fn simulate<M: System, I: Input>(
     Ok(traj)
 }
 
-/// Illinois iteration for the event time on the dense output of the last step.
+/// The event time on the dense output of the last step, by the Illinois iteration of
+/// [`skidpad_core::root`], to a few ulps.
 fn locate(st: &Stepper, ev: &dyn Event, g_a: f64, g_b: f64, buf: &mut [f64]) -> f64 {
-    let (mut ta, mut tb) = (st.t_old, st.t_old + st.h_old);
-    let (mut fa, mut fb) = (g_a, g_b);
-    let mut side = 0;
-    for _ in 0..200 {
-        let tc = if fb != fa {
-            tb - fb * (tb - ta) / (fb - fa)
-        } else {
-            0.5 * (ta + tb)
-        };
-        st.interpolate(tc, buf);
-        let fc = ev.value(tc, buf);
-        if fc == 0.0 || (tb - ta).abs() <= 4.0 * f64::EPSILON * tc.abs().max(1.0) {
-            return tc;
-        }
-        if fc.signum() == fb.signum() {
-            tb = tc;
-            fb = fc;
-            if side == 1 {
-                fa *= 0.5;
-            }
-            side = 1;
-        } else {
-            ta = tc;
-            fa = fc;
-            if side == -1 {
-                fb *= 0.5;
-            }
-            side = -1;
-        }
+    let (ta, tb) = (st.t_old, st.t_old + st.h_old);
+    let root = skidpad_core::root::illinois(
+        |t| {
+            st.interpolate(t, buf);
+            Ok::<f64, std::convert::Infallible>(ev.value(t, buf))
+        },
+        (ta, tb),
+        (g_a, g_b),
+        |width, t| width <= 4.0 * f64::EPSILON * t.abs().max(1.0),
+        200,
+    );
+    match root {
+        Ok(skidpad_core::root::Root::Bracketed { lo, hi, .. }) => 0.5 * (lo + hi),
+        Ok(r) => r.x(),
+        Err(never) => match never {},
     }
-    0.5 * (ta + tb)
 }

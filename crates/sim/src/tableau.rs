@@ -3,24 +3,15 @@
 
 use differential_equations::tableau::ButcherTableau;
 
-/// Which embedded Runge–Kutta pair.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Method {
-    /// Dormand–Prince 5(4), 7 stages (FSAL), 4th-order dense output.
-    Dopri5,
-    /// Dormand–Prince 8(5,3), 12 stages + 3 for the 7th-order dense output.
-    Dop853,
-}
-
-impl std::str::FromStr for Method {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        match s.to_ascii_lowercase().as_str() {
-            "dopri5" | "rk45" => Ok(Method::Dopri5),
-            "dop853" => Ok(Method::Dop853),
-            _ => Err(format!("unknown method `{s}`: expected dopri5 or dop853")),
-        }
+skidpad_core::named_enum! {
+    /// Which embedded Runge–Kutta pair.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+    #[serde(rename_all = "lowercase")]
+    pub enum Method: "method" {
+        /// Dormand–Prince 5(4), 7 stages (FSAL), 4th-order dense output.
+        Dopri5 = "dopri5" | "rk45",
+        /// Dormand–Prince 8(5,3), 12 stages + 3 for the 7th-order dense output.
+        Dop853 = "dop853",
     }
 }
 

@@ -1,6 +1,6 @@
 //! The integrator against exact solutions.
 
-use skidpad_cont::{Scalar, System};
+use skidpad_core::{Scalar, System};
 use skidpad_sim::{simulate, Constant, Event, Input, Method, Output, SimOptions, Status};
 
 /// x' = v, v' = −ω² x: x = cos ωt, v = −ω sin ωt from (1, 0).

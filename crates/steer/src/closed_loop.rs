@@ -20,7 +20,7 @@
 //! `C_e` comes from `P` of the high-friction canonical model linearised at the origin.
 
 use crate::{Controller, Plant, Reference};
-use skidpad_cont::{Scalar, System};
+use skidpad_core::{Scalar, System};
 use skidpad_mcs::{McsDesign, ReferenceModel};
 use skidpad_vehicle::{Canonical, Car, ModelKind, SingleTrack};
 
@@ -66,21 +66,39 @@ pub fn linear_single_track_reference(car: &Car, v: f64) -> ReferenceModel {
     ReferenceModel { n: 2, a_m, b_m }
 }
 
-/// The simulated car (open or closed loop).
+/// Where each state of a [`CarSystem`] sits in its state vector.
+pub mod layout {
+    /// The plant's two states (`β, r`, or `α_r, α_r'` for the canonical plant).
+    pub const PLANT: std::ops::Range<usize> = 0..2;
+    /// Heading `ψ` [rad].
+    pub const PSI: usize = 2;
+    /// Ground-plane position `X` [m].
+    pub const X: usize = 3;
+    /// Ground-plane position `Y` [m].
+    pub const Y: usize = 4;
+    /// The path states `ψ, X, Y` (they do not feed back into the dynamics).
+    pub const PATH: std::ops::Range<usize> = 2..5;
+    /// With MCS: the reference model's two states.
+    pub const REFERENCE: std::ops::Range<usize> = 5..7;
+    /// With MCS: the integral gains `K_I` on the two plant states.
+    pub const GAINS: std::ops::Range<usize> = 7..9;
+    /// With MCS: the integral gain `K_R,I` on the driver's input.
+    pub const GAIN_R: usize = 9;
+    /// Number of states without MCS.
+    pub const OPEN_LOOP: usize = 5;
+    /// Number of states with MCS.
+    pub const CLOSED_LOOP: usize = 10;
+}
+
+/// The simulated car (open or closed loop). Build it with [`crate::system_for`].
 #[derive(Debug, Clone)]
 pub struct CarSystem {
-    /// Plant car (its road's tyres).
-    pub car: Car,
-    /// Plant model.
-    pub plant: Plant,
-    /// Controller.
-    pub controller: Controller,
-    /// Reference kind (with MCS).
-    pub reference: Reference,
-    /// Reference car for the nonlinear reference (high-friction road).
-    pub ref_car: Car,
-    /// The MCS design (with MCS).
-    pub design: Option<McsDesign>,
+    car: Car,
+    plant: Plant,
+    controller: Controller,
+    reference: Reference,
+    ref_car: Car,
+    design: Option<McsDesign>,
     full: SingleTrack,
     can: Canonical,
     ref_full: SingleTrack,
@@ -100,12 +118,29 @@ pub struct Outputs {
     pub tracking_error: Option<[f64; 2]>,
 }
 
-/// Number of states of the plant + path block.
-pub const PLANT_STATES: usize = 5;
-
 impl CarSystem {
+    /// The plant car.
+    pub fn car(&self) -> &Car {
+        &self.car
+    }
+
+    /// The plant model.
+    pub fn plant(&self) -> Plant {
+        self.plant
+    }
+
+    /// The reference kind (with MCS).
+    pub fn reference(&self) -> Reference {
+        self.reference
+    }
+
+    /// The MCS design (with MCS).
+    pub fn design(&self) -> Option<&McsDesign> {
+        self.design.as_ref()
+    }
+
     /// Assembles a car system. `design` must be given with MCS.
-    pub fn new(
+    pub(crate) fn new(
         car: Car,
         plant: Plant,
         controller: Controller,
@@ -202,8 +237,11 @@ impl CarSystem {
         }
         let design = self.design.as_ref().expect("MCS design");
         let meas = self.measured(&x[..2], v, mu);
-        let (xm, d) = self.reference_eval(&x[5..7], rho, v);
-        (design.law(&meas, &xm, rho, &x[7..9], x[9], dk), d)
+        let (xm, d) = self.reference_eval(&x[layout::REFERENCE], rho, v);
+        (
+            design.law(&meas, &xm, rho, &x[layout::GAINS], x[layout::GAIN_R], dk),
+            d,
+        )
     }
 
     /// What a run records at a sample: the applied steering, and with MCS the effective gains
@@ -218,16 +256,17 @@ impl CarSystem {
             };
         };
         let meas = self.measured(&x[..2], v, mu);
-        let (xm, _) = self.reference_eval(&x[5..7], rho, v);
+        let (xm, _) = self.reference_eval(&x[layout::REFERENCE], rho, v);
         let mut dk = [0.0; 3];
-        let (u, ye) = design.law(&meas, &xm, rho, &x[7..9], x[9], &mut dk);
+        let (k, kr) = (&x[layout::GAINS], x[layout::GAIN_R]);
+        let (u, ye) = design.law(&meas, &xm, rho, k, kr, &mut dk);
         let bw = design.weights.beta_w;
         Outputs {
             delta_f: u,
             gains: Some([
-                x[7] + bw * ye * meas[0],
-                x[8] + bw * ye * meas[1],
-                x[9] + bw * ye * rho,
+                k[0] + bw * ye * meas[0],
+                k[1] + bw * ye * meas[1],
+                kr + bw * ye * rho,
             ]),
             tracking_error: Some([xm[0] - meas[0], xm[1] - meas[1]]),
         }
@@ -248,7 +287,7 @@ impl CarSystem {
         if !self.controlled() {
             return None;
         }
-        let xr = &x[5..7];
+        let xr = &x[layout::REFERENCE];
         match (self.reference, self.plant) {
             (Reference::Nonlinear, _) | (Reference::Linear, Plant::Untransformed) => {
                 Some((xr[0], xr[1]))
@@ -266,9 +305,9 @@ impl CarSystem {
 impl System for CarSystem {
     fn n_states(&self) -> usize {
         if self.controlled() {
-            10
+            layout::CLOSED_LOOP
         } else {
-            PLANT_STATES
+            layout::OPEN_LOOP
         }
     }
     fn n_params(&self) -> usize {
@@ -300,16 +339,16 @@ impl System for CarSystem {
         let ((delta_f, _), dref) = self.control_with_reference(x, rho, v, mu, &mut dk);
         self.plant_rhs(x, delta_f, v, mu, f);
         let (beta, r) = self.beta_r(&x[..2], v, mu);
-        let (s, c) = (x[2] + beta).sin_cos();
-        f[2] = r;
-        f[3] = v * c;
-        f[4] = v * s;
+        let (s, c) = (x[layout::PSI] + beta).sin_cos();
+        f[layout::PSI] = r;
+        f[layout::X] = v * c;
+        f[layout::Y] = v * s;
         if self.controlled() {
-            f[5] = dref[0];
-            f[6] = dref[1];
-            f[7] = dk[0];
-            f[8] = dk[1];
-            f[9] = dk[2];
+            f[layout::REFERENCE][0] = dref[0];
+            f[layout::REFERENCE][1] = dref[1];
+            f[layout::GAINS][0] = dk[0];
+            f[layout::GAINS][1] = dk[1];
+            f[layout::GAIN_R] = dk[2];
         }
     }
 }

@@ -7,85 +7,53 @@
 
 pub mod closed_loop;
 pub mod optimise;
-pub mod portrait;
 pub mod steady;
 pub mod steering;
-pub mod sweep;
 
-use closed_loop::{linear_canonical_reference, linear_single_track_reference, CarSystem};
+use closed_loop::{layout, linear_canonical_reference, linear_single_track_reference, CarSystem};
 use serde::{Deserialize, Serialize};
+use skidpad_cont::ContError;
 use skidpad_mcs::{McsDesign, McsError, McsWeights};
 use skidpad_sim::{simulate, Event, Input, SimError, SimOptions, SimStats, Status};
 use skidpad_vehicle::{Car, Road};
 pub use steering::{Steering, SteeringError};
 
-/// Which plant is simulated.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Plant {
-    /// The phase-canonical model (10)–(11) (`J = m a_f a_r`, linear front tyre).
-    Canonical,
-    /// The real plant (1)–(3); with MCS, the controller designed on (10) sees `(α_r, α_r')`.
-    Real,
-    /// The real plant with MCS applied directly in `(β, r)`, `C_e` tuned numerically (Fig. 11).
-    Untransformed,
-}
-
-impl std::str::FromStr for Plant {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        match s {
-            "canonical" => Ok(Plant::Canonical),
-            "real" => Ok(Plant::Real),
-            "untransformed" => Ok(Plant::Untransformed),
-            _ => Err(format!(
-                "unknown plant `{s}`: expected canonical, real or untransformed"
-            )),
-        }
+skidpad_core::named_enum! {
+    /// Which plant is simulated.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+    #[serde(rename_all = "lowercase")]
+    pub enum Plant: "plant" {
+        /// The phase-canonical model (10)–(11) (`J = m a_f a_r`, linear front tyre).
+        Canonical = "canonical",
+        /// The real plant (1)–(3); with MCS, the controller designed on (10) sees `(α_r, α_r')`.
+        Real = "real",
+        /// The real plant with MCS applied directly in `(β, r)`, `C_e` tuned numerically
+        /// (Fig. 11). Only with MCS.
+        Untransformed = "untransformed",
     }
 }
 
-/// Controller.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Controller {
-    /// The driver's steering goes straight to the wheels.
-    None,
-    /// MCS active steering.
-    Mcs,
-}
-
-impl std::str::FromStr for Controller {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        match s {
-            "none" => Ok(Controller::None),
-            "mcs" => Ok(Controller::Mcs),
-            _ => Err(format!("unknown controller `{s}`: expected none or mcs")),
-        }
+skidpad_core::named_enum! {
+    /// Controller.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+    #[serde(rename_all = "lowercase")]
+    pub enum Controller: "controller" {
+        /// The driver's steering goes straight to the wheels.
+        None = "none",
+        /// MCS active steering.
+        Mcs = "mcs",
     }
 }
 
-/// MCS reference model.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Reference {
-    /// (i) the linearised canonical model (10) of the plant car (linear `F_r`).
-    Linear,
-    /// (ii) the nonlinear single-track model (1)–(3) on the high-friction road.
-    Nonlinear,
-}
-
-impl std::str::FromStr for Reference {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        match s {
-            "linear" => Ok(Reference::Linear),
-            "nonlinear" => Ok(Reference::Nonlinear),
-            _ => Err(format!(
-                "unknown reference `{s}`: expected linear or nonlinear"
-            )),
-        }
+skidpad_core::named_enum! {
+    /// MCS reference model.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+    #[serde(rename_all = "lowercase")]
+    pub enum Reference: "reference" {
+        /// (i) the linearised canonical model (10) of the plant car (linear `F_r`).
+        Linear = "linear",
+        /// (ii) the nonlinear single-track model (1)–(3) on the high-friction road.
+        Nonlinear = "nonlinear",
     }
 }
 
@@ -167,9 +135,33 @@ pub enum SteerError {
     /// Invalid car.
     #[error(transparent)]
     Vehicle(#[from] skidpad_vehicle::VehicleError),
-    /// Inconsistent request.
-    #[error("{0}")]
-    Spec(String),
+    /// The untransformed plant was asked for without MCS.
+    #[error("plant `untransformed` is MCS applied in (beta, r): it needs the MCS controller (without control it is the real plant)")]
+    UntransformedWithoutMcs,
+    /// Closed-loop steady states were asked for without MCS.
+    #[error("closed-loop steady states need the MCS controller")]
+    SteadyNeedsMcs,
+    /// Closed-loop steady states were asked for with the nonlinear reference.
+    #[error("closed-loop steady states are computed for the linear reference")]
+    SteadyNeedsLinearReference,
+    /// The reference model's `A_m` is singular, so it has no unique equilibrium.
+    #[error("the reference model's A_m is singular")]
+    SingularReference,
+    /// The continuation of the closed-loop steady states failed at its start.
+    #[error("closed-loop steady-state continuation: {0}")]
+    Continuation(#[from] ContError),
+    /// The closed loop's eigenvalues could not be computed.
+    #[error("closed-loop eigenvalues could not be computed")]
+    Eigenvalues,
+}
+
+/// RMS tracking errors of a run with MCS.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Tracking {
+    /// RMS of `β − β_m` [rad].
+    pub beta: f64,
+    /// RMS of `r − r_m` [rad/s].
+    pub r: f64,
 }
 
 /// Outcome of a manoeuvre.
@@ -248,7 +240,7 @@ pub struct CarRun {
     /// Largest `|δ_f|` [rad].
     pub peak_delta_f: f64,
     /// RMS of `β − β_m` and `r − r_m` over the run (with MCS).
-    pub rms_tracking: Option<(f64, f64)>,
+    pub rms_tracking: Option<Tracking>,
     /// The `C_e` used (with MCS).
     pub c_e: Option<Vec<f64>>,
     /// Final tracking error `x_m − x` in the controller's coordinates (with MCS).
@@ -257,6 +249,26 @@ pub struct CarRun {
     pub final_y: Vec<f64>,
     /// Integrator statistics.
     pub stats: SimStats,
+}
+
+impl CarRun {
+    /// Final sideslip `β` [rad].
+    pub fn final_beta(&self) -> f64 {
+        self.final_state[0].1
+    }
+
+    /// Final yaw rate `r` [rad/s].
+    pub fn final_r(&self) -> f64 {
+        self.final_state[1].1
+    }
+
+    /// The spin time, if the car spun.
+    pub fn spin_time(&self) -> Option<f64> {
+        match self.status {
+            RunStatus::Spun { t } => Some(t),
+            _ => None,
+        }
+    }
 }
 
 struct SteerInput<'a> {
@@ -285,7 +297,7 @@ impl Event for Spin<'_> {
         "spun"
     }
     fn value(&self, _t: f64, y: &[f64]) -> f64 {
-        let (beta, _) = self.sys.beta_r(&y[..2], self.v, 1.0);
+        let (beta, _) = self.sys.beta_r(&y[layout::PLANT], self.v, 1.0);
         std::f64::consts::FRAC_PI_2 - beta.abs()
     }
 }
@@ -317,7 +329,7 @@ pub fn system_for(spec: &SimSpec) -> Result<CarSystem, SteerError> {
         Controller::None => None,
     };
     if spec.controller == Controller::None && spec.plant == Plant::Untransformed {
-        return Err(SteerError::Spec("plant `untransformed` only makes sense with --controller mcs (without control it is the real plant)".into()));
+        return Err(SteerError::UntransformedWithoutMcs);
     }
     let sys = CarSystem::new(
         spec.car,
@@ -335,7 +347,7 @@ pub fn system_for(spec: &SimSpec) -> Result<CarSystem, SteerError> {
 
 /// Initial state: at rest on the straight (`β = r = 0`, canonical state 0), gains 0.
 pub fn initial_state(sys: &CarSystem) -> Vec<f64> {
-    vec![0.0; skidpad_cont::System::n_states(sys)]
+    vec![0.0; skidpad_core::System::n_states(sys)]
 }
 
 /// Simulates one manoeuvre.
@@ -362,7 +374,7 @@ pub fn run(spec: &SimSpec) -> Result<CarRun, SteerError> {
     let (mut e_b, mut e_r, mut cnt) = (0.0, 0.0, 0usize);
     for (t, y) in traj.t.iter().zip(&traj.y) {
         let rho = spec.steering.value(*t);
-        let (beta, r) = sys.beta_r(&y[..2], v, 1.0);
+        let (beta, r) = sys.beta_r(&y[layout::PLANT], v, 1.0);
         let out = sys.outputs(y, rho, v, 1.0);
         let df = out.delta_f;
         s.t.push(*t);
@@ -370,8 +382,8 @@ pub fn run(spec: &SimSpec) -> Result<CarRun, SteerError> {
         s.r.push(r);
         s.delta.push(rho);
         s.delta_f.push(df);
-        s.x.push(y[3]);
-        s.y.push(y[4]);
+        s.x.push(y[layout::X]);
+        s.y.push(y[layout::Y]);
         peak = peak.max(df.abs());
         if let (Some((bm, rm)), Some(g)) = (sys.reference_beta_r(y, v), out.gains) {
             s.beta_ref.push(bm);
@@ -385,15 +397,18 @@ pub fn run(spec: &SimSpec) -> Result<CarRun, SteerError> {
         }
     }
     let last = traj.final_state().to_vec();
-    let (beta, r) = sys.beta_r(&last[..2], v, 1.0);
+    let (beta, r) = sys.beta_r(&last[layout::PLANT], v, 1.0);
     let mut final_state = vec![("beta".to_string(), beta), ("r".to_string(), r)];
-    let names = skidpad_cont::System::state_names(&sys);
+    let names = skidpad_core::System::state_names(&sys);
     for (n, val) in names.iter().zip(&last) {
         if n != "beta" && n != "r" {
             final_state.push((n.clone(), *val));
         }
     }
-    let rms_tracking = (cnt > 0).then(|| ((e_b / cnt as f64).sqrt(), (e_r / cnt as f64).sqrt()));
+    let rms_tracking = (cnt > 0).then(|| Tracking {
+        beta: (e_b / cnt as f64).sqrt(),
+        r: (e_r / cnt as f64).sqrt(),
+    });
     let final_tracking_error = sys
         .outputs(&last, spec.steering.value(traj.t_final()), v, 1.0)
         .tracking_error;
@@ -404,7 +419,7 @@ pub fn run(spec: &SimSpec) -> Result<CarRun, SteerError> {
         series: s,
         peak_delta_f: peak,
         rms_tracking,
-        c_e: sys.design.as_ref().map(|d| d.c_e.clone()),
+        c_e: sys.design().map(|d| d.c_e.clone()),
         final_tracking_error,
         final_y: last,
         stats: traj.stats,

@@ -16,6 +16,20 @@ use argmin::core::{CostFunction, Executor, State};
 use argmin::solver::neldermead::NelderMead;
 use skidpad_vehicle::Road;
 
+/// Why the tuning gave no `C_e`.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum TuneError {
+    /// The start `C_e` is not a finite, non-zero pair.
+    #[error("the start C_e must be two finite numbers, not both zero (got {0:?})")]
+    Start(Vec<f64>),
+    /// The design the start comes from failed.
+    #[error("the MCS design to start from failed: {0}")]
+    Design(#[from] crate::SteerError),
+    /// The optimiser failed.
+    #[error("Nelder–Mead failed: {0}")]
+    Optimiser(String),
+}
+
 /// Result of the tuning.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Tuned {
@@ -91,13 +105,10 @@ pub fn tuning_spec() -> SimSpec {
 
 /// Tunes the direction of `C_e` for `base` (whose `c_e` is ignored), keeping the norm of
 /// `start`, from the direction of `start`, with Nelder–Mead.
-pub fn tune_c_e(base: &SimSpec, start: &[f64], max_iters: u64) -> Result<Tuned, String> {
-    if start.len() != 2 {
-        return Err("C_e tuning is written for two states".into());
-    }
-    let norm = (start[0] * start[0] + start[1] * start[1]).sqrt();
-    if !(norm > 0.0 && norm.is_finite()) {
-        return Err("the start C_e must be finite and non-zero".into());
+pub fn tune_c_e(base: &SimSpec, start: &[f64], max_iters: u64) -> Result<Tuned, TuneError> {
+    let norm = start.iter().map(|c| c * c).sum::<f64>().sqrt();
+    if start.len() != 2 || !(norm > 0.0 && norm.is_finite()) {
+        return Err(TuneError::Start(start.to_vec()));
     }
     let theta0 = start[1].atan2(start[0]);
     let cost = Cost {
@@ -107,13 +118,16 @@ pub fn tune_c_e(base: &SimSpec, start: &[f64], max_iters: u64) -> Result<Tuned, 
     };
     let solver = NelderMead::new(vec![vec![theta0], vec![theta0 + 0.3]])
         .with_sd_tolerance(1e-6)
-        .map_err(|e| e.to_string())?;
+        .map_err(|e| TuneError::Optimiser(e.to_string()))?;
     let res = Executor::new(cost, solver)
         .configure(|s| s.max_iters(max_iters))
         .run()
-        .map_err(|e| e.to_string())?;
+        .map_err(|e| TuneError::Optimiser(e.to_string()))?;
     let st = res.state();
-    let best = st.get_best_param().cloned().ok_or("no optimum found")?;
+    let best = st
+        .get_best_param()
+        .cloned()
+        .ok_or_else(|| TuneError::Optimiser("no optimum found".into()))?;
     let evaluations = res
         .problem
         .problem
@@ -125,7 +139,7 @@ pub fn tune_c_e(base: &SimSpec, start: &[f64], max_iters: u64) -> Result<Tuned, 
         .problem
         .as_ref()
         .map(|c| c.c_e(best[0]))
-        .ok_or("no problem")?;
+        .ok_or_else(|| TuneError::Optimiser("the problem was not returned".into()))?;
     Ok(Tuned {
         c_e: c,
         cost: st.get_best_cost(),
@@ -136,8 +150,29 @@ pub fn tune_c_e(base: &SimSpec, start: &[f64], max_iters: u64) -> Result<Tuned, 
 
 /// Tunes `C_e` for `base` starting from the `[0 1] P` of its own design (the `(β, r)` reference
 /// for the untransformed plant); returns the start and the result.
-pub fn tune_from_design(base: &SimSpec, max_iters: u64) -> Result<(Vec<f64>, Tuned), String> {
-    let start = crate::design_for(base).map_err(|e| e.to_string())?.c_e;
+pub fn tune_from_design(base: &SimSpec, max_iters: u64) -> Result<(Vec<f64>, Tuned), TuneError> {
+    let start = crate::design_for(base)?.c_e;
     let tuned = tune_c_e(base, &start, max_iters)?;
     Ok((start, tuned))
+}
+
+/// Whether `spec` needs a tuned `C_e`: MCS on the untransformed plant without one given.
+pub fn needs_tuning(spec: &SimSpec) -> bool {
+    spec.controller == crate::Controller::Mcs
+        && spec.plant == Plant::Untransformed
+        && spec.c_e.is_none()
+}
+
+/// Fig. 11's procedure for any spec that needs it (see [`needs_tuning`]): `C_e` tuned on
+/// [`tuning_spec`] with `spec`'s car, weights and reference, from its own `[0 1] P`. `None` when
+/// no tuning is needed.
+pub fn tune_if_needed(spec: &SimSpec, max_iters: u64) -> Result<Option<Tuned>, TuneError> {
+    if !needs_tuning(spec) {
+        return Ok(None);
+    }
+    let mut base = tuning_spec();
+    base.car = spec.car;
+    base.weights = spec.weights;
+    base.reference = spec.reference;
+    Ok(Some(tune_from_design(&base, max_iters)?.1))
 }

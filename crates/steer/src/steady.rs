@@ -17,10 +17,12 @@
 //!    `ψ, X, Y` do not feed back) has two zero eigenvalues along the gain manifold, and the
 //!    others decide stability. The simulated steady state must also lie on the curve of 1.
 
-use crate::closed_loop::CarSystem;
+use crate::closed_loop::{layout, CarSystem};
 use crate::{run, Plant, Reference, RunStatus, SimSpec, SteerError, Steering};
-use skidpad_cont::linalg::{eigenvalues, Eigenvalue, Lu};
-use skidpad_cont::{continuation, Branch, ContinuationPar, Evaluator, Problem, Scalar, System};
+use skidpad_cont::{continuation, Branch, ContinuationPar, Label, Problem};
+use skidpad_core::linalg::{eigenvalues, Eigenvalue, Lu};
+use skidpad_core::{Evaluator, Scalar, System};
+use skidpad_vehicle::Param;
 
 /// The reduced steady-state system of a closed loop with the linear reference.
 #[derive(Debug, Clone)]
@@ -33,20 +35,13 @@ pub struct SteadyState {
 impl SteadyState {
     /// For an MCS car system with the linear reference.
     pub fn new(sys: CarSystem) -> Result<Self, SteerError> {
-        let d = sys
-            .design
-            .as_ref()
-            .ok_or_else(|| SteerError::Spec("steady states need MCS".into()))?;
-        if sys.reference != Reference::Linear {
-            return Err(SteerError::Spec(
-                "closed-loop steady states are computed for the linear reference".into(),
-            ));
+        let d = sys.design().ok_or(SteerError::SteadyNeedsMcs)?;
+        if sys.reference() != Reference::Linear {
+            return Err(SteerError::SteadyNeedsLinearReference);
         }
         let r = &d.reference;
         let lu = Lu::new(r.a_m.clone(), 2);
-        let g = lu
-            .solve(&r.b_m)
-            .ok_or_else(|| SteerError::Spec("singular A_m".into()))?;
+        let g = lu.solve(&r.b_m).ok_or(SteerError::SingularReference)?;
         Ok(Self {
             sys,
             gain: [-g[0], -g[1]],
@@ -62,7 +57,7 @@ impl System for SteadyState {
         3
     }
     fn state_names(&self) -> Vec<String> {
-        match self.sys.plant {
+        match self.sys.plant() {
             Plant::Canonical => vec!["alpha_r".into(), "alpha_r_dot".into(), "delta_f".into()],
             _ => vec!["beta".into(), "r".into(), "delta_f".into()],
         }
@@ -73,7 +68,7 @@ impl System for SteadyState {
     fn rhs<S: Scalar>(&self, x: &[S], p: &[S], f: &mut [S]) {
         // Plant equilibrium at δ_f.
         self.sys.plant_rhs(&x[..2], x[2], p[1], p[2], &mut f[..2]);
-        let d = self.sys.design.as_ref().expect("MCS design");
+        let d = self.sys.design().expect("checked in SteadyState::new");
         let meas = self.sys.measured(&x[..2], p[1], p[2]);
         let rho = p[0];
         f[2] =
@@ -122,7 +117,7 @@ pub fn steady_curve(spec: &SimSpec, w: f64) -> Result<Branch, SteerError> {
         &[0.0, 0.0, 0.0],
         &par,
     )
-    .map_err(|e| SteerError::Spec(format!("closed-loop steady-state continuation: {e}")))
+    .map_err(SteerError::from)
 }
 
 /// Simulates the loop of `spec` at steering `delta` for `t_end` seconds and analyses the
@@ -154,7 +149,7 @@ pub fn simulated_steady_state(
     let mut f = vec![0.0; n];
     let mut jac = vec![0.0; n * (n + 1)];
     ev.f_jac(&z, &mut f, &mut jac);
-    let keep: Vec<usize> = (0..n).filter(|&i| !(2..5).contains(&i)).collect();
+    let keep: Vec<usize> = (0..n).filter(|i| !layout::PATH.contains(i)).collect();
     let m = keep.len();
     let mut a = vec![0.0; m * m];
     for (i, &ki) in keep.iter().enumerate() {
@@ -163,35 +158,31 @@ pub fn simulated_steady_state(
         }
     }
     let residual = keep.iter().map(|&i| f[i] * f[i]).sum::<f64>().sqrt();
-    let eig = eigenvalues(&a, m)
-        .ok_or_else(|| SteerError::Spec("closed-loop eigenvalues failed".into()))?;
+    let eig = eigenvalues(&a, m).ok_or(SteerError::Eigenvalues)?;
     let zero = eig.iter().filter(|e| e.re.hypot(e.im) < 1e-6).count();
     let stable = eig
         .iter()
         .filter(|e| e.re.hypot(e.im) >= 1e-6)
         .all(|e| e.re < 0.0);
-    let (beta, r) = sys.beta_r(&y[..2], v, 1.0);
+    let (beta, r) = sys.beta_r(&y[layout::PLANT], v, 1.0);
     let mut dk = [0.0; 3];
     let (delta_f, _) = sys.control(&y, delta, v, 1.0, &mut dk);
-    // distance to the curve: nearest point by δ on the stable-ordered curve
+    // distance to the curve: nearest of its points at this δ
     let mut dist = f64::INFINITY;
-    for w in curve.points.windows(2) {
-        let (p0, p1) = (&w[0], &w[1]);
-        if (p0.param - delta) * (p1.param - delta) <= 0.0 && p1.param != p0.param {
-            let s = (delta - p0.param) / (p1.param - p0.param);
-            let (cb, cr) = if sys.plant == Plant::Canonical {
-                let c0 = skidpad_vehicle::Canonical { car: sys.car };
-                let b0 = c0.to_single_track(p0.state[0], p0.state[1], v, 1.0);
-                let b1 = c0.to_single_track(p1.state[0], p1.state[1], v, 1.0);
-                (b0.0 + s * (b1.0 - b0.0), b0.1 + s * (b1.1 - b0.1))
-            } else {
-                (
-                    p0.state[0] + s * (p1.state[0] - p0.state[0]),
-                    p0.state[1] + s * (p1.state[1] - p0.state[1]),
-                )
-            };
-            dist = dist.min(((cb - beta).powi(2) + (cr - r).powi(2)).sqrt());
-        }
+    for (i, s) in skidpad_core::interp::crossings(&curve.points, |p| p.param, delta) {
+        let (p0, p1) = (&curve.points[i], &curve.points[i + 1]);
+        let (cb, cr) = if sys.plant() == Plant::Canonical {
+            let c0 = skidpad_vehicle::Canonical { car: *sys.car() };
+            let b0 = c0.to_single_track(p0.state[0], p0.state[1], v, 1.0);
+            let b1 = c0.to_single_track(p1.state[0], p1.state[1], v, 1.0);
+            (b0.0 + s * (b1.0 - b0.0), b0.1 + s * (b1.1 - b0.1))
+        } else {
+            (
+                p0.state[0] + s * (p1.state[0] - p0.state[0]),
+                p0.state[1] + s * (p1.state[1] - p0.state[1]),
+            )
+        };
+        dist = dist.min(((cb - beta).powi(2) + (cr - r).powi(2)).sqrt());
     }
     Ok(Some(SimulatedSteadyState {
         delta,
@@ -204,4 +195,59 @@ pub fn simulated_steady_state(
         eigenvalues: eig,
         curve_distance: dist,
     }))
+}
+
+/// The closed loop's steady states at one value of a second parameter (see
+/// [`closed_loop_fold_scan`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ClosedLoopSlice {
+    /// Value of the second parameter.
+    pub value: f64,
+    /// `δ` of every limit point of the steady-state curve (a closed-loop fold).
+    pub limit_points: Vec<f64>,
+    /// The `δ` range the curve covers, `(min, max)`.
+    pub delta_range: (f64, f64),
+    /// Why the continuation stopped.
+    pub stop_reason: String,
+}
+
+/// The closed-loop counterpart of a stability map: the MCS loop of `base` (its car with the
+/// second parameter `second` set, the controller designed there) has its steady states
+/// continued in `δ` over `[−w, w]` at `count` equally spaced values of `second` in `window`; a
+/// limit point would be a closed-loop stability boundary.
+pub fn closed_loop_fold_scan(
+    base: &SimSpec,
+    second: Param,
+    window: (f64, f64),
+    w: f64,
+    count: usize,
+) -> Result<Vec<ClosedLoopSlice>, SteerError> {
+    let mut out = Vec::with_capacity(count);
+    for k in 0..count {
+        let value = if count > 1 {
+            window.0 + (window.1 - window.0) * k as f64 / (count - 1) as f64
+        } else {
+            window.0
+        };
+        let mut spec = base.clone();
+        match second {
+            Param::Speed => spec.car.vehicle.speed = value,
+            Param::Mu => spec.car.mu = value,
+            Param::Delta => {}
+        }
+        let curve = steady_curve(&spec, w)?;
+        let delta_range = curve
+            .points
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+                (a.min(p.param), b.max(p.param))
+            });
+        out.push(ClosedLoopSlice {
+            value,
+            limit_points: curve.special(Label::Lp).map(|s| s.param).collect(),
+            delta_range,
+            stop_reason: curve.stop_summary(),
+        });
+    }
+    Ok(out)
 }

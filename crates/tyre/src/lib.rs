@@ -113,19 +113,19 @@ impl AxleTyres {
     }
 }
 
-/// The two road surfaces of the paper's Table 2.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
-pub enum Road {
-    /// Low-friction road (LFR).
-    Low,
-    /// High-friction road (HFR).
-    High,
+skidpad_core::named_enum! {
+    /// The two road surfaces of the paper's Table 2 (named `lfr`, `hfr`; `low`, `high` are
+    /// accepted too).
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+    pub enum Road: "road" {
+        /// Low-friction road (LFR).
+        Low = "lfr" | "low",
+        /// High-friction road (HFR).
+        High = "hfr" | "high",
+    }
 }
 
 impl Road {
-    /// Both roads, low first.
-    pub const ALL: [Road; 2] = [Road::Low, Road::High];
-
     /// Magic Formula coefficients of Table 2 for this road.
     pub const fn tyres(self) -> AxleTyres {
         match self {
@@ -140,30 +140,11 @@ impl Road {
         }
     }
 
-    /// Short name used on the command line and in file names: `lfr` or `hfr`.
-    pub const fn short_name(self) -> &'static str {
-        match self {
-            Road::Low => "lfr",
-            Road::High => "hfr",
-        }
-    }
-
     /// Human-readable name.
     pub const fn long_name(self) -> &'static str {
         match self {
             Road::Low => "low-friction road",
             Road::High => "high-friction road",
-        }
-    }
-}
-
-impl std::str::FromStr for Road {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        match s.to_ascii_lowercase().as_str() {
-            "lfr" | "low" => Ok(Road::Low),
-            "hfr" | "high" => Ok(Road::High),
-            _ => Err(format!("unknown road `{s}`: expected `lfr` or `hfr`")),
         }
     }
 }

@@ -2,17 +2,13 @@
 //!
 //! [`Vehicle`] holds Table 1, [`Car`] adds the tyres of Table 2 and a friction scale, and
 //! [`models`] implements the paper's four models of the same car as
-//! [`skidpad_cont::System`]s, generic over the scalar type so that the continuation engine
+//! [`skidpad_core::System`]s, generic over the scalar type so that the continuation engine
 //! gets exact Jacobians by automatic differentiation. Cars load from TOML files
 //! ([`Car::from_toml_file`]) with every field validated.
 
-pub mod equilibria;
 pub mod models;
 pub mod params;
 
-pub use equilibria::{diagram, fold_curves, DiagramError, DiagramSpec, FreeParam};
-pub use models::{
-    Canonical, FrontTyre, ModelKind, SingleTrack, Slip, VehicleModel, DELTA, MU, PARAM_NAMES, SPEED,
-};
+pub use models::{Canonical, FrontTyre, ModelKind, Param, SingleTrack, Slip, VehicleModel};
 pub use params::{Car, Vehicle, VehicleError};
 pub use skidpad_tyre::{AxleTyres, MagicFormula, Road};

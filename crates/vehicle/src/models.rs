@@ -13,50 +13,75 @@
 use crate::params::Car;
 use num_dual::Dual;
 use serde::{Deserialize, Serialize};
-use skidpad_cont::{Scalar, System};
+use skidpad_core::{Scalar, System};
 
-/// Parameter names shared by all models.
-pub const PARAM_NAMES: [&str; 3] = ["delta", "speed", "mu"];
-/// Index of `delta` in the parameter vector.
-pub const DELTA: usize = 0;
-/// Index of `speed`.
-pub const SPEED: usize = 1;
-/// Index of `mu`.
-pub const MU: usize = 2;
-
-/// Which of the paper's models.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum ModelKind {
-    /// (a) the real plant: exact kinematics (3), Magic Formula tyres.
-    Full,
-    /// (b) linearised slip angles (6).
-    LinearSlip,
-    /// (c) linearised slip angles and a linear front tyre (8).
-    LinearFront,
-    /// (d) the phase-canonical form (10)–(11) in `(α_r, α_r')`.
-    Canonical,
+skidpad_core::named_enum! {
+    /// A parameter of the car models; the declaration order is the order of the parameter
+    /// vector `p` every model takes.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+    #[serde(rename_all = "lowercase")]
+    pub enum Param: "parameter" {
+        /// Front steering angle `δ` [rad] (the driver's, or the applied `δ_f` in model (d)).
+        Delta = "delta",
+        /// Speed `V` [m/s].
+        Speed = "speed",
+        /// Friction scale `μ`, multiplying the car's own.
+        Mu = "mu",
+    }
 }
 
-impl ModelKind {
-    /// All four kinds.
-    pub const ALL: [ModelKind; 4] = [
-        ModelKind::Full,
-        ModelKind::LinearSlip,
-        ModelKind::LinearFront,
-        ModelKind::Canonical,
-    ];
+impl Param {
+    /// Index in the parameter vector.
+    pub const fn index(self) -> usize {
+        self as usize
+    }
 
-    /// The command-line name (`full`, `linear-slip`, `linear-front`, `canonical`).
-    pub fn cli_name(self) -> &'static str {
+    /// Default window of a diagram in this parameter: `δ ∈ [−0.1, 0.1]`, `V ∈ [5, 60]`,
+    /// `μ ∈ [0.2, 1.5]`.
+    pub fn default_window(self) -> (f64, f64) {
         match self {
-            ModelKind::Full => "full",
-            ModelKind::LinearSlip => "linear-slip",
-            ModelKind::LinearFront => "linear-front",
-            ModelKind::Canonical => "canonical",
+            Param::Delta => (-0.1, 0.1),
+            Param::Speed => (5.0, 60.0),
+            Param::Mu => (0.2, 1.5),
         }
     }
 
+    /// Axis label with unit (`δ [rad]`, `V [m/s]`, `μ [-]`).
+    pub fn axis_label(self) -> &'static str {
+        match self {
+            Param::Delta => "δ [rad]",
+            Param::Speed => "V [m/s]",
+            Param::Mu => "μ [-]",
+        }
+    }
+
+    /// The names of the parameter vector, in order.
+    pub fn names() -> Vec<String> {
+        Param::NAMES.iter().map(|s| s.to_string()).collect()
+    }
+}
+
+const DELTA: usize = Param::Delta.index();
+const SPEED: usize = Param::Speed.index();
+const MU: usize = Param::Mu.index();
+
+skidpad_core::named_enum! {
+    /// Which of the paper's models.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+    #[serde(rename_all = "kebab-case")]
+    pub enum ModelKind: "model" {
+        /// (a) the real plant: exact kinematics (3), Magic Formula tyres.
+        Full = "full",
+        /// (b) linearised slip angles (6).
+        LinearSlip = "linear-slip",
+        /// (c) linearised slip angles and a linear front tyre (8).
+        LinearFront = "linear-front",
+        /// (d) the phase-canonical form (10)–(11) in `(α_r, α_r')`.
+        Canonical = "canonical",
+    }
+}
+
+impl ModelKind {
     /// A short description for legends.
     pub fn description(self) -> &'static str {
         match self {
@@ -65,18 +90,6 @@ impl ModelKind {
             ModelKind::LinearFront => "(c) linear slip + linear front tyre, Eqs. (6),(8)",
             ModelKind::Canonical => "(d) phase-canonical form, Eqs. (10)-(11)",
         }
-    }
-}
-
-impl std::str::FromStr for ModelKind {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        ModelKind::ALL
-            .into_iter()
-            .find(|k| k.cli_name() == s)
-            .ok_or_else(|| {
-                format!("unknown model `{s}`: expected one of full, linear-slip, linear-front, canonical")
-            })
     }
 }
 
@@ -190,7 +203,7 @@ impl System for SingleTrack {
         vec!["beta".into(), "r".into()]
     }
     fn param_names(&self) -> Vec<String> {
-        PARAM_NAMES.iter().map(|s| s.to_string()).collect()
+        Param::names()
     }
     #[inline]
     fn rhs<S: Scalar>(&self, x: &[S], p: &[S], f: &mut [S]) {
@@ -264,7 +277,7 @@ impl System for Canonical {
         vec!["alpha_r".into(), "alpha_r_dot".into()]
     }
     fn param_names(&self) -> Vec<String> {
-        PARAM_NAMES.iter().map(|s| s.to_string()).collect()
+        Param::names()
     }
     #[inline]
     fn rhs<S: Scalar>(&self, x: &[S], p: &[S], f: &mut [S]) {
@@ -340,7 +353,7 @@ impl System for VehicleModel {
         }
     }
     fn param_names(&self) -> Vec<String> {
-        PARAM_NAMES.iter().map(|s| s.to_string()).collect()
+        Param::names()
     }
     #[inline]
     fn rhs<S: Scalar>(&self, x: &[S], p: &[S], f: &mut [S]) {

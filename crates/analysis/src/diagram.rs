@@ -1,0 +1,197 @@
+//! Equilibrium branches of the car: the continuation engine applied to a vehicle model, started
+//! from the straight-ahead equilibrium at `δ = 0`, and the stability map (fold curves) built
+//! from its limit points.
+
+use skidpad_cont::{
+    continuation, fold_curve, Branch, ContError, ContinuationPar, Directions, FoldCurve, Label,
+    Problem,
+};
+use skidpad_core::validate::{finite, finite_positive};
+use skidpad_core::InvalidValue;
+use skidpad_vehicle::{Car, ModelKind, Param, VehicleError, VehicleModel};
+
+const DELTA: usize = Param::Delta.index();
+
+/// What to continue.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DiagramSpec {
+    /// The car.
+    pub car: Car,
+    /// Which model.
+    pub model: ModelKind,
+    /// Free parameter.
+    pub free: Param,
+    /// Window of the free parameter.
+    pub window: (f64, f64),
+    /// Fixed steering angle when `δ` is not free.
+    pub delta: f64,
+    /// Fixed speed when `V` is not free (the car's speed by default).
+    pub speed: f64,
+    /// Fixed friction scale when `μ` is not free (multiplies the car's own `mu`).
+    pub mu: f64,
+    /// Engine options (the window fields are overwritten by `window`).
+    pub options: ContinuationPar,
+}
+
+impl DiagramSpec {
+    /// A diagram in `free` over its default window with default options.
+    pub fn new(car: Car, model: ModelKind, free: Param) -> Self {
+        Self {
+            car,
+            model,
+            free,
+            window: free.default_window(),
+            delta: 0.0,
+            speed: car.vehicle.speed,
+            mu: 1.0,
+            options: step_defaults(free.default_window()),
+        }
+    }
+
+    /// Sets the window and scales the default step sizes to it (see [`step_defaults`]).
+    pub fn with_window(mut self, window: (f64, f64)) -> Self {
+        self.window = window;
+        let d = step_defaults(window);
+        self.options.ds = d.ds;
+        self.options.ds_max = d.ds_max;
+        self
+    }
+}
+
+/// Engine options with steps scaled to the window: the arclength mixes the parameter with the
+/// states, so a window of 55 m/s needs longer steps than one of 0.2 rad. `ds_max` is 1/40 of
+/// the width but at least 0.05, `ds` 1/200 of it but at most 1e-3. Non-finite or inverted
+/// windows keep the engine defaults (and are rejected by its validation).
+pub fn step_defaults(window: (f64, f64)) -> ContinuationPar {
+    let d = ContinuationPar::default();
+    let w = window.1 - window.0;
+    if !(w.is_finite() && w > 0.0) {
+        return d;
+    }
+    ContinuationPar {
+        ds: (w / 200.0).min(d.ds),
+        ds_max: (w / 40.0).max(d.ds_max),
+        ..d
+    }
+}
+
+/// Errors of [`diagram`].
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum DiagramError {
+    /// Invalid input or engine failure at the start.
+    #[error(transparent)]
+    Continuation(#[from] ContError),
+    /// The car is invalid.
+    #[error(transparent)]
+    Vehicle(#[from] VehicleError),
+    /// A fixed parameter is out of range.
+    #[error(transparent)]
+    Param(#[from] InvalidValue),
+    /// A stability map needs a second parameter other than `δ`.
+    #[error("a stability map is drawn in delta and a second parameter: speed or mu, not {0}")]
+    SecondParam(Param),
+    /// The branch from the origin does not reach the requested fixed steering angle.
+    #[error("no equilibrium connected to the straight-ahead state exists at delta = {delta}: the branch from delta = 0 turns back at delta = {turn:.6} (a fold)")]
+    Unreachable {
+        /// Requested steering angle.
+        delta: f64,
+        /// Furthest steering angle reached.
+        turn: f64,
+    },
+}
+
+/// Continues the equilibria of `spec`, starting from the straight-ahead equilibrium at
+/// `δ = 0` (exactly `x = 0` for every model). When `δ` is not the free parameter and the fixed
+/// `δ ≠ 0`, the start point is first carried from `δ = 0` to the fixed `δ` along the branch.
+pub fn diagram(spec: &DiagramSpec) -> Result<Branch, DiagramError> {
+    spec.car.validate()?;
+    finite_positive("speed", spec.speed)?;
+    finite_positive("mu", spec.mu)?;
+    finite("delta", spec.delta)?;
+    let model = VehicleModel::new(spec.car, spec.model);
+    let mut params = vec![0.0, spec.speed, spec.mu];
+    let mut x0 = vec![0.0, 0.0];
+    if spec.free != Param::Delta && spec.delta != 0.0 {
+        let par = ContinuationPar {
+            p_min: spec.delta.min(0.0),
+            p_max: spec.delta.max(0.0),
+            directions: if spec.delta > 0.0 {
+                Directions::Forward
+            } else {
+                Directions::Backward
+            },
+            detect_bp: false,
+            detect_hopf: false,
+            detect_lp: false,
+            ..spec.options.clone()
+        };
+        let b = continuation(&Problem::new(model, params.clone(), DELTA), &x0, &par)?;
+        let last = b.points.last().expect("a branch holds its start point");
+        if last.param != spec.delta {
+            let turn =
+                b.points
+                    .iter()
+                    .map(|p| p.param)
+                    .fold(0.0, |m: f64, p| if p.abs() > m.abs() { p } else { m });
+            return Err(DiagramError::Unreachable {
+                delta: spec.delta,
+                turn,
+            });
+        }
+        x0 = last.state.clone();
+    }
+    params[DELTA] = spec.delta;
+    if spec.free == Param::Delta {
+        params[DELTA] = 0.0;
+        x0 = vec![0.0, 0.0];
+    }
+    let par = ContinuationPar {
+        p_min: spec.window.0,
+        p_max: spec.window.1,
+        ..spec.options.clone()
+    };
+    Ok(continuation(
+        &Problem::new(model, params, spec.free.index()),
+        &x0,
+        &par,
+    )?)
+}
+
+/// The fold (limit-point) curves of a car in `δ` and a second parameter (`speed` or `mu`):
+/// every LP of the one-parameter diagram in `δ` at the car's own speed and `μ = 1` is continued
+/// as a fold curve (Moore–Spence system, AD Jacobians) over `window` of the second parameter,
+/// with `δ` limited to `delta_window`. Between the two curves of the symmetric pair the car has a
+/// stable steady state connected to straight-ahead driving; outside it has none.
+pub fn fold_curves(
+    car: &Car,
+    model: ModelKind,
+    second: Param,
+    window: (f64, f64),
+    delta_window: (f64, f64),
+) -> Result<Vec<FoldCurve>, DiagramError> {
+    if second == Param::Delta {
+        return Err(DiagramError::SecondParam(second));
+    }
+    let spec = DiagramSpec::new(*car, model, Param::Delta).with_window(delta_window);
+    let branch = diagram(&spec)?;
+    let system = VehicleModel::new(*car, model);
+    let mut par = step_defaults(window);
+    par.p_min = window.0;
+    par.p_max = window.1;
+    let mut curves = Vec::new();
+    for lp in branch.special(Label::Lp) {
+        // An LP at an end of the branch has no neighbours to start the curve along.
+        if lp.index == 0 || lp.index + 1 >= branch.points.len() {
+            continue;
+        }
+        curves.push(fold_curve(
+            &system,
+            &branch,
+            lp,
+            second.index(),
+            delta_window,
+            &par,
+        )?);
+    }
+    Ok(curves)
+}

@@ -1,0 +1,340 @@
+//! Small dense linear algebra for the corrector and the test functions.
+//!
+//! The systems solved here are tiny (`n + 1` unknowns with `n` the number of states, two or a
+//! handful for vehicle models) and are solved thousands of times per diagram. A general-purpose
+//! library pays more in allocation and dispatch than the O(n³) work costs at this size, so the
+//! LU factorisation with partial pivoting is written here (about forty lines, checked against
+//! faer in the tests). Eigenvalues of general matrices come from faer; only the 1×1 and 2×2
+//! cases use the closed form, for the same reason.
+
+use serde::{Deserialize, Serialize};
+
+/// A complex eigenvalue `re + i·im`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Eigenvalue {
+    /// Real part.
+    pub re: f64,
+    /// Imaginary part.
+    pub im: f64,
+}
+
+impl Eigenvalue {
+    /// `[re, im]`, the form used in JSON output.
+    pub fn pair(&self) -> [f64; 2] {
+        [self.re, self.im]
+    }
+}
+
+/// Row-major square matrix factorised in place by LU with partial pivoting.
+#[derive(Debug, Clone)]
+pub struct Lu {
+    n: usize,
+    a: Vec<f64>,
+    piv: Vec<usize>,
+    sign: f64,
+    singular: bool,
+}
+
+impl Lu {
+    /// Factorises the row-major `n × n` matrix `a`.
+    pub fn new(a: Vec<f64>, n: usize) -> Self {
+        let mut lu = Self {
+            n,
+            a,
+            piv: Vec::with_capacity(n),
+            sign: 1.0,
+            singular: false,
+        };
+        lu.factor();
+        lu
+    }
+
+    /// Re-factorises with the entries of `a` (of size `n × n`), reusing the storage.
+    pub fn refactor(&mut self, a: &[f64], n: usize) {
+        self.n = n;
+        self.a.clear();
+        self.a.extend_from_slice(a);
+        self.factor();
+    }
+
+    fn factor(&mut self) {
+        let n = self.n;
+        let a = &mut self.a;
+        debug_assert_eq!(a.len(), n * n);
+        self.piv.clear();
+        self.piv.extend(0..n);
+        let mut sign = 1.0;
+        let mut singular = false;
+        let scale = a
+            .iter()
+            .fold(0.0_f64, |m, v| m.max(v.abs()))
+            .max(f64::MIN_POSITIVE);
+        for k in 0..n {
+            let mut p = k;
+            let mut best = a[k * n + k].abs();
+            for i in k + 1..n {
+                let v = a[i * n + k].abs();
+                if v > best {
+                    best = v;
+                    p = i;
+                }
+            }
+            if best.is_nan() || best <= 1e-300 * scale || !best.is_finite() {
+                singular = true;
+                continue;
+            }
+            if p != k {
+                for j in 0..n {
+                    a.swap(k * n + j, p * n + j);
+                }
+                self.piv.swap(k, p);
+                sign = -sign;
+            }
+            let d = a[k * n + k];
+            for i in k + 1..n {
+                let l = a[i * n + k] / d;
+                a[i * n + k] = l;
+                if l != 0.0 {
+                    for j in k + 1..n {
+                        a[i * n + j] -= l * a[k * n + j];
+                    }
+                }
+            }
+        }
+        self.sign = sign;
+        self.singular = singular;
+    }
+
+    /// True when a zero (or non-finite) pivot was met.
+    pub fn is_singular(&self) -> bool {
+        self.singular
+    }
+
+    /// Determinant of the factorised matrix.
+    pub fn det(&self) -> f64 {
+        let mut d = self.sign;
+        for k in 0..self.n {
+            d *= self.a[k * self.n + k];
+        }
+        d
+    }
+
+    /// Solves `A x = b`; `None` when the matrix is singular or the result is not finite.
+    pub fn solve(&self, b: &[f64]) -> Option<Vec<f64>> {
+        let mut x = b.to_vec();
+        self.solve_in_place(&mut x).then_some(x)
+    }
+
+    /// Solves `A x = b` in place (`b` becomes `x`; no allocation up to 16 unknowns); false
+    /// when the matrix is singular or the result is not finite.
+    pub fn solve_in_place(&self, b: &mut [f64]) -> bool {
+        if self.singular {
+            return false;
+        }
+        let n = self.n;
+        let mut stack = [0.0; 16];
+        let mut heap = Vec::new();
+        let x: &mut [f64] = if n <= 16 {
+            &mut stack[..n]
+        } else {
+            heap.resize(n, 0.0);
+            &mut heap
+        };
+        for (xi, &pi) in x.iter_mut().zip(&self.piv) {
+            *xi = b[pi];
+        }
+        for i in 0..n {
+            let mut s = x[i];
+            for j in 0..i {
+                s -= self.a[i * n + j] * x[j];
+            }
+            x[i] = s;
+        }
+        for i in (0..n).rev() {
+            let mut s = x[i];
+            for j in i + 1..n {
+                s -= self.a[i * n + j] * x[j];
+            }
+            x[i] = s / self.a[i * n + i];
+        }
+        b.copy_from_slice(x);
+        b.iter().all(|v| v.is_finite())
+    }
+}
+
+/// The state block `∂F/∂x` (`n × n`) of a row-major `n × (n + 1)` Jacobian `∂F/∂(x, p)`.
+pub fn state_block(jac: &[f64], n: usize) -> Vec<f64> {
+    let mut a = vec![0.0; n * n];
+    for i in 0..n {
+        a[i * n..i * n + n].copy_from_slice(&jac[i * (n + 1)..i * (n + 1) + n]);
+    }
+    a
+}
+
+/// Transpose of a row-major `n × n` matrix.
+pub fn transpose(a: &[f64], n: usize) -> Vec<f64> {
+    let mut t = vec![0.0; n * n];
+    for i in 0..n {
+        for j in 0..n {
+            t[j * n + i] = a[i * n + j];
+        }
+    }
+    t
+}
+
+/// Euclidean norm.
+pub fn norm(v: &[f64]) -> f64 {
+    v.iter().map(|x| x * x).sum::<f64>().sqrt()
+}
+
+/// Dot product.
+pub fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// A unit vector spanning the null space of the nearly singular row-major `n × n` matrix `a`
+/// (for a null space of higher dimension, some unit vector in it), by three steps of inverse
+/// iteration with a shift of `10⁻¹⁰ max|aᵢⱼ|`. `None` when the shifted matrix is singular to
+/// working precision or a result is not finite.
+pub fn null_vector(a: &[f64], n: usize) -> Option<Vec<f64>> {
+    let scale = a.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+    if n == 0 || !scale.is_finite() {
+        return None;
+    }
+    let shift = 1e-10 * scale.max(f64::MIN_POSITIVE);
+    let mut m = a.to_vec();
+    for i in 0..n {
+        m[i * n + i] -= shift;
+    }
+    let lu = Lu::new(m, n);
+    // A start vector with no special structure.
+    let mut v: Vec<f64> = (0..n).map(|i| 1.0 + 0.37 * i as f64).collect();
+    for _ in 0..3 {
+        if !lu.solve_in_place(&mut v) {
+            return None;
+        }
+        let nv = norm(&v);
+        if !(nv.is_finite() && nv > 0.0) {
+            return None;
+        }
+        v.iter_mut().for_each(|x| *x /= nv);
+    }
+    Some(v)
+}
+
+/// Eigenvalues of the row-major `n × n` matrix `a`, sorted by decreasing real part.
+///
+/// Returns `None` when the matrix holds a non-finite entry or the QR iteration fails.
+pub fn eigenvalues(a: &[f64], n: usize) -> Option<Vec<Eigenvalue>> {
+    if a.iter().any(|v| !v.is_finite()) {
+        return None;
+    }
+    let mut ev = match n {
+        0 => Vec::new(),
+        1 => vec![Eigenvalue { re: a[0], im: 0.0 }],
+        2 => {
+            // Closed form, written to avoid cancellation in the real case.
+            let (p, q, r, s) = (a[0], a[1], a[2], a[3]);
+            let half_tr = 0.5 * (p + s);
+            let half_diff = 0.5 * (p - s);
+            let disc = half_diff * half_diff + q * r;
+            if disc >= 0.0 {
+                let sq = disc.sqrt();
+                let l1 = if half_tr >= 0.0 {
+                    half_tr + sq
+                } else {
+                    half_tr - sq
+                };
+                let det = p * s - q * r;
+                let l2 = if l1 != 0.0 { det / l1 } else { half_tr - sq };
+                vec![
+                    Eigenvalue { re: l1, im: 0.0 },
+                    Eigenvalue { re: l2, im: 0.0 },
+                ]
+            } else {
+                let w = (-disc).sqrt();
+                vec![
+                    Eigenvalue { re: half_tr, im: w },
+                    Eigenvalue {
+                        re: half_tr,
+                        im: -w,
+                    },
+                ]
+            }
+        }
+        _ => {
+            let m = faer::Mat::<f64>::from_fn(n, n, |i, j| a[i * n + j]);
+            m.eigenvalues()
+                .ok()?
+                .into_iter()
+                .map(|c| Eigenvalue { re: c.re, im: c.im })
+                .collect()
+        }
+    };
+    ev.sort_by(|x, y| y.re.total_cmp(&x.re).then(y.im.total_cmp(&x.im)));
+    Some(ev)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lu_solves_and_det_match_faer() {
+        let n = 4;
+        let a: Vec<f64> = (0..n * n)
+            .map(|k| ((k * 7919 % 23) as f64 - 11.0) / 3.0 + if k % 5 == 0 { 4.0 } else { 0.0 })
+            .collect();
+        let b: Vec<f64> = (0..n).map(|i| i as f64 - 1.5).collect();
+        let lu = Lu::new(a.clone(), n);
+        let x = lu.solve(&b).unwrap();
+        for i in 0..n {
+            let r: f64 = (0..n).map(|j| a[i * n + j] * x[j]).sum::<f64>() - b[i];
+            assert!(r.abs() < 1e-12, "residual {r}");
+        }
+        let m = faer::Mat::<f64>::from_fn(n, n, |i, j| a[i * n + j]);
+        let d = m.determinant();
+        assert!((lu.det() - d).abs() < 1e-10 * d.abs().max(1.0));
+    }
+
+    #[test]
+    fn null_vector_of_a_rank_deficient_matrix() {
+        // Rows 1 and 3 are multiples: the null space is spanned by (1, −2, 1) / √6.
+        let a = [1.0, 1.0, 1.0, 2.0, 1.0, 0.0, 2.0, 2.0, 2.0];
+        let v = null_vector(&a, 3).unwrap();
+        let e = [1.0, -2.0, 1.0].map(|x: f64| x / 6f64.sqrt());
+        let s = dot(&v, &e).signum();
+        for (x, y) in v.iter().zip(e) {
+            assert!((x - s * y).abs() < 1e-12, "{v:?}");
+        }
+    }
+
+    #[test]
+    fn singular_detected() {
+        let lu = Lu::new(vec![1.0, 2.0, 2.0, 4.0], 2);
+        assert!(lu.solve(&[1.0, 1.0]).is_none() || lu.is_singular());
+        assert!(lu.det().abs() < 1e-14);
+    }
+
+    #[test]
+    fn closed_form_2x2_matches_faer() {
+        let cases = [
+            [1.0, 2.0, 3.0, 4.0],
+            [-1.0, 5.0, -2.0, -1.0],
+            [0.0, 1.0, -1.0, 0.0],
+            [1e-9, 1.0, 1.0, 1e-9],
+        ];
+        for a in cases {
+            let ours = eigenvalues(&a, 2).unwrap();
+            let m = faer::Mat::<f64>::from_fn(2, 2, |i, j| a[i * 2 + j]);
+            let mut theirs: Vec<_> = m.eigenvalues().unwrap();
+            theirs.sort_by(|x, y| y.re.total_cmp(&x.re).then(y.im.total_cmp(&x.im)));
+            for (o, t) in ours.iter().zip(theirs) {
+                assert!(
+                    (o.re - t.re).abs() < 1e-12 && (o.im - t.im).abs() < 1e-12,
+                    "{a:?}"
+                );
+            }
+        }
+    }
+}

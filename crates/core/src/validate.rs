@@ -1,0 +1,85 @@
+//! Checks of input numbers that name the field and say what was expected.
+
+/// A number outside what a field accepts.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("`{field}` = {value}: expected {expected}")]
+pub struct InvalidValue {
+    /// The field (`speed`, `vehicle.mass`, `t_end`, ...).
+    pub field: String,
+    /// The value given.
+    pub value: f64,
+    /// What is accepted (`a finite positive number`, ...).
+    pub expected: &'static str,
+}
+
+impl InvalidValue {
+    /// An error for `field` = `value`.
+    pub fn new(field: impl Into<String>, value: f64, expected: &'static str) -> Self {
+        Self {
+            field: field.into(),
+            value,
+            expected,
+        }
+    }
+}
+
+/// `value` must be finite and `> 0`.
+pub fn finite_positive(field: &str, value: f64) -> Result<f64, InvalidValue> {
+    if value.is_finite() && value > 0.0 {
+        Ok(value)
+    } else {
+        Err(InvalidValue::new(field, value, "a finite positive number"))
+    }
+}
+
+/// `value` must be finite and `≥ 0`.
+pub fn finite_non_negative(field: &str, value: f64) -> Result<f64, InvalidValue> {
+    if value.is_finite() && value >= 0.0 {
+        Ok(value)
+    } else {
+        Err(InvalidValue::new(field, value, "a finite number ≥ 0"))
+    }
+}
+
+/// `value` must be finite.
+pub fn finite(field: &str, value: f64) -> Result<f64, InvalidValue> {
+    if value.is_finite() {
+        Ok(value)
+    } else {
+        Err(InvalidValue::new(field, value, "a finite number"))
+    }
+}
+
+/// `(lo, hi)` must be finite with `lo < hi`.
+pub fn window(field: &str, (lo, hi): (f64, f64)) -> Result<(f64, f64), InvalidValue> {
+    finite(field, lo)?;
+    finite(field, hi)?;
+    if lo < hi {
+        Ok((lo, hi))
+    } else {
+        Err(InvalidValue::new(
+            field,
+            hi,
+            "an upper end above the lower end",
+        ))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn messages_name_the_field_and_the_expectation() {
+        assert_eq!(finite_positive("speed", 3.0), Ok(3.0));
+        let e = finite_positive("speed", -1.0).unwrap_err().to_string();
+        assert_eq!(e, "`speed` = -1: expected a finite positive number");
+        assert!(finite_positive("mu", f64::NAN).is_err());
+        assert!(finite_non_negative("sigma", 0.0).is_ok());
+        assert!(finite_non_negative("sigma", -0.0).is_ok());
+        assert!(finite_non_negative("sigma", -1e-300).is_err());
+        assert!(window("window", (1.0, 1.0)).is_err());
+        assert!(window("window", (0.0, f64::INFINITY)).is_err());
+        assert_eq!(window("window", (-1.0, 1.0)), Ok((-1.0, 1.0)));
+    }
+}

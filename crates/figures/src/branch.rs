@@ -1,0 +1,160 @@
+//! One-parameter diagrams.
+
+use skidpad_cont::Branch;
+use skidpad_report::{
+    csv_text, write_atomic, Figure, Legend, LineStyle, Marker, Panel, ReportError, Series, Value,
+};
+use std::path::Path;
+
+/// The CSV text of a branch: parameter, states, stability, eigenvalues, arclength, label.
+pub fn branch_csv(b: &Branch, path: &Path) -> Result<String, ReportError> {
+    let mut header = vec![b.param_name.clone()];
+    header.extend(b.state_names.iter().cloned());
+    header.push("stable".into());
+    for i in 0..b.state_names.len() {
+        header.push(format!("eig{}_re", i + 1));
+        header.push(format!("eig{}_im", i + 1));
+    }
+    header.push("arclength".into());
+    header.push("label".into());
+    let rows = b.points.iter().map(|p| {
+        let mut row = vec![Value::Num(p.param)];
+        row.extend(p.state.iter().map(|&v| Value::Num(v)));
+        row.push(Value::Bool(p.stable));
+        for e in &p.eigenvalues {
+            row.push(Value::Num(e.re));
+            row.push(Value::Num(e.im));
+        }
+        row.push(Value::Num(p.arclength));
+        row.push(Value::Text(
+            p.label.map(|l| l.as_str()).unwrap_or("").to_string(),
+        ));
+        row
+    });
+    csv_text(path, &header, rows)
+}
+
+/// Writes a branch as CSV (see [`branch_csv`]), atomically.
+pub fn write_branch_csv(b: &Branch, path: &Path) -> Result<(), ReportError> {
+    write_atomic(path, branch_csv(b, path)?.as_bytes())
+}
+
+/// Lines of one state of a branch against the parameter: solid where stable, dashed where
+/// unstable, and markers at special points. Each segment between consecutive points takes the
+/// stability of its non-special end (a special point sits on the boundary).
+pub fn branch_series(
+    b: &Branch,
+    state: usize,
+    color: usize,
+    name: &str,
+) -> (Vec<Series>, Vec<Marker>) {
+    let mut runs: Vec<(bool, Vec<(f64, f64)>)> = Vec::new();
+    for w in b.points.windows(2) {
+        let (p, q) = (&w[0], &w[1]);
+        let stable = match (p.label.is_some(), q.label.is_some()) {
+            (true, false) => q.stable,
+            (false, true) => p.stable,
+            _ => p.stable && q.stable,
+        };
+        let (a, c) = ((p.param, p.state[state]), (q.param, q.state[state]));
+        match runs.last_mut() {
+            Some((s, pts)) if *s == stable => pts.push(c),
+            _ => runs.push((stable, vec![a, c])),
+        }
+    }
+    let mut seen = false;
+    let series = runs
+        .into_iter()
+        .map(|(stable, points)| {
+            let label = (!seen && stable).then(|| name.to_string());
+            seen |= stable;
+            Series {
+                label,
+                points,
+                style: if stable {
+                    LineStyle::solid(color)
+                } else {
+                    LineStyle::dashed(color)
+                },
+            }
+        })
+        .collect();
+    let markers = b
+        .special_points
+        .iter()
+        .map(|s| Marker {
+            at: (s.param, s.state[state]),
+            text: format!(" {}", s.label),
+            color,
+        })
+        .collect();
+    (series, markers)
+}
+
+/// The axis label with unit of a state or parameter name (`β [rad]`, `V [m/s]`, ...); empty
+/// for unknown names.
+pub fn axis_label(name: &str) -> &'static str {
+    match name {
+        "beta" => "β [rad]",
+        "r" => "r [rad/s]",
+        "alpha_r" => "α_r [rad]",
+        "alpha_r_dot" => "α_r' [rad/s]",
+        "delta" => "δ [rad]",
+        "speed" => "V [m/s]",
+        "mu" => "μ [-]",
+        _ => "",
+    }
+}
+
+/// A figure with one panel per state of the given branches, all against their parameter,
+/// optionally on a fixed parameter range.
+pub fn diagram_figure(
+    title: &str,
+    branches: &[(&Branch, String)],
+    x_range: Option<(f64, f64)>,
+) -> Figure {
+    let first = branches[0].0;
+    let panels = (0..first.state_names.len())
+        .map(|k| {
+            let mut p = Panel {
+                title: format!(
+                    "{} against {} (solid: stable, dashed: unstable)",
+                    axis_label(&first.state_names[k])
+                        .split(' ')
+                        .next()
+                        .unwrap_or(""),
+                    axis_label(&first.param_name)
+                        .split(' ')
+                        .next()
+                        .unwrap_or("")
+                ),
+                legend: if k == 0 {
+                    Legend::LowerRight
+                } else {
+                    Legend::UpperLeft
+                },
+                x_label: axis_label(&first.param_name).to_string(),
+                y_label: axis_label(&first.state_names[k]).to_string(),
+                x_range,
+                ..Default::default()
+            };
+            for (i, (b, name)) in branches.iter().enumerate() {
+                let (mut s, m) = branch_series(b, k, i, name);
+                if i == 0 && branches.len() > 2 {
+                    // The first model is drawn widest so that near-identical ones on top of it
+                    // leave it visible.
+                    s.iter_mut().for_each(|s| s.style.width = 5);
+                }
+                p.series.extend(s);
+                p.markers.extend(m);
+            }
+            p
+        })
+        .collect();
+    Figure {
+        title: title.to_string(),
+        panels,
+        columns: 2,
+        size: (1400, 560),
+    }
+}

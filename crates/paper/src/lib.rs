@@ -1,0 +1,435 @@
+//! # skidpad-paper — Catino, Santini & di Bernardo (CDC 2003), reproduced
+//!
+//! [`compute`] runs every computation behind the paper's figures 2, 4–11 and the "beyond the
+//! paper" studies and returns them as plain typed results ([`Paper`]); [`render`] writes the
+//! figures (SVG, PNG), their data (CSV) and `report.md` from those results, where every number
+//! is set beside the paper's statement. The paper's claims are tested on the results of
+//! [`compute`] (see `tests/claims.rs`), not on the text of the report.
+//!
+//! ```no_run
+//! let paper = skidpad_paper::compute()?;
+//! let lfr_folds: Vec<f64> = paper.fig2.lfr.special(skidpad_cont::Label::Lp).map(|s| s.param).collect();
+//! println!("LFR folds at δ = {lfr_folds:?}");
+//! let files = skidpad_paper::render(&paper, std::path::Path::new("out/paper"))?;
+//! # Ok::<(), skidpad_paper::PaperError>(())
+//! ```
+
+mod render;
+
+pub use render::{render, render_fig4};
+
+use skidpad_analysis::{
+    car_portrait, diagram, fold_curves, Basin, DiagramError, DiagramSpec, Portrait, PortraitSpec,
+};
+use skidpad_cont::{Branch, FoldCurve};
+use skidpad_steer::optimise::{self, TuneError, Tuned};
+use skidpad_steer::steady::{simulated_steady_state, steady_curve, SimulatedSteadyState};
+use skidpad_steer::{run, CarRun, Plant, Reference, SimSpec, SteerError, Steering};
+use skidpad_study::{robustness, spin_map, Robustness, SpinMap, SpinMapError};
+use skidpad_vehicle::{Car, ModelKind, Param, Road, VehicleModel};
+
+/// Why the reproduction failed.
+#[derive(Debug, thiserror::Error)]
+pub enum PaperError {
+    /// A diagram or fold curve failed.
+    #[error("{what}: {source}")]
+    Diagram {
+        /// Which computation.
+        what: &'static str,
+        /// The cause.
+        source: DiagramError,
+    },
+    /// A manoeuvre failed.
+    #[error("{what}: {source}")]
+    Steer {
+        /// Which run.
+        what: &'static str,
+        /// The cause.
+        source: SteerError,
+    },
+    /// The `C_e` tuning of Fig. 11 failed.
+    #[error("tuning C_e: {0}")]
+    Tune(#[from] TuneError),
+    /// The spin map failed.
+    #[error(transparent)]
+    SpinMap(#[from] SpinMapError),
+    /// Writing an output failed.
+    #[error(transparent)]
+    Report(#[from] skidpad_report::ReportError),
+}
+
+fn diagram_err(what: &'static str) -> impl Fn(DiagramError) -> PaperError {
+    move |source| PaperError::Diagram { what, source }
+}
+
+fn steer_err(what: &'static str) -> impl Fn(SteerError) -> PaperError {
+    move |source| PaperError::Steer { what, source }
+}
+
+/// One manoeuvre shown in a figure, with its legend label.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Shown {
+    /// Legend label.
+    pub label: String,
+    /// The run.
+    pub run: CarRun,
+}
+
+/// Fig. 2: the open-loop diagrams of the real plant on both roads, `δ ∈ [−0.06, 0.06]`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Fig2 {
+    /// Low-friction road.
+    pub lfr: Branch,
+    /// High-friction road.
+    pub hfr: Branch,
+}
+
+/// Fig. 4: the Magic Formula characteristics of Table 2, `α ∈ [0, 0.5]` rad.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Fig4 {
+    /// Slip angles [rad].
+    pub alpha: Vec<f64>,
+    /// Lateral force per road (low, high) and axle (front, rear) [N], at each `alpha`.
+    pub force: [[Vec<f64>; 2]; 2],
+}
+
+/// A branch of one of the paper's models.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModelBranch {
+    /// The model.
+    pub model: ModelKind,
+    /// Its branch in `δ` on the low-friction road.
+    pub branch: Branch,
+}
+
+/// The closed loop's steady states with one plant (Fig. 7).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ClosedLoopCurve {
+    /// The plant.
+    pub plant: Plant,
+    /// The continued steady states (reduced system in `(x, δ_f)`).
+    pub curve: Branch,
+    /// Steady states reached from rest in 30 s at `δ = −0.06, −0.05, …, 0.06`, with their
+    /// stability at the converged gains.
+    pub simulated: Vec<SimulatedSteadyState>,
+}
+
+/// Fig. 7: open-loop and closed-loop steady states against `δ`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Fig7 {
+    /// Half-width of the `δ` window.
+    pub window: f64,
+    /// The open loop (low-friction road).
+    pub open: Branch,
+    /// MCS with the canonical and with the real plant.
+    pub closed: Vec<ClosedLoopCurve>,
+}
+
+/// A step-steer figure of several runs.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StepFigure {
+    /// Step amplitude [rad].
+    pub delta: f64,
+    /// The runs, in legend order.
+    pub runs: Vec<Shown>,
+}
+
+/// Fig. 11: MCS on the untransformed plant with a tuned `C_e`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Fig11 {
+    /// The `[0 1] P` of the `(β, r)` reference the tuning starts from.
+    pub start: Vec<f64>,
+    /// The tuning's result.
+    pub tuned: Tuned,
+    /// Canonical MCS weights on the real plant, and MCS in `(β, r)` with the tuned `C_e`.
+    pub runs: Vec<Shown>,
+}
+
+/// Fold curves of one road in `(δ, second)`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StabilityMap {
+    /// The second parameter.
+    pub second: Param,
+    /// Its window.
+    pub window: (f64, f64),
+    /// The road.
+    pub road: Road,
+    /// The fold curves.
+    pub curves: Vec<FoldCurve>,
+}
+
+/// The phase portrait of the low-friction car at `δ = 0.01`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PortraitResult {
+    /// Steering angle [rad].
+    pub delta: f64,
+    /// The portrait on the 80 × 80 grid.
+    pub portrait: Portrait,
+    /// The basin on a 40 × 40 grid (grid convergence).
+    pub coarse: Basin,
+}
+
+/// Every result behind the paper's figures and the report.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Paper {
+    /// Fig. 2.
+    pub fig2: Fig2,
+    /// Fig. 4.
+    pub fig4: Fig4,
+    /// Fig. 5: models (a), (b), (c) on the low-friction road.
+    pub fig5: Vec<ModelBranch>,
+    /// Model (d) on the low-friction road (report only).
+    pub canonical: Branch,
+    /// Fig. 6: paths at `δ = 0.03` (HFR open loop, LFR open loop, LFR MCS canonical plant,
+    /// LFR MCS real plant).
+    pub fig6: StepFigure,
+    /// Fig. 7.
+    pub fig7: Fig7,
+    /// Fig. 8 (`δ = 0.02`) and Fig. 9 (`δ = 0.04`): HFR open loop, MCS linear reference, MCS
+    /// nonlinear reference, real plant.
+    pub fig8: StepFigure,
+    /// Fig. 9.
+    pub fig9: StepFigure,
+    /// Fig. 10: MCS designed on (10), on the simplified and on the real plant.
+    pub fig10: StepFigure,
+    /// Fig. 11.
+    pub fig11: Fig11,
+    /// Stability maps: (δ, V) for both roads, then (δ, μ) for both roads.
+    pub maps: Vec<StabilityMap>,
+    /// The robustness study (400 seeded cars, seed 2003).
+    pub robustness: Robustness,
+    /// The spin map of the uncontrolled low-friction car.
+    pub spin_map: SpinMap,
+    /// The phase portrait.
+    pub portrait: PortraitResult,
+}
+
+fn step(d: f64) -> Steering {
+    Steering::Step {
+        amplitude: d,
+        at: 0.0,
+    }
+}
+
+fn open(road: Road, d: f64, t_end: f64) -> Result<CarRun, PaperError> {
+    let mut s = SimSpec::new(road, step(d));
+    s.t_end = t_end;
+    run(&s).map_err(steer_err("open-loop run"))
+}
+
+fn mcs(
+    plant: Plant,
+    reference: Reference,
+    d: f64,
+    t_end: f64,
+    c_e: Option<Vec<f64>>,
+) -> Result<CarRun, PaperError> {
+    let mut s = SimSpec::new(Road::Low, step(d)).controlled(plant, reference);
+    s.t_end = t_end;
+    s.c_e = c_e;
+    run(&s).map_err(steer_err("MCS run"))
+}
+
+fn shown(label: &str, run: Result<CarRun, PaperError>) -> Result<Shown, PaperError> {
+    Ok(Shown {
+        label: label.to_string(),
+        run: run?,
+    })
+}
+
+/// One branch in δ on `[−w, w]` for the built-in car.
+fn delta_branch(road: Road, model: ModelKind, w: f64) -> Result<Branch, PaperError> {
+    let spec = DiagramSpec::new(Car::paper(road), model, Param::Delta).with_window((-w, w));
+    diagram(&spec).map_err(diagram_err("a one-parameter diagram"))
+}
+
+/// Fig. 4's data.
+pub fn fig4() -> Fig4 {
+    let alpha: Vec<f64> = (0..=500).map(|i| i as f64 * 1e-3).collect();
+    let curve = |mf: skidpad_tyre::MagicFormula| alpha.iter().map(|&a| mf.force(a, 1.0)).collect();
+    let axle = |road: Road| {
+        let t = road.tyres();
+        [curve(t.front), curve(t.rear)]
+    };
+    Fig4 {
+        force: [axle(Road::Low), axle(Road::High)],
+        alpha,
+    }
+}
+
+/// Runs every computation of the reproduction (about 1 s in release on 2 cores).
+pub fn compute() -> Result<Paper, PaperError> {
+    let fig2 = Fig2 {
+        lfr: delta_branch(Road::Low, ModelKind::Full, 0.06)?,
+        hfr: delta_branch(Road::High, ModelKind::Full, 0.06)?,
+    };
+    let fig5 = [
+        ModelKind::Full,
+        ModelKind::LinearSlip,
+        ModelKind::LinearFront,
+    ]
+    .into_iter()
+    .map(|model| {
+        Ok(ModelBranch {
+            model,
+            branch: delta_branch(Road::Low, model, 0.06)?,
+        })
+    })
+    .collect::<Result<Vec<_>, PaperError>>()?;
+    let canonical = delta_branch(Road::Low, ModelKind::Canonical, 0.06)?;
+    let fig6 = StepFigure {
+        delta: 0.03,
+        runs: vec![
+            shown("HFR, no control", open(Road::High, 0.03, 6.0))?,
+            shown("LFR, no control", open(Road::Low, 0.03, 6.0))?,
+            shown(
+                "LFR, MCS (canonical plant (10), linear reference)",
+                mcs(Plant::Canonical, Reference::Linear, 0.03, 6.0, None),
+            )?,
+            shown(
+                "LFR, MCS (real plant, linear reference)",
+                mcs(Plant::Real, Reference::Linear, 0.03, 6.0, None),
+            )?,
+        ],
+    };
+    let fig7 = fig7()?;
+    let refs = |d: f64| -> Result<StepFigure, PaperError> {
+        Ok(StepFigure {
+            delta: d,
+            runs: vec![
+                shown("HFR, no control", open(Road::High, d, 4.0))?,
+                shown(
+                    "LFR, MCS, linear reference",
+                    mcs(Plant::Real, Reference::Linear, d, 4.0, None),
+                )?,
+                shown(
+                    "LFR, MCS, nonlinear reference",
+                    mcs(Plant::Real, Reference::Nonlinear, d, 4.0, None),
+                )?,
+            ],
+        })
+    };
+    let (fig8, fig9) = (refs(0.02)?, refs(0.04)?);
+    let fig10 = StepFigure {
+        delta: 0.03,
+        runs: vec![
+            shown(
+                "simplified plant (10), MCS",
+                mcs(Plant::Canonical, Reference::Linear, 0.03, 7.0, None),
+            )?,
+            shown(
+                "real plant (1)-(3), MCS",
+                mcs(Plant::Real, Reference::Linear, 0.03, 7.0, None),
+            )?,
+        ],
+    };
+    let (start, tuned) = optimise::tune_from_design(&optimise::tuning_spec(), 100)?;
+    let fig11 = Fig11 {
+        runs: vec![
+            shown(
+                "canonical MCS weights (real plant)",
+                mcs(Plant::Real, Reference::Linear, 0.02, 7.0, None),
+            )?,
+            shown(
+                "MCS in (β, r), numerically optimal C_e",
+                mcs(
+                    Plant::Untransformed,
+                    Reference::Linear,
+                    0.02,
+                    7.0,
+                    Some(tuned.c_e.clone()),
+                ),
+            )?,
+        ],
+        start,
+        tuned,
+    };
+    let mut maps = Vec::new();
+    for (second, window) in [(Param::Speed, (5.0, 60.0)), (Param::Mu, (0.2, 1.5))] {
+        for road in Road::ALL {
+            let curves = fold_curves(
+                &Car::paper(road),
+                ModelKind::Full,
+                second,
+                window,
+                (-0.5, 0.5),
+            )
+            .map_err(diagram_err("fold curves"))?;
+            maps.push(StabilityMap {
+                second,
+                window,
+                road,
+                curves,
+            });
+        }
+    }
+    let nominal = Car::paper(Road::Low);
+    let robustness = robustness(&nominal, 400, 2003);
+    let spin_map = spin_map(&nominal, (0.004, 0.096, 24), (6.0, 40.0, 15), 10.0)?;
+    let spec = PortraitSpec {
+        window: [(-0.3, 0.3), (-0.6, 0.6)],
+        grid: 80,
+        t_end: 20.0,
+    };
+    let delta = 0.01;
+    let portrait = car_portrait(&nominal, delta, &spec);
+    let model = VehicleModel::new(nominal, ModelKind::Full);
+    let coarse = skidpad_analysis::portrait::basin_grid(
+        &model,
+        &model.default_params(delta),
+        spec.window,
+        40,
+        spec.t_end,
+        portrait.stable_index.map(|i| portrait.equilibria[i].state),
+        &skidpad_analysis::portrait::SpinEv,
+    );
+    Ok(Paper {
+        fig2,
+        fig4: fig4(),
+        fig5,
+        canonical,
+        fig6,
+        fig7,
+        fig8,
+        fig9,
+        fig10,
+        fig11,
+        maps,
+        robustness,
+        spin_map,
+        portrait: PortraitResult {
+            delta,
+            portrait,
+            coarse,
+        },
+    })
+}
+
+fn fig7() -> Result<Fig7, PaperError> {
+    let window = 0.06;
+    let open = delta_branch(Road::Low, ModelKind::Full, window)?;
+    let mut closed = Vec::new();
+    for plant in [Plant::Canonical, Plant::Real] {
+        let spec = SimSpec::new(Road::Low, step(0.0)).controlled(plant, Reference::Linear);
+        let curve = steady_curve(&spec, window).map_err(steer_err("closed-loop steady states"))?;
+        let mut simulated = Vec::new();
+        for i in -6..=6 {
+            let d = 0.01 * i as f64;
+            if let Some(s) = simulated_steady_state(&spec, d, 30.0, &curve)
+                .map_err(steer_err("simulated closed-loop steady state"))?
+            {
+                simulated.push(s);
+            }
+        }
+        closed.push(ClosedLoopCurve {
+            plant,
+            curve,
+            simulated,
+        });
+    }
+    Ok(Fig7 {
+        window,
+        open,
+        closed,
+    })
+}

@@ -1,0 +1,263 @@
+//! The standard problems, timed with warm-up and repeats, with the cost of one bare
+//! right-hand-side evaluation measured in the same run.
+
+use crate::sweep::{run_sweep, Design, Shard, SweepParam};
+use serde::Serialize;
+use skidpad_analysis::{fold_curves, DiagramError};
+use skidpad_cont::{continuation, ContError, ContinuationPar, Problem as Continuation};
+use skidpad_core::System;
+use skidpad_sim::{simulate, Constant, Output, SimError, SimOptions};
+use skidpad_steer::{
+    initial_state, run, system_for, Plant, Reference, SimSpec, SteerError, Steering,
+};
+use skidpad_vehicle::{Car, ModelKind, Param, Road, VehicleModel};
+use std::hint::black_box;
+use std::time::Instant;
+
+/// Timings of one problem.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Timing {
+    /// Median wall time [s].
+    pub median: f64,
+    /// Minimum wall time [s].
+    pub min: f64,
+    /// Repeats timed.
+    pub repeats: usize,
+}
+
+/// Times `f` after a warm-up of three calls, repeating until 0.5 s or 2000 repeats (at least 5).
+pub fn time<T>(mut f: impl FnMut() -> T) -> Timing {
+    for _ in 0..3 {
+        black_box(f());
+    }
+    let mut ts = Vec::new();
+    let start = Instant::now();
+    while ts.len() < 5 || (start.elapsed().as_secs_f64() < 0.5 && ts.len() < 2000) {
+        let t = Instant::now();
+        black_box(f());
+        ts.push(t.elapsed().as_secs_f64());
+    }
+    ts.sort_by(f64::total_cmp);
+    Timing {
+        median: ts[ts.len() / 2],
+        min: ts[0],
+        repeats: ts.len(),
+    }
+}
+
+/// Mean cost [s] of one `f64` RHS evaluation of `m` over the given states.
+pub fn rhs_cost<M: System>(m: &M, states: &[Vec<f64>], p: &[f64]) -> f64 {
+    let mut f = vec![0.0; m.n_states()];
+    let reps = (200_000 / states.len().max(1)).max(1);
+    let t = Instant::now();
+    for _ in 0..reps {
+        for y in states {
+            m.rhs(black_box(y), black_box(p), &mut f);
+            black_box(&f);
+        }
+    }
+    t.elapsed().as_secs_f64() / (reps * states.len()) as f64
+}
+
+/// Mean bare RHS cost over the states of the 4 s trajectory from `y0` (sampled every 0.01 s):
+/// `atan`/`sin` cost depends on the argument, so a single fixed state would flatter it.
+pub fn trajectory_rhs_cost<M: System>(m: &M, y0: &[f64], p: &[f64]) -> Result<f64, SimError> {
+    let o = SimOptions {
+        output: Output::Every(0.01),
+        ..Default::default()
+    };
+    let samp = simulate(m, &Constant(p.to_vec()), y0, 0.0, 4.0, &o, &[])?;
+    Ok(rhs_cost(m, &samp.y, p))
+}
+
+/// One timed problem.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Problem {
+    /// What it is.
+    pub name: &'static str,
+    /// Its timings.
+    pub timing: Timing,
+    /// RHS evaluations of one solve (a Jacobian counts as `n + 1` dual sweeps).
+    pub rhs_evals: Option<u64>,
+    /// Cost of one bare RHS evaluation [s].
+    pub bare_rhs_s: Option<f64>,
+    /// A note (points, ...).
+    pub note: String,
+}
+
+impl Problem {
+    /// Median time over (RHS evaluations × bare RHS cost), when both are known.
+    pub fn overhead_ratio(&self) -> Option<f64> {
+        Some(self.timing.median / (self.rhs_evals? as f64 * self.bare_rhs_s?))
+    }
+}
+
+/// Wall time of the sweep problem on some threads.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct SweepTiming {
+    /// Threads.
+    pub threads: usize,
+    /// Wall time [s].
+    pub wall_s: f64,
+}
+
+/// What [`standard_problems`] measured.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct BenchReport {
+    /// The timed problems.
+    pub problems: Vec<Problem>,
+    /// Runs of the sweep problem.
+    pub sweep_runs: u64,
+    /// The sweep on one and on all threads.
+    pub sweep: Vec<SweepTiming>,
+}
+
+/// Why a benchmark could not run.
+#[derive(Debug, thiserror::Error)]
+pub enum BenchError {
+    /// A continuation failed.
+    #[error(transparent)]
+    Continuation(#[from] ContError),
+    /// The fold curves failed.
+    #[error(transparent)]
+    Diagram(#[from] DiagramError),
+    /// A simulation failed.
+    #[error(transparent)]
+    Sim(#[from] SimError),
+    /// A manoeuvre failed.
+    #[error(transparent)]
+    Steer(#[from] SteerError),
+    /// The thread pool could not start.
+    #[error("thread pool: {0}")]
+    Pool(String),
+    /// The sweep failed.
+    #[error("sweep: {0}")]
+    Sweep(std::io::Error),
+}
+
+/// Times the standard problems: the LFR diagram, the open-loop and MCS 4 s step steers, the
+/// (δ, V) fold curves, and a sweep of `sweep_runs` MCS step steers on 1 and on all threads.
+pub fn standard_problems(sweep_runs: u64) -> Result<BenchReport, BenchError> {
+    let mut problems = Vec::new();
+    let p = [0.03, 20.0, 1.0];
+    // 1. The low-friction diagram.
+    let car = VehicleModel::new(Car::paper(Road::Low), ModelKind::Full);
+    let prob = Continuation::new(car, car.default_params(0.0), Param::Delta.index());
+    let par = ContinuationPar {
+        p_min: -0.1,
+        p_max: 0.1,
+        ..Default::default()
+    };
+    let b = continuation(&prob, &[0.0, 0.0], &par)?;
+    let timing = time(|| continuation(&prob, &[0.0, 0.0], &par));
+    let states: Vec<Vec<f64>> = b.points.iter().map(|q| q.state.clone()).collect();
+    problems.push(Problem {
+        name: "lfr_diagram (delta in [-0.1, 0.1], both folds)",
+        timing,
+        rhs_evals: Some(b.stats.evals.rhs_evals + b.stats.evals.jacobian_evals * 3),
+        bare_rhs_s: Some(rhs_cost(&car, &states, &[0.01, 20.0, 1.0])),
+        note: format!("{} points", b.points.len()),
+    });
+    // 2. Open-loop step steer (β, r).
+    let o = SimOptions {
+        output: Output::End,
+        ..Default::default()
+    };
+    let input = Constant(p.to_vec());
+    let tr = simulate(&car, &input, &[0.0, 0.0], 0.0, 4.0, &o, &[])?;
+    let timing = time(|| simulate(&car, &input, &[0.0, 0.0], 0.0, 4.0, &o, &[]));
+    problems.push(Problem {
+        name: "open_loop_step (LFR, delta 0.03, 4 s, DOP853 1e-8/1e-10)",
+        timing,
+        rhs_evals: Some(tr.stats.rhs_evals),
+        bare_rhs_s: Some(trajectory_rhs_cost(&car, &[0.0, 0.0], &p)?),
+        note: String::new(),
+    });
+    // 3. MCS step steer.
+    let mut spec = SimSpec::new(
+        Road::Low,
+        Steering::Step {
+            amplitude: 0.03,
+            at: 0.0,
+        },
+    )
+    .controlled(Plant::Real, Reference::Linear);
+    spec.options.output = Output::End;
+    let r = run(&spec)?;
+    let timing = time(|| run(&spec));
+    let sys = system_for(&spec)?;
+    problems.push(Problem {
+        name: "mcs_step (real plant, linear reference, delta 0.03, 4 s)",
+        timing,
+        rhs_evals: Some(r.stats.rhs_evals),
+        bare_rhs_s: Some(trajectory_rhs_cost(&sys, &initial_state(&sys), &p)?),
+        note: String::new(),
+    });
+    // 4. Fold curves.
+    let lfr = Car::paper(Road::Low);
+    let folds = || {
+        fold_curves(
+            &lfr,
+            ModelKind::Full,
+            Param::Speed,
+            (5.0, 60.0),
+            (-0.5, 0.5),
+        )
+    };
+    let fc = folds()?;
+    let timing = time(folds);
+    problems.push(Problem {
+        name: "fold_curves (delta, V), V in [5, 60], both curves",
+        timing,
+        rhs_evals: Some(fc.iter().map(|c| c.branch.stats.evals.rhs_evals).sum()),
+        bare_rhs_s: None,
+        note: format!(
+            "{} points",
+            fc.iter().map(|c| c.points.len()).sum::<usize>()
+        ),
+    });
+    // 5. Sweep of controlled step steers, exactly as `skidpad sweep` runs by default
+    // (metrics on a 0.05 s grid), on 1 thread and on all.
+    let design = Design::MonteCarlo {
+        ranges: vec![(SweepParam::Delta, 0.01, 0.05), (SweepParam::Mu, 0.8, 1.2)],
+        samples: sweep_runs,
+        seed: 1,
+    };
+    let cores = std::thread::available_parallelism()
+        .map(|n| n.get())
+        .unwrap_or(1);
+    let mut sweep_spec = spec.clone();
+    sweep_spec.options.output = Output::Every(0.05);
+    let mut sweep = Vec::new();
+    for threads in [1, cores] {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .map_err(|e| BenchError::Pool(e.to_string()))?;
+        let mut sink = std::io::sink();
+        let t0 = Instant::now();
+        pool.install(|| {
+            run_sweep(
+                &sweep_spec,
+                &design,
+                Shard::ALL,
+                &Default::default(),
+                &mut sink,
+                &|_| {},
+            )
+        })
+        .map_err(BenchError::Sweep)?;
+        sweep.push(SweepTiming {
+            threads,
+            wall_s: t0.elapsed().as_secs_f64(),
+        });
+        if cores == 1 {
+            break;
+        }
+    }
+    Ok(BenchReport {
+        problems,
+        sweep_runs,
+        sweep,
+    })
+}

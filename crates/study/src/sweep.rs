@@ -1,0 +1,542 @@
+//! Parameter sweeps: grids or seeded Monte Carlo samples of manoeuvres, run in parallel, one
+//! CSV row per run, resumable and shardable.
+//!
+//! Run `i` of a sweep has parameters that depend only on `(seed, i)` — a Monte Carlo draw uses
+//! a counter-based generator (SplitMix64 of `seed` and `i`; written here because its whole point
+//! is that run `i` does not depend on which runs came before, so shards and resumed sweeps draw
+//! exactly the same values) — and rows are written in run order. So the same seed gives the same
+//! rows, shards `i/n` (runs with `index % n == i`) concatenated and sorted by `run` equal the
+//! whole sweep, and a sweep resumed from a partial file equals one run straight through.
+
+use rayon::prelude::*;
+use skidpad_core::ParseNameError;
+use skidpad_steer::{run, RunStatus, SimSpec};
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+
+skidpad_core::named_enum! {
+    /// A parameter a sweep can vary.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+    pub enum SweepParam: "sweep parameter" {
+        /// Steering amplitude [rad].
+        Delta = "delta",
+        /// Speed [m/s].
+        Speed = "speed",
+        /// Friction scale.
+        Mu = "mu",
+        /// Mass [kg].
+        Mass = "mass",
+        /// Yaw inertia [kg m²].
+        YawInertia = "yaw_inertia",
+        /// CoG to front axle [m].
+        AF = "a_f",
+        /// CoG to rear axle [m].
+        AR = "a_r",
+        /// MCS α.
+        Alpha = "alpha",
+        /// MCS β_w.
+        BetaW = "beta_w",
+    }
+}
+
+/// A sweep spec that cannot be run.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("sweep spec `{spec}`: {problem}; expected name=lo:hi:n,... for a grid or name=lo:hi,... with --samples")]
+pub struct DesignError {
+    /// The spec given.
+    pub spec: String,
+    /// What is wrong with it.
+    pub problem: DesignProblem,
+}
+
+/// What is wrong with a sweep spec.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum DesignProblem {
+    /// An item has no `=`.
+    #[error("`{0}` has no `=`")]
+    NoEquals(String),
+    /// Unknown parameter name.
+    #[error(transparent)]
+    Name(#[from] ParseNameError),
+    /// A bound is not a finite number.
+    #[error("`{0}` is not a finite number")]
+    Number(String),
+    /// A count is not an integer.
+    #[error("`{0}` is not a count")]
+    Count(String),
+    /// A count is out of range.
+    #[error("count {0} must be 1..=100000")]
+    CountRange(usize),
+    /// An item has the wrong number of `:` fields for the design kind.
+    #[error("`{0}` has the wrong number of `:` fields")]
+    Fields(String),
+    /// `--samples 0`.
+    #[error("--samples must be at least 1")]
+    NoSamples,
+    /// Too many samples.
+    #[error("--samples {0}: at most 10^7")]
+    TooManySamples(u64),
+    /// Too many grid points.
+    #[error("the grid has {0} runs, at most 10^7")]
+    TooManyRuns(f64),
+    /// Nothing to vary.
+    #[error("no parameter given")]
+    Empty,
+}
+
+/// A malformed `i/n` shard.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("--shard `{0}`: expected i/n with 0 <= i < n")]
+pub struct ShardError(pub String);
+
+/// Why a sweep to a file stopped.
+#[derive(Debug, thiserror::Error)]
+pub enum SweepError {
+    /// The file to resume cannot be read.
+    #[error("--resume: cannot read `{path}`: {source}")]
+    ResumeRead {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        source: std::io::Error,
+    },
+    /// The file to resume was written by another sweep.
+    #[error("--resume: `{path}` was written by a different sweep (header `{header}`)")]
+    ResumeHeader {
+        /// The file.
+        path: PathBuf,
+        /// The header found.
+        header: String,
+    },
+    /// Writing the file failed.
+    #[error("cannot write `{path}`: {source}")]
+    Write {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        source: std::io::Error,
+    },
+}
+
+impl SweepParam {
+    /// Name used in specs and CSV headers.
+    pub fn name(self) -> &'static str {
+        self.as_str()
+    }
+
+    /// Sets this parameter in a spec.
+    pub fn apply(self, spec: &mut SimSpec, v: f64) {
+        match self {
+            SweepParam::Delta => spec.steering = spec.steering.with_amplitude(v),
+            SweepParam::Speed => spec.car.vehicle.speed = v,
+            SweepParam::Mu => spec.car.mu = v,
+            SweepParam::Mass => spec.car.vehicle.mass = v,
+            SweepParam::YawInertia => spec.car.vehicle.yaw_inertia = v,
+            SweepParam::AF => spec.car.vehicle.a_f = v,
+            SweepParam::AR => spec.car.vehicle.a_r = v,
+            SweepParam::Alpha => spec.weights.alpha = v,
+            SweepParam::BetaW => spec.weights.beta_w = v,
+        }
+    }
+}
+
+/// How the runs are generated.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Design {
+    /// Full factorial grid: each parameter on `n` equally spaced values in `[lo, hi]`.
+    Grid(Vec<(SweepParam, f64, f64, usize)>),
+    /// `samples` uniform draws of each parameter in `[lo, hi]`, seeded.
+    MonteCarlo {
+        /// Parameters and ranges.
+        ranges: Vec<(SweepParam, f64, f64)>,
+        /// Number of runs.
+        samples: u64,
+        /// Seed.
+        seed: u64,
+    },
+}
+
+impl Design {
+    /// Parses `name=lo:hi:n,...` (grid) or, with `samples`, `name=lo:hi,...` (Monte Carlo).
+    pub fn parse(spec: &str, samples: Option<u64>, seed: u64) -> Result<Design, DesignError> {
+        let err = |problem: DesignProblem| DesignError {
+            spec: spec.to_string(),
+            problem,
+        };
+        let mut grid = Vec::new();
+        let mut ranges = Vec::new();
+        for item in spec.split(',').filter(|s| !s.trim().is_empty()) {
+            let (name, range) = item
+                .split_once('=')
+                .ok_or_else(|| err(DesignProblem::NoEquals(item.to_string())))?;
+            let p: SweepParam = name
+                .trim()
+                .parse()
+                .map_err(|e| err(DesignProblem::Name(e)))?;
+            let parts: Vec<&str> = range.split(':').collect();
+            let num = |s: &str| {
+                s.trim()
+                    .parse::<f64>()
+                    .ok()
+                    .filter(|v| v.is_finite())
+                    .ok_or_else(|| err(DesignProblem::Number(s.to_string())))
+            };
+            match (samples.is_some(), parts.len()) {
+                (false, 3) => {
+                    let n: usize = parts[2]
+                        .trim()
+                        .parse()
+                        .map_err(|_| err(DesignProblem::Count(parts[2].to_string())))?;
+                    if n == 0 || n > 100_000 {
+                        return Err(err(DesignProblem::CountRange(n)));
+                    }
+                    grid.push((p, num(parts[0])?, num(parts[1])?, n));
+                }
+                (true, 2) => ranges.push((p, num(parts[0])?, num(parts[1])?)),
+                _ => return Err(err(DesignProblem::Fields(item.to_string()))),
+            }
+        }
+        match samples {
+            Some(0) => Err(err(DesignProblem::NoSamples)),
+            Some(s) if s > 10_000_000 => Err(err(DesignProblem::TooManySamples(s))),
+            Some(s) if !ranges.is_empty() => Ok(Design::MonteCarlo {
+                ranges,
+                samples: s,
+                seed,
+            }),
+            None if !grid.is_empty() => {
+                let total: f64 = grid.iter().map(|g| g.3 as f64).product();
+                if total > 1e7 {
+                    return Err(err(DesignProblem::TooManyRuns(total)));
+                }
+                Ok(Design::Grid(grid))
+            }
+            _ => Err(err(DesignProblem::Empty)),
+        }
+    }
+
+    /// Number of runs.
+    pub fn len(&self) -> u64 {
+        match self {
+            Design::Grid(g) => g.iter().map(|x| x.3 as u64).product(),
+            Design::MonteCarlo { samples, .. } => *samples,
+        }
+    }
+
+    /// Whether the design has no run.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The varied parameters, in column order.
+    pub fn params(&self) -> Vec<SweepParam> {
+        match self {
+            Design::Grid(g) => g.iter().map(|x| x.0).collect(),
+            Design::MonteCarlo { ranges, .. } => ranges.iter().map(|x| x.0).collect(),
+        }
+    }
+
+    /// Parameter values of run `i`.
+    pub fn values(&self, i: u64) -> Vec<f64> {
+        match self {
+            Design::Grid(g) => {
+                let mut rem = i;
+                let mut out = vec![0.0; g.len()];
+                // last parameter varies fastest
+                for (k, &(_, lo, hi, n)) in g.iter().enumerate().rev() {
+                    let j = rem % n as u64;
+                    rem /= n as u64;
+                    out[k] = if n == 1 {
+                        lo
+                    } else {
+                        lo + (hi - lo) * j as f64 / (n - 1) as f64
+                    };
+                }
+                out
+            }
+            Design::MonteCarlo { ranges, seed, .. } => ranges
+                .iter()
+                .enumerate()
+                .map(|(k, &(_, lo, hi))| lo + (hi - lo) * unit(*seed, i, k as u64))
+                .collect(),
+        }
+    }
+}
+
+/// SplitMix64 of `(seed, run, dimension)` mapped to `[0, 1)`.
+fn unit(seed: u64, run: u64, dim: u64) -> f64 {
+    let mut z =
+        seed ^ run.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ dim.wrapping_mul(0xD1B5_4A32_D192_ED03);
+    for _ in 0..2 {
+        z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut x = z;
+        x = (x ^ (x >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        x = (x ^ (x >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z = x ^ (x >> 31);
+    }
+    (z >> 11) as f64 / (1u64 << 53) as f64
+}
+
+skidpad_core::named_enum! {
+    /// The outcome of one run of a sweep.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+    pub enum RowStatus: "run status" {
+        /// Reached the end time.
+        Completed = "completed",
+        /// The car spun.
+        Spun = "spun",
+        /// The integration failed.
+        Failed = "failed",
+        /// The run's parameters failed validation.
+        Invalid = "invalid",
+    }
+}
+
+/// The result row of one run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Row {
+    /// Run index.
+    pub run: u64,
+    /// Parameter values.
+    pub values: Vec<f64>,
+    /// The outcome.
+    pub status: RowStatus,
+    /// Time of the spin.
+    pub spin_time: Option<f64>,
+    /// Final time.
+    pub t_final: f64,
+    /// Final β, r.
+    pub beta: f64,
+    /// Final r.
+    pub r: f64,
+    /// Peak |δ_f|.
+    pub peak_delta_f: f64,
+    /// RMS tracking errors (β, r) with MCS.
+    pub rms: Option<skidpad_steer::Tracking>,
+}
+
+fn fmt(v: f64) -> String {
+    if v.is_finite() {
+        format!("{v:e}")
+    } else {
+        String::new()
+    }
+}
+
+impl Row {
+    /// The CSV line (no newline).
+    pub fn csv(&self) -> String {
+        let mut s = self.run.to_string();
+        for v in &self.values {
+            s.push(',');
+            s.push_str(&fmt(*v));
+        }
+        s.push_str(&format!(
+            ",{},{},{},{},{},{},{},{}",
+            self.status,
+            self.spin_time.map(fmt).unwrap_or_default(),
+            fmt(self.t_final),
+            fmt(self.beta),
+            fmt(self.r),
+            fmt(self.peak_delta_f),
+            self.rms.map(|x| fmt(x.beta)).unwrap_or_default(),
+            self.rms.map(|x| fmt(x.r)).unwrap_or_default()
+        ));
+        s
+    }
+}
+
+/// The CSV header for a design.
+pub fn header(design: &Design) -> String {
+    let mut h = vec!["run".to_string()];
+    h.extend(design.params().iter().map(|p| p.name().to_string()));
+    h.extend(
+        [
+            "status",
+            "spin_time",
+            "t_final",
+            "beta",
+            "r",
+            "peak_delta_f",
+            "rms_beta",
+            "rms_r",
+        ]
+        .iter()
+        .map(|s| s.to_string()),
+    );
+    h.join(",")
+}
+
+/// Runs run `i` of the sweep.
+pub fn run_one(base: &SimSpec, design: &Design, i: u64) -> Row {
+    let values = design.values(i);
+    let mut spec = base.clone();
+    for (p, v) in design.params().iter().zip(&values) {
+        p.apply(&mut spec, *v);
+    }
+    match run(&spec) {
+        Ok(r) => {
+            let (status, spin_time) = match r.status {
+                RunStatus::Completed => (RowStatus::Completed, None),
+                RunStatus::Spun { t } => (RowStatus::Spun, Some(t)),
+                RunStatus::Failed { .. } => (RowStatus::Failed, None),
+            };
+            Row {
+                run: i,
+                values,
+                status,
+                spin_time,
+                t_final: r.t_final,
+                beta: r.final_beta(),
+                r: r.final_r(),
+                peak_delta_f: r.peak_delta_f,
+                rms: r.rms_tracking,
+            }
+        }
+        Err(_) => Row {
+            run: i,
+            values,
+            status: RowStatus::Invalid,
+            spin_time: None,
+            t_final: f64::NAN,
+            beta: f64::NAN,
+            r: f64::NAN,
+            peak_delta_f: f64::NAN,
+            rms: None,
+        },
+    }
+}
+
+/// Which runs this process does: `index % count == shard`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Shard {
+    /// This shard (0-based).
+    pub index: u64,
+    /// Number of shards.
+    pub count: u64,
+}
+
+impl Shard {
+    /// All runs.
+    pub const ALL: Shard = Shard { index: 0, count: 1 };
+
+    /// Parses `i/n`.
+    pub fn parse(s: &str) -> Result<Shard, ShardError> {
+        let bad = || ShardError(s.to_string());
+        let (i, n) = s.split_once('/').ok_or_else(bad)?;
+        let (i, n): (u64, u64) = (
+            i.trim().parse().map_err(|_| bad())?,
+            n.trim().parse().map_err(|_| bad())?,
+        );
+        if n == 0 || i >= n {
+            return Err(bad());
+        }
+        Ok(Shard { index: i, count: n })
+    }
+}
+
+/// Reads the run indices already in a (possibly torn) sweep CSV, and the byte length of its
+/// complete lines (a torn last line is cut off on resume).
+pub fn completed_runs(
+    path: &Path,
+    expected_header: &str,
+) -> Result<(std::collections::BTreeSet<u64>, u64), SweepError> {
+    let text = std::fs::read_to_string(path).map_err(|source| SweepError::ResumeRead {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let mut done = std::collections::BTreeSet::new();
+    let mut len = 0u64;
+    let cols = expected_header.split(',').count();
+    for (k, line) in text.split_inclusive('\n').enumerate() {
+        if !line.ends_with('\n') {
+            break; // torn last line
+        }
+        let l = line.trim_end();
+        if k == 0 {
+            if l != expected_header {
+                return Err(SweepError::ResumeHeader {
+                    path: path.to_path_buf(),
+                    header: l.to_string(),
+                });
+            }
+        } else {
+            if l.split(',').count() != cols {
+                break;
+            }
+            if let Ok(i) = l.split(',').next().unwrap_or("").parse::<u64>() {
+                done.insert(i);
+            }
+        }
+        len += line.len() as u64;
+    }
+    Ok((done, len))
+}
+
+/// Runs the sweep (this shard, skipping `done`), appending rows to `out` in run order, in chunks
+/// run in parallel; `progress` is told how many runs finished. Returns the number of runs done.
+pub fn run_sweep(
+    base: &SimSpec,
+    design: &Design,
+    shard: Shard,
+    done: &std::collections::BTreeSet<u64>,
+    out: &mut dyn std::io::Write,
+    progress: &(dyn Fn(u64) + Sync),
+) -> std::io::Result<u64> {
+    let todo: Vec<u64> = (0..design.len())
+        .filter(|i| i % shard.count == shard.index && !done.contains(i))
+        .collect();
+    let mut count = 0;
+    for chunk in todo.chunks(256) {
+        let rows: Vec<Row> = chunk
+            .par_iter()
+            .map(|&i| run_one(base, design, i))
+            .collect();
+        let mut buf = String::new();
+        for r in &rows {
+            buf.push_str(&r.csv());
+            buf.push('\n');
+        }
+        out.write_all(buf.as_bytes())?;
+        out.flush()?;
+        count += rows.len() as u64;
+        progress(rows.len() as u64);
+    }
+    Ok(count)
+}
+
+/// Writes `header` + rows of a fresh sweep into `path` (truncating), or resumes it.
+pub fn sweep_to_file(
+    base: &SimSpec,
+    design: &Design,
+    shard: Shard,
+    path: &Path,
+    resume: bool,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<u64, SweepError> {
+    let head = header(design);
+    let write_err = |source| SweepError::Write {
+        path: path.to_path_buf(),
+        source,
+    };
+    let (done, keep) = if resume && path.exists() {
+        completed_runs(path, &head)?
+    } else {
+        (Default::default(), 0)
+    };
+    let mut f = if keep > 0 {
+        // Cut a torn last line, then append after the complete ones.
+        let mut f = std::fs::OpenOptions::new()
+            .write(true)
+            .open(path)
+            .map_err(write_err)?;
+        f.set_len(keep).map_err(write_err)?;
+        std::io::Seek::seek(&mut f, std::io::SeekFrom::End(0)).map_err(write_err)?;
+        f
+    } else {
+        let mut f = std::fs::File::create(path).map_err(write_err)?;
+        writeln!(f, "{head}").map_err(write_err)?;
+        f
+    };
+    run_sweep(base, design, shard, &done, &mut f, progress).map_err(write_err)
+}

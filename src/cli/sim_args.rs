@@ -1,0 +1,133 @@
+//! The manoeuvre arguments of `simulate` and `sweep`, turned into a [`SimSpec`].
+
+use super::{CarArgs, CliError};
+use crate::usage;
+use clap::Args;
+use skidpad_mcs::McsWeights;
+use skidpad_sim::{Method, Output};
+use skidpad_steer::{optimise, Controller, Plant, Reference, SimSpec, Steering, DEFAULT_WEIGHTS};
+use std::path::PathBuf;
+
+/// Arguments of `skidpad simulate`.
+#[derive(Debug, Args)]
+pub struct SimulateArgs {
+    /// The car: built-in on a road, or from a file.
+    #[command(flatten)]
+    pub car: CarArgs,
+    /// Driver's steering: step:A[@T], ramp:A,D[@T], sine:A,F[@T] or file:PATH.csv (rad, s, Hz).
+    #[arg(long, allow_hyphen_values = true)]
+    pub steer: String,
+    /// Controller: none or mcs.
+    #[arg(long, default_value = "none")]
+    pub controller: Controller,
+    /// MCS reference model: linear (the linearised canonical model) or nonlinear (HFR car).
+    #[arg(long, default_value = "linear")]
+    pub reference: Reference,
+    /// Plant: canonical (Eq. 10), real (Eqs. 1-3) or untransformed (MCS in (beta, r), Fig. 11).
+    #[arg(long, default_value = "real")]
+    pub plant: Plant,
+    /// End time [s].
+    #[arg(long, default_value_t = 4.0, allow_hyphen_values = true)]
+    pub t_end: f64,
+    /// Relative tolerance.
+    #[arg(long, default_value_t = 1e-8, allow_hyphen_values = true)]
+    pub rtol: f64,
+    /// Absolute tolerance.
+    #[arg(long, default_value_t = 1e-10, allow_hyphen_values = true)]
+    pub atol: f64,
+    /// Integrator: dop853 or dopri5.
+    #[arg(long, default_value = "dop853")]
+    pub method: Method,
+    /// Budget of integration steps (accepted + rejected); the run fails cleanly past it.
+    #[arg(long, default_value_t = 200_000)]
+    pub max_steps: u64,
+    /// Sampling interval of the series [s].
+    #[arg(long, default_value_t = 0.01, allow_hyphen_values = true)]
+    pub dt: f64,
+    /// MCS integral weight alpha.
+    #[arg(long, default_value_t = DEFAULT_WEIGHTS.alpha, allow_hyphen_values = true)]
+    pub alpha: f64,
+    /// MCS proportional weight beta_w.
+    #[arg(long, default_value_t = DEFAULT_WEIGHTS.beta_w, allow_hyphen_values = true)]
+    pub beta_w: f64,
+    /// MCS leakage sigma (sigma-modification; 0 = off).
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    pub sigma: f64,
+    /// Output weights C_e as `c1,c2` (default: [0 1] P; tuned by Nelder-Mead for the untransformed plant).
+    #[arg(long, allow_hyphen_values = true)]
+    pub c_e: Option<String>,
+    /// Print one JSON document on stdout.
+    #[arg(long)]
+    pub json: bool,
+    /// Write the series as CSV and the plots as SVG and PNG into this folder.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+fn parse_c_e(s: &str) -> Result<Vec<f64>, CliError> {
+    let v: Result<Vec<f64>, _> = s.split(',').map(|x| x.trim().parse::<f64>()).collect();
+    match v {
+        Ok(v) if v.len() == 2 && v.iter().all(|x| x.is_finite()) => Ok(v),
+        _ => Err(usage!("--c-e `{s}`: expected two finite numbers `c1,c2`")),
+    }
+}
+
+/// Builds the spec from the arguments.
+pub fn spec_from(a: &SimulateArgs) -> Result<SimSpec, CliError> {
+    let (car, _) = a.car.load()?;
+    let steering = Steering::parse(&a.steer).map_err(|e| usage!("--steer: {e}"))?;
+    let pos = |name: &str, v: f64| {
+        if v.is_finite() && v > 0.0 {
+            Ok(())
+        } else {
+            Err(usage!("--{name} = {v}: expected a finite positive number"))
+        }
+    };
+    pos("t-end", a.t_end)?;
+    pos("rtol", a.rtol)?;
+    pos("atol", a.atol)?;
+    pos("dt", a.dt)?;
+    if a.t_end / a.dt > 1e7 {
+        return Err(usage!(
+            "--dt {} over --t-end {} gives more than 10^7 samples",
+            a.dt,
+            a.t_end
+        ));
+    }
+    if a.t_end > 3600.0 {
+        return Err(usage!("--t-end {} s: expected at most 3600 s", a.t_end));
+    }
+    let mut spec = SimSpec::new(a.car.road, steering);
+    spec.car = car;
+    spec.controller = a.controller;
+    spec.plant = a.plant;
+    spec.reference = a.reference;
+    spec.weights = McsWeights {
+        alpha: a.alpha,
+        beta_w: a.beta_w,
+        sigma: a.sigma,
+    };
+    spec.t_end = a.t_end;
+    spec.options.rtol = a.rtol;
+    spec.options.atol = a.atol;
+    spec.options.method = a.method;
+    spec.options.output = Output::Every(a.dt);
+    if a.max_steps == 0 {
+        return Err(usage!("--max-steps 0: expected at least 1"));
+    }
+    spec.options.max_steps = a.max_steps;
+    if let Some(c) = &a.c_e {
+        spec.c_e = Some(parse_c_e(c)?);
+    }
+    Ok(spec)
+}
+
+/// Tunes `C_e` for an untransformed-plant spec without one (Fig. 11's procedure) and sets it.
+pub fn ensure_c_e(spec: &mut SimSpec) -> Result<Option<optimise::Tuned>, CliError> {
+    let tuned = optimise::tune_if_needed(spec, 100)
+        .map_err(|e| CliError::runtime(anyhow::anyhow!("tuning C_e: {e}")))?;
+    if let Some(t) = &tuned {
+        spec.c_e = Some(t.c_e.clone());
+    }
+    Ok(tuned)
+}

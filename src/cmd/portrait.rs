@@ -1,0 +1,114 @@
+//! `skidpad portrait`.
+
+use crate::cli::{parse_pair, prepare_out_dir, print_json, CarArgs, CliError};
+use crate::usage;
+use clap::Args;
+use serde_json::json;
+use skidpad_analysis::{car_portrait, PortraitSpec};
+use skidpad_figures::{portrait_figure, write_separatrices};
+use skidpad_report::render;
+use skidpad_steer::Controller;
+use skidpad_vehicle::{ModelKind, VehicleModel};
+use std::path::PathBuf;
+
+/// Arguments of `skidpad portrait`.
+#[derive(Debug, Args)]
+pub struct PortraitArgs {
+    /// The car: built-in on a road, or from a file.
+    #[command(flatten)]
+    pub car: CarArgs,
+    /// Steering angle [rad].
+    #[arg(long, default_value_t = 0.01, allow_hyphen_values = true)]
+    pub delta: f64,
+    /// β window `lo,hi` [rad].
+    #[arg(long, default_value = "-0.3,0.3", allow_hyphen_values = true)]
+    pub beta: String,
+    /// r window `lo,hi` [rad/s].
+    #[arg(long, default_value = "-0.6,0.6", allow_hyphen_values = true)]
+    pub r: String,
+    /// Basin grid cells per axis.
+    #[arg(long, default_value_t = 80)]
+    pub grid: usize,
+    /// Integration time for basin cells and separatrices [s].
+    #[arg(long, default_value_t = 20.0)]
+    pub t_end: f64,
+    /// Controller: only none (the MCS loop is 10-dimensional: no phase plane).
+    #[arg(long, default_value = "none")]
+    pub controller: Controller,
+    /// Print one JSON document on stdout.
+    #[arg(long)]
+    pub json: bool,
+    /// Write the portrait as SVG and PNG and its data as CSV into this folder.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+fn window(s: &str, what: &str) -> Result<(f64, f64), CliError> {
+    let (lo, hi) = parse_pair(s, what, "`lo,hi` with lo < hi")?;
+    if lo < hi {
+        Ok((lo, hi))
+    } else {
+        Err(usage!("--{what} `{s}`: expected `lo,hi` with lo < hi"))
+    }
+}
+
+/// `skidpad portrait`.
+pub fn run_portrait(a: &PortraitArgs) -> Result<(), CliError> {
+    if a.controller == Controller::Mcs {
+        return Err(usage!("--controller mcs: the MCS closed loop has 7 dynamic states (plant, reference, gains), so it has no (β, r) phase plane; closed-loop portraits are not built"));
+    }
+    let (car, _) = a.car.load()?;
+    let w = [window(&a.beta, "beta")?, window(&a.r, "r")?];
+    if !a.delta.is_finite() {
+        return Err(usage!("--delta {}: expected a finite angle", a.delta));
+    }
+    if a.grid == 0 || a.grid > 1000 {
+        return Err(usage!("--grid {}: expected 1..=1000", a.grid));
+    }
+    if !(a.t_end > 0.0 && a.t_end <= 3600.0) {
+        return Err(usage!(
+            "--t-end {}: expected a positive time up to 3600 s",
+            a.t_end
+        ));
+    }
+    if let Some(dir) = &a.out {
+        prepare_out_dir(dir)?;
+    }
+    let spec = PortraitSpec {
+        window: w,
+        grid: a.grid,
+        t_end: a.t_end,
+    };
+    let pt = car_portrait(&car, a.delta, &spec);
+    if a.json {
+        print_json(&json!({
+            "delta": a.delta,
+            "window": {"beta": [w[0].0, w[0].1], "r": [w[1].0, w[1].1]},
+            "equilibria": pt.equilibria.iter().map(|e| json!({"state": {"beta": e.state[0], "r": e.state[1]}, "type": e.kind, "eigenvalues": e.eigenvalues.iter().map(|x| x.pair()).collect::<Vec<_>>()})).collect::<Vec<_>>(),
+            "separatrices": pt.separatrices.iter().map(|s| json!({"saddle": s.saddle, "manifold": if s.stable { "stable" } else { "unstable" }, "points": s.points.len(), "end": {"beta": s.points.last().map(|q| q[0]), "r": s.points.last().map(|q| q[1])}})).collect::<Vec<_>>(),
+            "basin": {"grid": pt.basin.grid, "fraction": pt.basin.fraction, "area": pt.basin.area},
+        }))?;
+    } else {
+        for e in &pt.equilibria {
+            println!(
+                "equilibrium β = {:+.6}, r = {:+.6}: {:?}, eigenvalues {:?}",
+                e.state[0],
+                e.state[1],
+                e.kind,
+                e.eigenvalues.iter().map(|x| x.pair()).collect::<Vec<_>>()
+            );
+        }
+        println!("basin of the stable equilibrium: {:.2} % of the window, area {:.5} rad²/s ({}×{} cells)", 100.0 * pt.basin.fraction, pt.basin.area, pt.basin.grid, pt.basin.grid);
+    }
+    if let Some(dir) = &a.out {
+        write_separatrices(&pt, &dir.join("portrait_separatrices.csv"))
+            .map_err(CliError::runtime)?;
+        let model = VehicleModel::new(car, ModelKind::Full);
+        render(
+            &portrait_figure(&pt, &model, a.delta),
+            &dir.join("portrait"),
+        )
+        .map_err(CliError::runtime)?;
+    }
+    Ok(())
+}
