@@ -77,45 +77,15 @@ pub fn parse_pair(s: &str, what: &str, expected: &str) -> Result<(f64, f64), Cli
     }
 }
 
-/// Prints a JSON document, refusing one that holds a non-finite number (serde_json would write
-/// NaN as `null`): no output ever carries NaN or infinity.
+/// Prints a JSON document, refusing one that holds a non-finite number: no output ever
+/// carries NaN or infinity.
 pub fn print_json(doc: &Value) -> Result<(), CliError> {
-    fn walk(v: &Value, path: &str) -> Result<(), String> {
-        match v {
-            Value::Array(a) => a.iter().enumerate().try_for_each(|(i, x)| {
-                if x.is_null() {
-                    Err(format!("{path}[{i}]"))
-                } else {
-                    walk(x, &format!("{path}[{i}]"))
-                }
-            }),
-            Value::Object(m) => m
-                .iter()
-                .try_for_each(|(k, x)| walk(x, &format!("{path}.{k}"))),
-            _ => Ok(()),
-        }
-    }
-    walk(doc, "$").map_err(|p| {
-        CliError::runtime(anyhow::anyhow!(
-            "refusing to print JSON: a non-finite value at {p}"
-        ))
-    })?;
+    skidpad_output::json::check_finite(doc).map_err(CliError::runtime)?;
     println!(
         "{}",
         serde_json::to_string_pretty(doc).map_err(CliError::runtime)?
     );
     Ok(())
-}
-
-/// A JSON object of named values (`{"beta": …, "r": …}`).
-pub fn named(names: &[String], values: &[f64]) -> Value {
-    Value::Object(
-        names
-            .iter()
-            .zip(values)
-            .map(|(n, v)| (n.clone(), serde_json::json!(v)))
-            .collect(),
-    )
 }
 
 /// Creates `dir` and checks that it is a writable folder, before any work starts.

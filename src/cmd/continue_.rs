@@ -1,12 +1,11 @@
 //! `skidpad continue`.
 
-use crate::cli::{named, prepare_out_dir, print_json, CarArgs, CliError};
+use crate::cli::{prepare_out_dir, print_json, CarArgs, CliError};
 use crate::usage;
 use clap::Args;
-use serde_json::{json, Value};
 use skidpad_analysis::{diagram, DiagramError, DiagramSpec};
-use skidpad_cont::{Branch, ContinuationPar};
-use skidpad_figures::{diagram_figure, write_branch_csv};
+use skidpad_cont::ContinuationPar;
+use skidpad_output::{diagram_figure, json, text, write_branch_csv};
 use skidpad_vehicle::{ModelKind, Param};
 use std::path::{Path, PathBuf};
 
@@ -93,12 +92,12 @@ pub fn run_continue(a: &ContinueArgs) -> Result<(), CliError> {
     }
     let branch = diagram(&spec).map_err(diagram_error)?;
     if a.json {
-        let doc = branch_json(&branch, &car_name, a.model);
+        let doc = json::branch(&branch, &car_name, a.model);
         print_json(&doc)?;
     } else {
         print!(
             "{}",
-            special_table(&branch, &format!("{car_name}, model {}", a.model.as_str()))
+            text::special_points(&branch, &format!("{car_name}, model {}", a.model.as_str()))
         );
     }
     eprintln!("skidpad continue: {}", branch.stop_summary());
@@ -125,105 +124,4 @@ fn car_stem(name: &str) -> String {
         .file_stem()
         .map(|s| s.to_string_lossy().to_string())
         .unwrap_or_else(|| "car".into())
-}
-
-/// The JSON document of `skidpad continue --json`.
-fn branch_json(b: &Branch, car: &str, model: ModelKind) -> Value {
-    let pts: Vec<Value> = b
-        .points
-        .iter()
-        .map(|p| {
-            json!({
-                "param": p.param,
-                "state": named(&b.state_names, &p.state),
-                "stable": p.stable,
-                "eigenvalues": p.eigenvalues.iter().map(|e| e.pair()).collect::<Vec<_>>(),
-                "arclength": p.arclength,
-                "label": p.label.map(|l| l.as_str()),
-            })
-        })
-        .collect();
-    let sps: Vec<Value> = b
-        .special_points
-        .iter()
-        .map(|s| {
-            json!({
-                "label": s.label.as_str(),
-                "param": s.param,
-                "state": named(&b.state_names, &s.state),
-                "eigenvalues": s.eigenvalues.iter().map(|e| e.pair()).collect::<Vec<_>>(),
-                "normal_form": s.normal_form,
-                "frequency": s.frequency,
-                "residual": s.residual,
-                "index": s.index,
-                "status": s.status,
-            })
-        })
-        .collect();
-    json!({
-        "car": car,
-        "model": model.as_str(),
-        "param_name": b.param_name,
-        "state_names": b.state_names,
-        "points": pts,
-        "special_points": sps,
-        "stop_reason": b.stop_summary(),
-        "stop_reasons": { "forward": b.stop_forward, "backward": b.stop_backward },
-        "stats": b.stats,
-    })
-}
-
-/// MATCONT-like table of the special points and a summary.
-fn special_table(b: &Branch, title: &str) -> String {
-    use std::fmt::Write as _;
-    let mut s = String::new();
-    let _ = writeln!(s, "Equilibrium branch in `{}` ({title})", b.param_name);
-    let _ = write!(s, "{:<5} {:>19}", "label", b.param_name);
-    for n in &b.state_names {
-        let _ = write!(s, " {n:>19}");
-    }
-    let _ = writeln!(s, "  {:<44} {:<9} normal form", "eigenvalues", "stability");
-    for sp in &b.special_points {
-        let _ = write!(s, "{:<5} {:>19.15}", sp.label.as_str(), sp.param);
-        for v in &sp.state {
-            let _ = write!(s, " {v:>19.15}");
-        }
-        let ev: Vec<String> = sp
-            .eigenvalues
-            .iter()
-            .map(|e| {
-                if e.im == 0.0 {
-                    format!("{:.6e}", e.re)
-                } else {
-                    format!("{:.6e}{:+.6e}i", e.re, e.im)
-                }
-            })
-            .collect();
-        let nf = match (sp.normal_form, sp.frequency) {
-            (Some(l1), Some(w)) => format!("l1 = {l1:.6e}, omega = {w:.6e}"),
-            (Some(a), None) => format!("a = {a:.6e}"),
-            (None, Some(w)) => format!("omega = {w:.6e}"),
-            _ => String::new(),
-        };
-        // A special point is non-hyperbolic by definition (a zero or imaginary eigenvalue).
-        let stab = "critical";
-        let _ = writeln!(s, "  {:<44} {:<9} {nf}", ev.join(", "), stab);
-    }
-    if b.special_points.is_empty() {
-        let _ = writeln!(s, "(no special points)");
-    }
-    let st = &b.stats;
-    let _ = writeln!(
-        s,
-        "{} points, {} Newton iterations, {} Jacobians, {} RHS and {} second-derivative evaluations, {} rejected steps, {:.3} ms",
-        st.points,
-        st.newton_iterations,
-        st.evals.jacobian_evals,
-        st.evals.rhs_evals,
-        st.evals.second_derivative_evals,
-        st.rejected_steps,
-        st.wall_time_s * 1e3
-    );
-    let _ = writeln!(s, "stop: {}", b.stop_summary());
-    s
 }

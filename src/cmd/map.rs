@@ -1,12 +1,12 @@
 //! `skidpad map`: stability boundaries as fold curves in two parameters.
 
-use crate::cli::{named, parse_pair, prepare_out_dir, print_json, CarArgs, CliError};
+use crate::cli::{parse_pair, prepare_out_dir, print_json, CarArgs, CliError};
 use crate::usage;
 use clap::Args;
-use serde_json::{json, Value};
+use serde_json::json;
 use skidpad_analysis::{fold_curves, DiagramError};
-use skidpad_cont::{FoldCurve, FoldLabel};
-use skidpad_figures::{map_figure, write_curves};
+use skidpad_cont::FoldCurve;
+use skidpad_output::{json, map_figure, text, write_curves};
 use skidpad_report::render;
 use skidpad_steer::steady::closed_loop_fold_scan;
 use skidpad_steer::{Controller, Plant, Reference, SimSpec, Steering};
@@ -93,28 +93,6 @@ fn compute(
     })
 }
 
-fn curve_json(c: &FoldCurve) -> Value {
-    let obj = named;
-    let pnames = [c.param_names[0].clone(), c.param_names[1].clone()];
-    json!({
-        "points": c.points.iter().map(|p| json!({
-            "params": obj(&pnames, &p.params),
-            "state": obj(&c.state_names, &p.state),
-            "eigenvalues": p.eigenvalues.iter().map(|e| e.pair()).collect::<Vec<_>>(),
-            "normal_form": p.normal_form.is_finite().then_some(p.normal_form),
-            "bt_test": p.bt_test,
-        })).collect::<Vec<_>>(),
-        "special_points": c.special_points.iter().map(|s| json!({
-            "label": match s.label { FoldLabel::Cp => "CP", FoldLabel::Bt => "BT" },
-            "params": obj(&pnames, &s.params),
-            "state": obj(&c.state_names, &s.state),
-            "eigenvalues": s.eigenvalues.iter().map(|e| e.pair()).collect::<Vec<_>>(),
-        })).collect::<Vec<_>>(),
-        "stop_reason": c.branch.stop_summary(),
-        "stats": c.branch.stats,
-    })
-}
-
 /// `skidpad map`.
 pub fn run_map(a: &MapArgs) -> Result<(), CliError> {
     let second = second_param(&a.params)?;
@@ -130,33 +108,10 @@ pub fn run_map(a: &MapArgs) -> Result<(), CliError> {
     if a.json {
         print_json(&json!({
             "params": ["delta", second.as_str()],
-            "curves": curves.iter().map(curve_json).collect::<Vec<_>>(),
+            "curves": curves.iter().map(json::fold_curve).collect::<Vec<_>>(),
         }))?;
     } else {
-        for (i, c) in curves.iter().enumerate() {
-            println!(
-                "fold curve {} in ({}, {}): {} points; {}",
-                i + 1,
-                c.param_names[0],
-                c.param_names[1],
-                c.points.len(),
-                c.branch.stop_summary()
-            );
-            for s in &c.special_points {
-                println!(
-                    "  {:?} at {} = {:.9}, {} = {:.9}",
-                    s.label, c.param_names[0], s.params[0], c.param_names[1], s.params[1]
-                );
-            }
-            let st = &c.branch.stats;
-            println!(
-                "  {} Newton iterations, {} Jacobians, {} RHS evaluations, {:.3} ms",
-                st.newton_iterations,
-                st.evals.jacobian_evals,
-                st.evals.rhs_evals,
-                st.wall_time_s * 1e3
-            );
-        }
+        print!("{}", text::fold_curves(&curves));
     }
     for c in &curves {
         eprintln!("skidpad map: {}", c.branch.stop_summary());

@@ -3,9 +3,8 @@
 use crate::cli::{parse_pair, prepare_out_dir, print_json, CarArgs, CliError};
 use crate::usage;
 use clap::Args;
-use serde_json::json;
 use skidpad_analysis::{car_portrait, PortraitSpec};
-use skidpad_figures::{portrait_figure, write_separatrices};
+use skidpad_output::{json, portrait_figure, text, write_separatrices};
 use skidpad_report::render;
 use skidpad_steer::Controller;
 use skidpad_vehicle::{ModelKind, VehicleModel};
@@ -81,24 +80,9 @@ pub fn run_portrait(a: &PortraitArgs) -> Result<(), CliError> {
     };
     let pt = car_portrait(&car, a.delta, &spec);
     if a.json {
-        print_json(&json!({
-            "delta": a.delta,
-            "window": {"beta": [w[0].0, w[0].1], "r": [w[1].0, w[1].1]},
-            "equilibria": pt.equilibria.iter().map(|e| json!({"state": {"beta": e.state[0], "r": e.state[1]}, "type": e.kind, "eigenvalues": e.eigenvalues.iter().map(|x| x.pair()).collect::<Vec<_>>()})).collect::<Vec<_>>(),
-            "separatrices": pt.separatrices.iter().map(|s| json!({"saddle": s.saddle, "manifold": if s.stable { "stable" } else { "unstable" }, "points": s.points.len(), "end": {"beta": s.points.last().map(|q| q[0]), "r": s.points.last().map(|q| q[1])}})).collect::<Vec<_>>(),
-            "basin": {"grid": pt.basin.grid, "fraction": pt.basin.fraction, "area": pt.basin.area},
-        }))?;
+        print_json(&json::portrait(&pt, a.delta))?;
     } else {
-        for e in &pt.equilibria {
-            println!(
-                "equilibrium β = {:+.6}, r = {:+.6}: {:?}, eigenvalues {:?}",
-                e.state[0],
-                e.state[1],
-                e.kind,
-                e.eigenvalues.iter().map(|x| x.pair()).collect::<Vec<_>>()
-            );
-        }
-        println!("basin of the stable equilibrium: {:.2} % of the window, area {:.5} rad²/s ({}×{} cells)", 100.0 * pt.basin.fraction, pt.basin.area, pt.basin.grid, pt.basin.grid);
+        print!("{}", text::portrait(&pt));
     }
     if let Some(dir) = &a.out {
         write_separatrices(&pt, &dir.join("portrait_separatrices.csv"))

@@ -2,7 +2,7 @@
 
 use crate::{Fig4, Fig7, Paper, PaperError, Shown};
 use skidpad_cont::{Branch, FoldCurve, Label};
-use skidpad_figures::{
+use skidpad_output::{
     branch_series, diagram_figure, portrait_figure, run_figure, write_branch_csv, write_curves,
     write_run,
 };
@@ -611,7 +611,7 @@ fn beyond(paper: &Paper, out: &Path, report: &mut String) -> Result<Vec<PathBuf>
             .iter()
             .map(|(c, r)| (c.as_slice(), r.as_str().to_uppercase()))
             .collect();
-        let fig = skidpad_figures::map_figure(
+        let fig = skidpad_output::map_figure(
             &format!(
                 "Stability boundary in (δ, {}), real plant (1)-(3)",
                 second.as_str()

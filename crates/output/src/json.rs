@@ -1,0 +1,181 @@
+//! The JSON documents of skidpad's results, as the command line prints them (`--json`) and
+//! the other clients read them. [`check_finite`] guards every document: JSON has no NaN, and
+//! serde_json would write one as `null`.
+
+use crate::named;
+use serde_json::{json, Map, Value};
+use skidpad_analysis::Portrait;
+use skidpad_cont::{Branch, FoldCurve, FoldLabel};
+use skidpad_steer::{optimise, CarRun, Controller, RunStatus, SimSpec};
+use skidpad_study::bench::BenchReport;
+use skidpad_vehicle::ModelKind;
+
+/// A `null` (a non-finite number) at a path of a document.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("refusing to print JSON: a non-finite value at {0}")]
+pub struct NonFinite(pub String);
+
+/// Checks that no array element of `doc` is `null` (where serde_json puts NaN and infinity);
+/// optional fields that are absent are objects' `null`s and allowed.
+pub fn check_finite(doc: &Value) -> Result<(), NonFinite> {
+    fn walk(v: &Value, path: &str) -> Result<(), NonFinite> {
+        match v {
+            Value::Array(a) => a.iter().enumerate().try_for_each(|(i, x)| {
+                if x.is_null() {
+                    Err(NonFinite(format!("{path}[{i}]")))
+                } else {
+                    walk(x, &format!("{path}[{i}]"))
+                }
+            }),
+            Value::Object(m) => m
+                .iter()
+                .try_for_each(|(k, x)| walk(x, &format!("{path}.{k}"))),
+            _ => Ok(()),
+        }
+    }
+    walk(doc, "$")
+}
+
+/// The JSON document of `skidpad continue --json`.
+pub fn branch(b: &Branch, car: &str, model: ModelKind) -> Value {
+    let pts: Vec<Value> = b
+        .points
+        .iter()
+        .map(|p| {
+            json!({
+                "param": p.param,
+                "state": named(&b.state_names, &p.state),
+                "stable": p.stable,
+                "eigenvalues": p.eigenvalues.iter().map(|e| e.pair()).collect::<Vec<_>>(),
+                "arclength": p.arclength,
+                "label": p.label.map(|l| l.as_str()),
+            })
+        })
+        .collect();
+    let sps: Vec<Value> = b
+        .special_points
+        .iter()
+        .map(|s| {
+            json!({
+                "label": s.label.as_str(),
+                "param": s.param,
+                "state": named(&b.state_names, &s.state),
+                "eigenvalues": s.eigenvalues.iter().map(|e| e.pair()).collect::<Vec<_>>(),
+                "normal_form": s.normal_form,
+                "frequency": s.frequency,
+                "residual": s.residual,
+                "index": s.index,
+                "status": s.status,
+            })
+        })
+        .collect();
+    json!({
+        "car": car,
+        "model": model.as_str(),
+        "param_name": b.param_name,
+        "state_names": b.state_names,
+        "points": pts,
+        "special_points": sps,
+        "stop_reason": b.stop_summary(),
+        "stop_reasons": { "forward": b.stop_forward, "backward": b.stop_backward },
+        "stats": b.stats,
+    })
+}
+
+/// The document of `skidpad simulate --json`: status, final state, metrics, weights, the
+/// series and the solver statistics.
+pub fn run(spec: &SimSpec, r: &CarRun, tuned: Option<&optimise::Tuned>) -> Value {
+    let mut fs = Map::new();
+    for (k, v) in &r.final_state {
+        fs.insert(k.clone(), json!(v));
+    }
+    let s = &r.series;
+    let mut series = json!({
+        "t": s.t, "beta": s.beta, "r": s.r, "delta": s.delta, "delta_f": s.delta_f, "X": s.x, "Y": s.y,
+    });
+    if spec.controller == Controller::Mcs {
+        let m = series.as_object_mut().expect("object");
+        m.insert("k1".into(), json!(s.k1));
+        m.insert("k2".into(), json!(s.k2));
+        m.insert("k_r".into(), json!(s.k_r));
+        m.insert("beta_ref".into(), json!(s.beta_ref));
+        m.insert("r_ref".into(), json!(s.r_ref));
+    }
+    let spin_time = match r.status {
+        RunStatus::Spun { t } => Some(t),
+        _ => None,
+    };
+    let reason = match &r.status {
+        RunStatus::Failed { reason, .. } => Some(reason.clone()),
+        _ => None,
+    };
+    json!({
+        "status": r.status.as_str(),
+        "spin_time": spin_time,
+        "failure": reason,
+        "t_final": r.t_final,
+        "final_state": fs,
+        "peak_delta_f": r.peak_delta_f,
+        "rms_tracking": r.rms_tracking.map(|t| json!({"beta": t.beta, "r": t.r})),
+        "controller": match spec.controller { Controller::Mcs => "mcs", Controller::None => "none" },
+        "weights": (spec.controller == Controller::Mcs).then(|| json!({"alpha": spec.weights.alpha, "beta_w": spec.weights.beta_w, "sigma": spec.weights.sigma})),
+        "c_e": r.c_e,
+        "c_e_tuning": tuned.map(|t| json!({"cost": t.cost, "iterations": t.iterations, "evaluations": t.evaluations})),
+        "series": series,
+        "stats": r.stats,
+    })
+}
+
+/// One fold curve of `skidpad map --json`.
+pub fn fold_curve(c: &FoldCurve) -> Value {
+    let obj = named;
+    let pnames = [c.param_names[0].clone(), c.param_names[1].clone()];
+    json!({
+        "points": c.points.iter().map(|p| json!({
+            "params": obj(&pnames, &p.params),
+            "state": obj(&c.state_names, &p.state),
+            "eigenvalues": p.eigenvalues.iter().map(|e| e.pair()).collect::<Vec<_>>(),
+            "normal_form": p.normal_form.is_finite().then_some(p.normal_form),
+            "bt_test": p.bt_test,
+        })).collect::<Vec<_>>(),
+        "special_points": c.special_points.iter().map(|s| json!({
+            "label": match s.label { FoldLabel::Cp => "CP", FoldLabel::Bt => "BT" },
+            "params": obj(&pnames, &s.params),
+            "state": obj(&c.state_names, &s.state),
+            "eigenvalues": s.eigenvalues.iter().map(|e| e.pair()).collect::<Vec<_>>(),
+        })).collect::<Vec<_>>(),
+        "stop_reason": c.branch.stop_summary(),
+        "stats": c.branch.stats,
+    })
+}
+
+/// The document of `skidpad portrait --json` (car portrait at steering `delta`).
+pub fn portrait(pt: &Portrait, delta: f64) -> Value {
+    let w = pt.window;
+    json!({
+        "delta": delta,
+        "window": {"beta": [w[0].0, w[0].1], "r": [w[1].0, w[1].1]},
+        "equilibria": pt.equilibria.iter().map(|e| json!({"state": {"beta": e.state[0], "r": e.state[1]}, "type": e.kind, "eigenvalues": e.eigenvalues.iter().map(|x| x.pair()).collect::<Vec<_>>()})).collect::<Vec<_>>(),
+        "separatrices": pt.separatrices.iter().map(|s| json!({"saddle": s.saddle, "manifold": if s.stable { "stable" } else { "unstable" }, "points": s.points.len(), "end": {"beta": s.points.last().map(|q| q[0]), "r": s.points.last().map(|q| q[1])}})).collect::<Vec<_>>(),
+        "basin": {"grid": pt.basin.grid, "fraction": pt.basin.fraction, "area": pt.basin.area},
+    })
+}
+
+/// The document of `skidpad bench --json`.
+pub fn bench(report: &BenchReport) -> Value {
+    let probs: Vec<_> = report
+        .problems
+        .iter()
+        .map(|p| {
+            json!({
+                "name": p.name, "median_s": p.timing.median, "min_s": p.timing.min,
+                "repeats": p.timing.repeats, "rhs_evals": p.rhs_evals, "bare_rhs_s": p.bare_rhs_s,
+                "overhead_ratio": p.overhead_ratio(), "note": p.note,
+            })
+        })
+        .collect();
+    json!({
+        "problems": probs,
+        "sweep": { "runs": report.sweep_runs, "timings": report.sweep },
+    })
+}

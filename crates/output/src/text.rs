@@ -1,0 +1,202 @@
+//! The plain-text tables of skidpad's results, as the command line prints them.
+
+use skidpad_analysis::Portrait;
+use skidpad_cont::{Branch, FoldCurve};
+use skidpad_steer::{CarRun, RunStatus};
+use skidpad_study::bench::BenchReport;
+use std::fmt::Write as _;
+
+/// MATCONT-like table of a branch's special points and a summary of the work.
+pub fn special_points(b: &Branch, title: &str) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "Equilibrium branch in `{}` ({title})", b.param_name);
+    let _ = write!(s, "{:<5} {:>19}", "label", b.param_name);
+    for n in &b.state_names {
+        let _ = write!(s, " {n:>19}");
+    }
+    let _ = writeln!(s, "  {:<44} {:<9} normal form", "eigenvalues", "stability");
+    for sp in &b.special_points {
+        let _ = write!(s, "{:<5} {:>19.15}", sp.label.as_str(), sp.param);
+        for v in &sp.state {
+            let _ = write!(s, " {v:>19.15}");
+        }
+        let ev: Vec<String> = sp
+            .eigenvalues
+            .iter()
+            .map(|e| {
+                if e.im == 0.0 {
+                    format!("{:.6e}", e.re)
+                } else {
+                    format!("{:.6e}{:+.6e}i", e.re, e.im)
+                }
+            })
+            .collect();
+        let nf = match (sp.normal_form, sp.frequency) {
+            (Some(l1), Some(w)) => format!("l1 = {l1:.6e}, omega = {w:.6e}"),
+            (Some(a), None) => format!("a = {a:.6e}"),
+            (None, Some(w)) => format!("omega = {w:.6e}"),
+            _ => String::new(),
+        };
+        // A special point is non-hyperbolic by definition (a zero or imaginary eigenvalue).
+        let stab = "critical";
+        let _ = writeln!(s, "  {:<44} {:<9} {nf}", ev.join(", "), stab);
+    }
+    if b.special_points.is_empty() {
+        let _ = writeln!(s, "(no special points)");
+    }
+    let st = &b.stats;
+    let _ = writeln!(
+        s,
+        "{} points, {} Newton iterations, {} Jacobians, {} RHS and {} second-derivative evaluations, {} rejected steps, {:.3} ms",
+        st.points,
+        st.newton_iterations,
+        st.evals.jacobian_evals,
+        st.evals.rhs_evals,
+        st.evals.second_derivative_evals,
+        st.rejected_steps,
+        st.wall_time_s * 1e3
+    );
+    let _ = writeln!(s, "stop: {}", b.stop_summary());
+    s
+}
+
+/// Summary of a manoeuvre: status, final state, metrics, solver statistics.
+pub fn run_summary(r: &CarRun) -> String {
+    let mut s = format!("status: {}", r.status.as_str());
+    if let RunStatus::Spun { t } = r.status {
+        s += &format!(" at t = {t:.4} s");
+    }
+    if let RunStatus::Failed { t, reason } = &r.status {
+        s += &format!(" at t = {t:.4} s ({reason})");
+    }
+    s += &format!("\nt_final = {:.4} s\n", r.t_final);
+    for (k, v) in &r.final_state {
+        s += &format!("  {k:<14} = {v:+.6e}\n");
+    }
+    s += &format!("peak |delta_f| = {:.6} rad\n", r.peak_delta_f);
+    if let Some(t) = r.rms_tracking {
+        s += &format!(
+            "RMS tracking error: beta {:.3e} rad, r {:.3e} rad/s\n",
+            t.beta, t.r
+        );
+    }
+    if let Some(c) = &r.c_e {
+        s += &format!("C_e = [{:.6e}, {:.6e}]\n", c[0], c[1]);
+    }
+    s += &format!(
+        "{} RHS evaluations, {} accepted and {} rejected steps, {:.3} ms\n",
+        r.stats.rhs_evals,
+        r.stats.accepted_steps,
+        r.stats.rejected_steps,
+        r.stats.wall_time_s * 1e3
+    );
+    s
+}
+
+/// The fold curves of a stability map, with their CP/BT points and statistics.
+pub fn fold_curves(curves: &[FoldCurve]) -> String {
+    let mut s = String::new();
+    for (i, c) in curves.iter().enumerate() {
+        let _ = writeln!(
+            s,
+            "fold curve {} in ({}, {}): {} points; {}",
+            i + 1,
+            c.param_names[0],
+            c.param_names[1],
+            c.points.len(),
+            c.branch.stop_summary()
+        );
+        for sp in &c.special_points {
+            let _ = writeln!(
+                s,
+                "  {:?} at {} = {:.9}, {} = {:.9}",
+                sp.label, c.param_names[0], sp.params[0], c.param_names[1], sp.params[1]
+            );
+        }
+        let st = &c.branch.stats;
+        let _ = writeln!(
+            s,
+            "  {} Newton iterations, {} Jacobians, {} RHS evaluations, {:.3} ms",
+            st.newton_iterations,
+            st.evals.jacobian_evals,
+            st.evals.rhs_evals,
+            st.wall_time_s * 1e3
+        );
+    }
+    s
+}
+
+/// The equilibria of a car portrait and its basin.
+pub fn portrait(pt: &Portrait) -> String {
+    let mut s = String::new();
+    for e in &pt.equilibria {
+        let _ = writeln!(
+            s,
+            "equilibrium β = {:+.6}, r = {:+.6}: {:?}, eigenvalues {:?}",
+            e.state[0],
+            e.state[1],
+            e.kind,
+            e.eigenvalues.iter().map(|x| x.pair()).collect::<Vec<_>>()
+        );
+    }
+    let b = &pt.basin;
+    let _ = writeln!(
+        s,
+        "basin of the stable equilibrium: {:.2} % of the window, area {:.5} rad²/s ({}×{} cells)",
+        100.0 * b.fraction,
+        b.area,
+        b.grid,
+        b.grid
+    );
+    s
+}
+
+/// The table of `skidpad bench`.
+pub fn bench(report: &BenchReport) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "{:<62} {:>12} {:>12} {:>8} {:>10} {:>12} {:>8}",
+        "problem", "median", "min", "repeats", "RHS evals", "bare RHS", "ratio"
+    );
+    for p in &report.problems {
+        let ratio = p
+            .overhead_ratio()
+            .map(|r| format!("{r:.2}"))
+            .unwrap_or("—".into());
+        let _ = writeln!(
+            s,
+            "{:<62} {:>9.1} µs {:>9.1} µs {:>8} {:>10} {:>12} {:>8} {}",
+            p.name,
+            p.timing.median * 1e6,
+            p.timing.min * 1e6,
+            p.timing.repeats,
+            p.rhs_evals.map(|e| e.to_string()).unwrap_or_default(),
+            p.bare_rhs_s
+                .map(|r| format!("{:.1} ns", r * 1e9))
+                .unwrap_or_default(),
+            ratio,
+            p.note
+        );
+    }
+    for t in &report.sweep {
+        let _ = writeln!(
+            s,
+            "sweep of {} MCS step steers (4 s each), {} thread(s): {:.3} s",
+            report.sweep_runs, t.threads, t.wall_s
+        );
+    }
+    if let [one, all] = report.sweep[..] {
+        let _ = writeln!(
+            s,
+            "speed-up 1 → {} threads: {:.2}×",
+            all.threads,
+            one.wall_s / all.wall_s
+        );
+    }
+    let _ = writeln!(
+        s,
+        "(lfr_diagram counts a Jacobian as 3 RHS-equivalent dual sweeps in its ratio.)"
+    );
+    s
+}
