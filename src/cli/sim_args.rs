@@ -5,7 +5,9 @@ use crate::usage;
 use clap::Args;
 use skidpad_mcs::McsWeights;
 use skidpad_sim::{Method, Output};
-use skidpad_steer::{optimise, Controller, Plant, Reference, SimSpec, Steering, DEFAULT_WEIGHTS};
+use skidpad_steer::{
+    optimise, Controller, Plant, Reference, SimSpec, SteeringSpec, DEFAULT_WEIGHTS,
+};
 use std::path::PathBuf;
 
 /// Arguments of `skidpad simulate`.
@@ -75,7 +77,9 @@ fn parse_c_e(s: &str) -> Result<Vec<f64>, CliError> {
 /// Builds the spec from the arguments.
 pub fn spec_from(a: &SimulateArgs) -> Result<SimSpec, CliError> {
     let (car, _) = a.car.load()?;
-    let steering = Steering::parse(&a.steer).map_err(|e| usage!("--steer: {e}"))?;
+    let steering = SteeringSpec::parse(&a.steer)
+        .and_then(SteeringSpec::load)
+        .map_err(|e| usage!("--steer: {e}"))?;
     let pos = |name: &str, v: f64| {
         if v.is_finite() && v > 0.0 {
             Ok(())

@@ -7,11 +7,12 @@
 //! collapse, non-finite state) as a [`Status`], never a panic.
 
 mod rk;
+mod solver;
 mod tableau;
 
-use rk::{StepResult, Stepper};
 use serde::{Deserialize, Serialize};
 use skidpad_core::System;
+pub use solver::{Failure, Solver, StepOutcome};
 use std::time::Instant;
 pub use tableau::Method;
 
@@ -99,7 +100,23 @@ pub enum SimError {
     },
     /// The initial state has the wrong length or a non-finite entry.
     #[error("initial state: {0}")]
-    InitialState(String),
+    InitialState(InitialStateError),
+}
+
+/// What is wrong with an initial state.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum InitialStateError {
+    /// Wrong length.
+    #[error("length {got}, expected {expected}")]
+    Length {
+        /// Length given.
+        got: usize,
+        /// The system's number of states.
+        expected: usize,
+    },
+    /// A NaN or infinite entry.
+    #[error("non-finite entry")]
+    NonFinite,
 }
 
 /// How a run ended.
@@ -120,7 +137,7 @@ pub enum Status {
         /// Time reached.
         t: f64,
         /// Cause.
-        reason: String,
+        reason: Failure,
     },
 }
 
@@ -173,17 +190,14 @@ fn check_pos(name: &'static str, v: f64) -> Result<(), SimError> {
     }
 }
 
-/// Integrates `y' = F(y, p(t))` from `y0` at `t0` to `t_end`.
-pub fn simulate<M: System, I: Input>(
+/// Checks the options, the time span and the initial state.
+fn validate<M: System>(
     sys: &M,
-    input: &I,
     y0: &[f64],
     t0: f64,
     t_end: f64,
     opts: &SimOptions,
-    events: &[&dyn Event],
-) -> Result<Trajectory, SimError> {
-    let clock = Instant::now();
+) -> Result<(), SimError> {
     check_pos("rtol", opts.rtol)?;
     check_pos("atol", opts.atol)?;
     if opts.rtol < 1e-15 {
@@ -212,25 +226,30 @@ pub fn simulate<M: System, I: Input>(
     }
     let n = sys.n_states();
     if y0.len() != n {
-        return Err(SimError::InitialState(format!(
-            "length {}, expected {n}",
-            y0.len()
-        )));
+        return Err(SimError::InitialState(InitialStateError::Length {
+            got: y0.len(),
+            expected: n,
+        }));
     }
     if y0.iter().any(|v| !v.is_finite()) {
-        return Err(SimError::InitialState("non-finite entry".into()));
+        return Err(SimError::InitialState(InitialStateError::NonFinite));
     }
-    let mut p = vec![0.0; sys.n_params()];
-    let mut bps: Vec<f64> = input
-        .breakpoints()
-        .into_iter()
-        .filter(|b| *b > t0 && *b < t_end)
-        .collect();
-    bps.sort_by(f64::total_cmp);
-    bps.dedup();
-    bps.push(t_end);
+    Ok(())
+}
 
-    let mut st = Stepper::new(opts.method, n, t0, y0, opts.rtol, opts.atol);
+/// Integrates `y' = F(y, p(t))` from `y0` at `t0` to `t_end`, recording what `opts.output`
+/// asks for and stopping at the first terminal event: a driver of [`Solver`].
+pub fn simulate<M: System, I: Input>(
+    sys: &M,
+    input: &I,
+    y0: &[f64],
+    t0: f64,
+    t_end: f64,
+    opts: &SimOptions,
+    events: &[&dyn Event],
+) -> Result<Trajectory, SimError> {
+    let clock = Instant::now();
+    let mut solver = Solver::new(sys, input, y0, t0, t_end, opts)?;
     let mut traj = Trajectory {
         t: Vec::new(),
         y: Vec::new(),
@@ -247,143 +266,91 @@ pub fn simulate<M: System, I: Input>(
     };
     let mut next_out_k: u64 = 1;
     let mut g_old: Vec<f64> = events.iter().map(|e| e.value(t0, y0)).collect();
-    let mut seg_start = t0;
-    let mut first = true;
-    let mut buf = vec![0.0; n];
-    'segments: for &seg_end in &bps {
-        // Inside a segment the input is evaluated with t clamped to it, so a jump at the end is
-        // seen only by the next segment.
-        let left = if seg_end < t_end {
-            seg_end - 1e-12 * (seg_end - seg_start).max(1e-300)
-        } else {
-            seg_end
-        };
-        let a = seg_start;
-        let mut f = |t: f64, y: &[f64], dy: &mut [f64]| {
-            input.params(t.clamp(a, left), &mut p);
-            sys.rhs(y, &p, dy);
-        };
-        st.init_derivative(&mut f);
-        if first {
-            st.h = st.initial_step(&mut f, opts.h_max, 1.0);
-            first = false;
-        }
-        while st.t < seg_end {
-            if st.accepted + st.rejected >= opts.max_steps {
+    let mut buf = vec![0.0; sys.n_states()];
+    loop {
+        let (t_old, t) = match solver.step() {
+            Ok(StepOutcome::Accepted { t_old, t }) => (t_old, t),
+            Ok(StepOutcome::Finished) => break,
+            Err(reason) => {
                 traj.status = Status::Failed {
-                    t: st.t,
-                    reason: format!("step budget of {} steps used up", opts.max_steps),
+                    t: solver.t(),
+                    reason,
                 };
-                break 'segments;
+                break;
             }
-            let remaining = seg_end - st.t;
-            if st.h >= remaining || st.t + st.h >= seg_end - 1e-14 * seg_end.abs() {
-                st.h = remaining;
-            }
-            let h_try = st.h;
-            match st.step(&mut f, opts.h_max) {
-                StepResult::Rejected => {
-                    if st.h.abs() < 1e-14 * st.t.abs().max(1.0) {
-                        traj.status = Status::Failed {
-                            t: st.t,
-                            reason: format!("step size collapsed to {:.3e}", st.h),
-                        };
-                        break 'segments;
-                    }
-                    continue;
+        };
+        // Events: the earliest sign change, located on the dense output.
+        let mut fired: Option<(usize, f64)> = None;
+        for (k, ev) in events.iter().enumerate() {
+            let g = ev.value(t, solver.y());
+            if g_old[k] != 0.0 && g.signum() != g_old[k].signum() {
+                let te = locate(&mut solver, *ev, (t_old, t), (g_old[k], g), &mut buf);
+                if fired.is_none_or(|(_, t)| te < t) {
+                    fired = Some((k, te));
                 }
-                StepResult::NonFinite => {
-                    st.rejected += 1;
-                    st.h = 0.25 * h_try;
-                    if st.h.abs() < 1e-14 * st.t.abs().max(1.0) {
-                        traj.status = Status::Failed {
-                            t: st.t,
-                            reason: "the state became non-finite".into(),
-                        };
-                        break 'segments;
-                    }
-                    continue;
-                }
-                StepResult::Accepted => {}
             }
-            let t_new = st.t;
-            if h_try == remaining {
-                st.t = seg_end; // exact landing on the breakpoint
-            }
-            // Events.
-            let mut fired: Option<(usize, f64)> = None;
-            for (k, ev) in events.iter().enumerate() {
-                let g = ev.value(st.t, &st.y);
-                if g_old[k] != 0.0 && g.signum() != g_old[k].signum() {
-                    st.ensure_dense(&mut f);
-                    let te = locate(&st, *ev, g_old[k], g, &mut buf);
-                    if fired.is_none_or(|(_, t)| te < t) {
-                        fired = Some((k, te));
-                    }
-                }
-                g_old[k] = g;
-            }
-            let t_stop = fired.map(|(_, t)| t).unwrap_or(t_new);
-            // Samples on the grid.
-            while dt.is_finite() {
-                let to = t0 + next_out_k as f64 * dt;
-                let slack = 1e-12 * to.abs().max(1.0);
-                let within = if fired.is_some() {
-                    to < t_stop
-                } else {
-                    to <= t_stop + slack
-                };
-                if !within || to > t_end + slack {
-                    break;
-                }
-                let to = to.min(t_stop);
-                st.ensure_dense(&mut f);
-                st.interpolate(to, &mut buf);
-                traj.t.push(to);
-                traj.y.push(buf.clone());
-                next_out_k += 1;
-            }
-            if opts.output == Output::Steps && fired.is_none() {
-                traj.t.push(st.t);
-                traj.y.push(st.y.clone());
-            }
-            if let Some((k, te)) = fired {
-                st.interpolate(te, &mut buf);
-                traj.t.push(te);
-                traj.y.push(buf.clone());
-                traj.status = Status::Event {
-                    name: events[k].name().to_string(),
-                    t: te,
-                };
-                break 'segments;
-            }
-            st.finish_step(&mut f, false);
+            g_old[k] = g;
         }
-        seg_start = seg_end;
+        let t_stop = fired.map(|(_, t)| t).unwrap_or(t);
+        // Samples on the grid.
+        while dt.is_finite() {
+            let to = t0 + next_out_k as f64 * dt;
+            let slack = 1e-12 * to.abs().max(1.0);
+            let within = if fired.is_some() {
+                to < t_stop
+            } else {
+                to <= t_stop + slack
+            };
+            if !within || to > t_end + slack {
+                break;
+            }
+            let to = to.min(t_stop);
+            solver.interpolate(to, &mut buf);
+            traj.t.push(to);
+            traj.y.push(buf.clone());
+            next_out_k += 1;
+        }
+        if opts.output == Output::Steps && fired.is_none() {
+            traj.t.push(t);
+            traj.y.push(solver.y().to_vec());
+        }
+        if let Some((k, te)) = fired {
+            solver.interpolate(te, &mut buf);
+            traj.t.push(te);
+            traj.y.push(buf.clone());
+            traj.status = Status::Event {
+                name: events[k].name().to_string(),
+                t: te,
+            };
+            break;
+        }
     }
     if traj.status == Status::Completed || matches!(traj.status, Status::Failed { .. }) {
         let t_last = traj.t.last().copied();
-        if t_last != Some(st.t) {
-            traj.t.push(st.t);
-            traj.y.push(st.y.clone());
+        if t_last != Some(solver.t()) {
+            traj.t.push(solver.t());
+            traj.y.push(solver.y().to_vec());
         }
     }
     traj.stats = SimStats {
-        rhs_evals: st.rhs_evals,
-        accepted_steps: st.accepted,
-        rejected_steps: st.rejected,
         wall_time_s: clock.elapsed().as_secs_f64(),
+        ..solver.stats()
     };
     Ok(traj)
 }
 
 /// The event time on the dense output of the last step, by the Illinois iteration of
 /// [`skidpad_core::root`], to a few ulps.
-fn locate(st: &Stepper, ev: &dyn Event, g_a: f64, g_b: f64, buf: &mut [f64]) -> f64 {
-    let (ta, tb) = (st.t_old, st.t_old + st.h_old);
+fn locate<M: System, I: Input>(
+    solver: &mut Solver<'_, M, I>,
+    ev: &dyn Event,
+    (ta, tb): (f64, f64),
+    (g_a, g_b): (f64, f64),
+    buf: &mut [f64],
+) -> f64 {
     let root = skidpad_core::root::illinois(
         |t| {
-            st.interpolate(t, buf);
+            solver.interpolate(t, buf);
             Ok::<f64, std::convert::Infallible>(ev.value(t, buf))
         },
         (ta, tb),

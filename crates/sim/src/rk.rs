@@ -46,10 +46,7 @@ pub(crate) enum StepResult {
 impl Stepper {
     pub fn new(method: Method, n: usize, t0: f64, y0: &[f64], rtol: f64, atol: f64) -> Self {
         let tab = Tableau::cached(method).clone();
-        let ncont = match method {
-            Method::Dopri5 => 5,
-            Method::Dop853 => 8,
-        };
+        let ncont = tab.ncont;
         Self {
             n,
             t: t0,
@@ -94,10 +91,7 @@ impl Stepper {
         dir: f64,
     ) -> f64 {
         let n = self.n;
-        let order = match self.tab.method {
-            Method::Dopri5 => 5.0,
-            Method::Dop853 => 8.0,
-        };
+        let order = self.tab.order;
         let (mut dnf, mut dny) = (0.0, 0.0);
         for i in 0..n {
             let sk = self.atol + self.rtol * self.y[i].abs();
@@ -138,11 +132,8 @@ impl Stepper {
         let h = self.h;
         let s = self.tab.stages;
         // Stages 1..s (stage 0 = f(t, y)).
-        let last = if self.tab.method == Method::Dopri5 {
-            s - 1
-        } else {
-            s
-        };
+        // Stages computed before the new solution (the FSAL stage follows it).
+        let last = self.tab.fsal;
         // Stage sums in axpy form (contiguous inner loops over the state).
         for i in 1..last {
             self.ystage.copy_from_slice(&self.y);
@@ -170,11 +161,7 @@ impl Stepper {
         }
         let t_new = self.t + h;
         // f(t+h, y_new): DOPRI5's 7th stage (FSAL), DOP853's 13th stage.
-        let fsal = if self.tab.method == Method::Dopri5 {
-            s - 1
-        } else {
-            s
-        };
+        let fsal = self.tab.fsal;
         {
             let (head, tail) = self.k.split_at_mut(fsal * n);
             let _ = head;
@@ -256,22 +243,14 @@ impl Stepper {
             self.compute_dense(f);
         }
         let n = self.n;
-        let fsal = if self.tab.method == Method::Dopri5 {
-            6
-        } else {
-            12
-        };
+        let fsal = self.tab.fsal;
         self.k.copy_within(fsal * n..fsal * n + n, 0);
     }
 
     fn compute_dense(&mut self, f: &mut impl FnMut(f64, &[f64], &mut [f64])) {
         let n = self.n;
         let h = self.h_old;
-        let fsal = if self.tab.method == Method::Dopri5 {
-            6
-        } else {
-            12
-        };
+        let fsal = self.tab.fsal;
         if self.tab.method == Method::Dop853 {
             // Three extra stages 13..15 at the old step (axpy form over the non-zero a_ij).
             for i in 13..16 {
@@ -288,11 +267,7 @@ impl Stepper {
             }
             self.rhs_evals += 3;
         }
-        let nst = if self.tab.method == Method::Dopri5 {
-            7
-        } else {
-            16
-        };
+        let nst = self.tab.dense_stages;
         for m in 0..n {
             let y0 = self.y_old[m];
             let ydiff = self.y[m] - y0;

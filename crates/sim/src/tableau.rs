@@ -39,6 +39,14 @@ pub(crate) struct Tableau {
     pub expo: f64,
     /// Non-zero entries `(j, a_ij)` of each row of `a` (the stage loops skip the zeros).
     pub rows: Vec<Vec<(usize, f64)>>,
+    /// The stage that holds `f(t + h, y_new)` (first-same-as-last): DOPRI5 6, DOP853 12.
+    pub fsal: usize,
+    /// Stages the dense output combines: DOPRI5 7, DOP853 16 (with its 3 extra stages).
+    pub dense_stages: usize,
+    /// Rows of dense-output coefficients per state: DOPRI5 5, DOP853 8.
+    pub ncont: usize,
+    /// Order of the propagated solution (for the initial step guess): 5 or 8.
+    pub order: f64,
 }
 
 impl Tableau {
@@ -70,6 +78,10 @@ impl Tableau {
                     d: vec![bi[0].to_vec()],
                     expo: 1.0 / 5.0,
                     rows: Vec::new(),
+                    fsal: 6,
+                    dense_stages: 7,
+                    ncont: 5,
+                    order: 5.0,
                 }
                 .with_rows()
             }
@@ -89,6 +101,10 @@ impl Tableau {
                     d: (4..8).map(|i| bi[i].to_vec()).collect(),
                     expo: 1.0 / 8.0,
                     rows: Vec::new(),
+                    fsal: 12,
+                    dense_stages: 16,
+                    ncont: 8,
+                    order: 8.0,
                 }
                 .with_rows()
             }

@@ -237,9 +237,54 @@ fn step_budget_is_a_failure_status() {
     )
     .unwrap();
     assert!(
-        matches!(tr.status, Status::Failed { ref reason, .. } if reason.contains("budget")),
+        matches!(tr.status, Status::Failed { ref reason, .. } if *reason == skidpad_sim::Failure::StepBudget { max_steps: 3 }),
         "{:?}",
         tr.status
     );
     assert!(tr.y.iter().flatten().all(|v| v.is_finite()));
+}
+
+#[test]
+fn the_public_stepper_lands_on_stop_times_and_interpolates_the_exact_solution() {
+    use skidpad_sim::{Solver, StepOutcome};
+    let w = 2.0;
+    let input = Constant(vec![w]);
+    let o = SimOptions {
+        rtol: 1e-10,
+        atol: 1e-12,
+        ..Default::default()
+    };
+    let mut s = Solver::new(&Oscillator, &input, &[1.0, 0.0], 0.0, 1.0, &o).unwrap();
+    let mut steps = 0;
+    let mut y = [0.0; 2];
+    // Drive it to t = 1, checking the dense output in the middle of every step.
+    while let StepOutcome::Accepted { t_old, t } = s.step().unwrap() {
+        steps += 1;
+        let tm = 0.5 * (t_old + t);
+        s.interpolate(tm, &mut y);
+        assert!((y[0] - (w * tm).cos()).abs() < 1e-8, "t = {tm}: {y:?}");
+    }
+    assert!(steps > 3);
+    assert_eq!(s.t(), 1.0, "lands exactly on the stop time");
+    // Move the stop time on and continue.
+    s.set_stop_time(2.5).unwrap();
+    while let StepOutcome::Accepted { .. } = s.step().unwrap() {}
+    assert_eq!(s.t(), 2.5);
+    assert!((s.y()[0] - (w * 2.5).cos()).abs() < 1e-8);
+    assert!((s.y()[1] + w * (w * 2.5).sin()).abs() < 1e-8);
+    assert!(
+        s.set_stop_time(2.0).is_err(),
+        "the stop time cannot go back"
+    );
+    // The driver gives the same end state and work as driving the stepper by hand to t = 1
+    // (with no sampling, so no dense output: the same steps).
+    let o = SimOptions {
+        output: Output::End,
+        ..o
+    };
+    let tr = simulate(&Oscillator, &input, &[1.0, 0.0], 0.0, 1.0, &o, &[]).unwrap();
+    let mut s = Solver::new(&Oscillator, &input, &[1.0, 0.0], 0.0, 1.0, &o).unwrap();
+    while let StepOutcome::Accepted { .. } = s.step().unwrap() {}
+    assert_eq!(tr.final_state(), s.y());
+    assert_eq!(tr.stats.rhs_evals, s.stats().rhs_evals);
 }

@@ -16,7 +16,7 @@ use skidpad_cont::ContError;
 use skidpad_mcs::{McsDesign, McsError, McsWeights};
 use skidpad_sim::{simulate, Event, Input, SimError, SimOptions, SimStats, Status};
 use skidpad_vehicle::{Car, Road};
-pub use steering::{Steering, SteeringError};
+pub use steering::{Steering, SteeringError, SteeringSpec};
 
 skidpad_core::named_enum! {
     /// Which plant is simulated.
@@ -366,7 +366,7 @@ pub fn run(spec: &SimSpec) -> Result<CarRun, SteerError> {
         Status::Event { t, .. } => RunStatus::Spun { t: *t },
         Status::Failed { t, reason } => RunStatus::Failed {
             t: *t,
-            reason: reason.clone(),
+            reason: reason.to_string(),
         },
     };
     let mut s = Series::default();

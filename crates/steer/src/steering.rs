@@ -9,7 +9,35 @@
 //!
 //! Angles in rad, times in s.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
+
+/// What a steering spec names: a program, or a CSV file that holds one. Parsing does no I/O;
+/// [`SteeringSpec::load`] reads the file.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SteeringSpec {
+    /// A program given in the spec itself.
+    Program(Steering),
+    /// `file:PATH`: the program is the table in this CSV file.
+    File(PathBuf),
+}
+
+impl SteeringSpec {
+    /// Parses a spec such as `step:0.03`, `step:0.03@0.5`, `sine:0.02,0.7`, `file:steer.csv`.
+    pub fn parse(spec: &str) -> Result<SteeringSpec, SteeringError> {
+        match spec.split_once(':') {
+            Some(("file", path)) => Ok(SteeringSpec::File(PathBuf::from(path))),
+            _ => Steering::parse(spec).map(SteeringSpec::Program),
+        }
+    }
+
+    /// The program, reading the file of a `file:` spec.
+    pub fn load(self) -> Result<Steering, SteeringError> {
+        match self {
+            SteeringSpec::Program(s) => Ok(s),
+            SteeringSpec::File(p) => Steering::from_csv_file(&p),
+        }
+    }
+}
 
 /// A steering program.
 #[derive(Debug, Clone, PartialEq)]
@@ -81,7 +109,8 @@ fn num(spec: &str, what: &str, s: &str) -> Result<f64, SteeringError> {
 }
 
 impl Steering {
-    /// Parses a spec such as `step:0.03`, `step:0.03@0.5`, `sine:0.02,0.7`, `file:steer.csv`.
+    /// Parses a program spec such as `step:0.03`, `step:0.03@0.5`, `sine:0.02,0.7` (no I/O; a
+    /// `file:` spec is an error here: see [`SteeringSpec`]).
     pub fn parse(spec: &str) -> Result<Steering, SteeringError> {
         let err = |m: &str| SteeringError::Spec {
             spec: spec.into(),
@@ -89,7 +118,7 @@ impl Steering {
         };
         let (kind, rest) = spec.split_once(':').ok_or_else(|| err("missing `kind:`"))?;
         if kind == "file" {
-            return Steering::from_csv_file(Path::new(rest));
+            return Err(err("a file spec names a file: parse it with SteeringSpec::parse and read it with SteeringSpec::load"));
         }
         let (args, at) = match rest.split_once('@') {
             Some((a, t)) => (a, num(spec, "start time", t)?),
