@@ -28,7 +28,7 @@ pub struct SimulateArgs {
     /// Plant: canonical (Eq. 10), real (Eqs. 1-3) or untransformed (MCS in (beta, r), Fig. 11).
     #[arg(long, default_value = "real")]
     pub plant: Plant,
-    /// End time [s].
+    /// End time \[s\].
     #[arg(long, default_value_t = 4.0, allow_hyphen_values = true)]
     pub t_end: f64,
     /// Relative tolerance.
@@ -43,7 +43,7 @@ pub struct SimulateArgs {
     /// Budget of integration steps (accepted + rejected); the run fails cleanly past it.
     #[arg(long, default_value_t = 200_000)]
     pub max_steps: u64,
-    /// Sampling interval of the series [s].
+    /// Sampling interval of the series \[s\].
     #[arg(long, default_value_t = 0.01, allow_hyphen_values = true)]
     pub dt: f64,
     /// MCS integral weight alpha.

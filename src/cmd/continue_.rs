@@ -27,7 +27,7 @@ pub struct ContinueArgs {
     /// Upper end of the parameter window (default: delta 0.1, speed 60, mu 1.5).
     #[arg(long, allow_hyphen_values = true)]
     pub max: Option<f64>,
-    /// Fixed steering angle [rad] when delta is not free.
+    /// Fixed steering angle \[rad\] when delta is not free.
     #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
     pub delta: f64,
     /// Fixed speed [m/s] when speed is not free (default: the car's).

@@ -16,10 +16,10 @@ pub struct PortraitArgs {
     /// The car: built-in on a road, or from a file.
     #[command(flatten)]
     pub car: CarArgs,
-    /// Steering angle [rad].
+    /// Steering angle \[rad\].
     #[arg(long, default_value_t = 0.01, allow_hyphen_values = true)]
     pub delta: f64,
-    /// β window `lo,hi` [rad].
+    /// β window `lo,hi` \[rad\].
     #[arg(long, default_value = "-0.3,0.3", allow_hyphen_values = true)]
     pub beta: String,
     /// r window `lo,hi` [rad/s].
@@ -28,7 +28,7 @@ pub struct PortraitArgs {
     /// Basin grid cells per axis.
     #[arg(long, default_value_t = 80)]
     pub grid: usize,
-    /// Integration time for basin cells and separatrices [s].
+    /// Integration time for basin cells and separatrices \[s\].
     #[arg(long, default_value_t = 20.0)]
     pub t_end: f64,
     /// Controller: only none (the MCS loop is 10-dimensional: no phase plane).

@@ -31,7 +31,7 @@ pub struct SweepArgs {
     /// The CSV file the rows are streamed to.
     #[arg(long)]
     pub csv: PathBuf,
-    /// Sampling interval [s] on which each run's peak δ_f and RMS tracking error are evaluated.
+    /// Sampling interval \[s\] on which each run's peak δ_f and RMS tracking error are evaluated.
     #[arg(long, default_value_t = 0.05)]
     pub metrics_dt: f64,
     /// Worker threads (default: every core).

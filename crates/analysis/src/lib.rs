@@ -3,11 +3,11 @@
 //! What a vehicle-dynamics engineer asks of a car's steady states, as library calls on the
 //! models of `skidpad-vehicle`, computed by the continuation engine and the integrator:
 //!
-//! - [`diagram`]: the equilibrium branch in `δ`, `V` or `μ`, started from straight-ahead
+//! - [`diagram()`]: the equilibrium branch in `δ`, `V` or `μ`, started from straight-ahead
 //!   driving at `δ = 0` (and carried to a fixed `δ` first when another parameter is free);
 //! - [`fold_curves`]: the stability map — every limit point of the `δ` diagram continued in a
 //!   second parameter;
-//! - [`portrait`]: phase portraits of any planar system, and [`portrait::car_portrait`] for the
+//! - [`mod@portrait`]: phase portraits of any planar system, and [`portrait::car_portrait`] for the
 //!   car's `(β, r)` plane.
 //!
 //! ```

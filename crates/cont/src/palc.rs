@@ -39,7 +39,7 @@ pub struct ContinuationPar {
     pub newton_tol: f64,
     /// Corrector iteration limit; a step that needs more is rejected and halved.
     pub newton_max_iter: usize,
-    /// Largest angle [rad] between successive tangents; a sharper turn halves the step.
+    /// Largest angle \[rad\] between successive tangents; a sharper turn halves the step.
     pub max_angle: f64,
     /// Tolerance of special-point location (on the Newton step / bracket width).
     pub locate_tol: f64,

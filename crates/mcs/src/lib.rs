@@ -13,11 +13,27 @@
 //! The integral parts of the gains are ODE states of the closed loop (so an integrator sees
 //! the whole loop); [`McsDesign::law`] evaluates `u` and the gain rates generically over the
 //! scalar type, so closed-loop Jacobians come from automatic differentiation. Optional
-//! σ-modification (leakage, `K_I' = α y_e x − σ K_I`) is off by default.
+//! σ-modification (leakage, `K_I' = α y_e x − σ K_I`) is off by default. [`McsLoop`] is the
+//! closed loop of any phase-canonical plant as one system.
+//!
+//! ```
+//! use skidpad_mcs::{McsDesign, McsWeights, ReferenceModel};
+//!
+//! let reference = ReferenceModel { n: 2, a_m: vec![0.0, 1.0, -4.0, -2.8], b_m: vec![0.0, 4.0] };
+//! let weights = McsWeights { alpha: 500.0, beta_w: 50.0, sigma: 0.0 };
+//! let design = McsDesign::new(reference, None, weights).unwrap();
+//! // C_e = [0 1] P with P A_m + A_mᵀ P = −I.
+//! assert!(design.lyapunov_residual < 1e-14);
+//! assert_eq!(design.c_e.len(), 2);
+//! // With no tracking error and no gains yet, the law commands nothing.
+//! let mut dk = [0.0; 3];
+//! let (u, y_e) = design.law(&[0.1, 0.0], &[0.1, 0.0], 0.0, &[0.0, 0.0], 0.0, &mut dk);
+//! assert_eq!((u, y_e), (0.0, 0.0));
+//! ```
 
 use serde::{Deserialize, Serialize};
 use skidpad_core::linalg::{eigenvalues, Lu};
-use skidpad_core::Scalar;
+use skidpad_core::{Scalar, System};
 
 /// Errors of the MCS design.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -325,6 +341,128 @@ impl McsDesign {
         u += kr * rho;
         dk[n] = ye * rho * w.alpha - kr_i * w.sigma;
         (u, ye)
+    }
+}
+
+/// Where each state of an [`McsLoop`] of order `n` sits in its state vector.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct LoopLayout {
+    /// The plant's states `x`.
+    pub plant: std::ops::Range<usize>,
+    /// The reference model's states `x_m`.
+    pub reference: std::ops::Range<usize>,
+    /// The integral gains `K_I` (one per plant state).
+    pub gains: std::ops::Range<usize>,
+    /// The integral gain `K_R,I` on the input.
+    pub gain_r: usize,
+}
+
+impl LoopLayout {
+    /// The layout for a plant of order `n`: `[x, x_m, K_I, K_R,I]`, `3n + 1` states.
+    pub fn of_order(n: usize) -> LoopLayout {
+        LoopLayout {
+            plant: 0..n,
+            reference: n..2 * n,
+            gains: 2 * n..3 * n,
+            gain_r: 3 * n,
+        }
+    }
+
+    /// Number of states.
+    pub fn len(&self) -> usize {
+        self.gain_r + 1
+    }
+
+    /// Whether the layout holds no state (never: `K_R,I` is always there).
+    pub fn is_empty(&self) -> bool {
+        false
+    }
+}
+
+/// The MCS closed loop of an n-th order phase-canonical plant, as one [`System`] an integrator
+/// or the continuation engine can take: the plant's states, the reference model's and the
+/// integral gains (see [`LoopLayout`]).
+///
+/// The plant is any [`System`] whose parameter 0 is its input `u` (in phase-canonical form,
+/// `x' = A x + B u + f(x)` with `B = [0 … 0 b]ᵀ`); the loop's parameter 0 is the reference input
+/// `ρ`, the others are passed to the plant unchanged. The plant's own `A`, `b` and `f` stay
+/// unknown to the controller, which sees only `x`.
+#[derive(Debug, Clone)]
+pub struct McsLoop<P> {
+    /// The plant.
+    pub plant: P,
+    /// The controller.
+    pub design: McsDesign,
+}
+
+impl<P: System> McsLoop<P> {
+    /// The loop of `plant` under `design`; the orders must agree.
+    pub fn new(plant: P, design: McsDesign) -> Result<Self, McsError> {
+        if plant.n_states() != design.n() || plant.n_params() == 0 {
+            return Err(McsError::Reference(ReferenceError::Shape {
+                n: plant.n_states(),
+            }));
+        }
+        Ok(Self { plant, design })
+    }
+
+    /// Where the states are.
+    pub fn layout(&self) -> LoopLayout {
+        LoopLayout::of_order(self.design.n())
+    }
+
+    /// The tracking error `x_m − x` at a loop state.
+    pub fn tracking_error(&self, y: &[f64]) -> Vec<f64> {
+        let l = self.layout();
+        y[l.reference]
+            .iter()
+            .zip(&y[l.plant])
+            .map(|(m, x)| m - x)
+            .collect()
+    }
+}
+
+impl<P: System> System for McsLoop<P> {
+    fn n_states(&self) -> usize {
+        self.layout().len()
+    }
+    fn n_params(&self) -> usize {
+        self.plant.n_params()
+    }
+    fn state_names(&self) -> Vec<String> {
+        let x = self.plant.state_names();
+        let mut v = x.clone();
+        v.extend(x.iter().map(|s| format!("{s}_m")));
+        v.extend(x.iter().map(|s| format!("k_i_{s}")));
+        v.push("k_r_i".into());
+        v
+    }
+    fn param_names(&self) -> Vec<String> {
+        let mut v = self.plant.param_names();
+        v[0] = "rho".into();
+        v
+    }
+    fn rhs<S: Scalar>(&self, y: &[S], p: &[S], f: &mut [S]) {
+        let l = self.layout();
+        let n = self.design.n();
+        let rho = p[0];
+        let mut dk = vec![S::from(0.0); n + 1];
+        let (u, _) = self.design.law(
+            &y[l.plant.clone()],
+            &y[l.reference.clone()],
+            rho,
+            &y[l.gains.clone()],
+            y[l.gain_r],
+            &mut dk,
+        );
+        let mut pp = p.to_vec();
+        pp[0] = u;
+        self.plant.rhs(&y[l.plant.clone()], &pp, &mut f[l.plant]);
+        self.design
+            .reference
+            .rhs(&y[l.reference.clone()], rho, &mut f[l.reference]);
+        f[l.gains].copy_from_slice(&dk[..n]);
+        f[l.gain_r] = dk[n];
     }
 }
 

@@ -2,42 +2,27 @@
 //! tracking error must go to zero (the MCS convergence theorem for linear plants).
 
 use skidpad_core::{Scalar, System};
-use skidpad_mcs::{McsDesign, McsWeights, ReferenceModel};
+use skidpad_mcs::{McsDesign, McsLoop, McsWeights, ReferenceModel};
 use skidpad_sim::{simulate, Input, Output, SimOptions, Status};
 
-/// Plant x' = A x + B u with A = [[0,1],[a1,a2]] (open-loop unstable), B = [0, b]; the
-/// reference x_m' = A_m x_m + B_m ρ; MCS gains as states. States: x(2), x_m(2), K_I(2), K_RI.
-struct Loop {
+/// The plant x' = A x + B u with A = [[0,1],[a1,a2]] (open-loop unstable), B = [0, b]; its
+/// parameter 0 is the input u.
+struct Plant {
     a1: f64,
     a2: f64,
     b: f64,
-    design: McsDesign,
 }
 
-impl System for Loop {
+impl System for Plant {
     fn n_states(&self) -> usize {
-        7
+        2
     }
     fn n_params(&self) -> usize {
         1
     }
-    fn state_names(&self) -> Vec<String> {
-        (0..7).map(|i| format!("s{i}")).collect()
-    }
-    fn param_names(&self) -> Vec<String> {
-        vec!["rho".into()]
-    }
     fn rhs<S: Scalar>(&self, x: &[S], p: &[S], f: &mut [S]) {
-        let mut dk = [S::from(0.0); 3];
-        let (u, _) = self
-            .design
-            .law(&x[0..2], &x[2..4], p[0], &x[4..6], x[6], &mut dk);
         f[0] = x[1];
-        f[1] = x[0] * self.a1 + x[1] * self.a2 + u * self.b;
-        self.design.reference.rhs(&x[2..4], p[0], &mut f[2..4]);
-        f[4] = dk[0];
-        f[5] = dk[1];
-        f[6] = dk[2];
+        f[1] = x[0] * self.a1 + x[1] * self.a2 + p[0] * self.b;
     }
 }
 
@@ -74,19 +59,24 @@ fn tracking_error_goes_to_zero_on_an_unknown_linear_plant() {
     )
     .unwrap();
     assert!(design.lyapunov_residual < 1e-14);
-    let sys = Loop {
+    let plant = Plant {
         a1: 1.5,
         a2: 0.3,
         b: 2.0,
-        design,
     };
+    let sys = McsLoop::new(plant, design).unwrap();
+    assert_eq!(sys.n_states(), 7);
+    assert_eq!(sys.state_names()[6], "k_r_i");
     let opts = SimOptions {
         output: Output::Every(0.05),
         ..Default::default()
     };
     let tr = simulate(&sys, &Square, &[0.0; 7], 0.0, 60.0, &opts, &[]).unwrap();
     assert_eq!(tr.status, Status::Completed);
-    let err = |y: &Vec<f64>| ((y[2] - y[0]).powi(2) + (y[3] - y[1]).powi(2)).sqrt();
+    let err = |y: &Vec<f64>| {
+        let e = sys.tracking_error(y);
+        e[0].hypot(e[1])
+    };
     // Error over the first period versus the last one.
     let first: f64 =
         tr.t.iter()

@@ -91,7 +91,7 @@ pub fn branch_series(
     (series, markers)
 }
 
-/// The axis label with unit of a state or parameter name (`β [rad]`, `V [m/s]`, ...); empty
+/// The axis label with unit of a state or parameter name (`β \[rad\]`, `V [m/s]`, ...); empty
 /// for unknown names.
 pub fn axis_label(name: &str) -> &'static str {
     match name {

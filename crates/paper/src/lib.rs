@@ -87,9 +87,9 @@ pub struct Fig2 {
 /// Fig. 4: the Magic Formula characteristics of Table 2, `α ∈ [0, 0.5]` rad.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Fig4 {
-    /// Slip angles [rad].
+    /// Slip angles \[rad\].
     pub alpha: Vec<f64>,
-    /// Lateral force per road (low, high) and axle (front, rear) [N], at each `alpha`.
+    /// Lateral force per road (low, high) and axle (front, rear) \[N\], at each `alpha`.
     pub force: [[Vec<f64>; 2]; 2],
 }
 
@@ -128,7 +128,7 @@ pub struct Fig7 {
 /// A step-steer figure of several runs.
 #[derive(Debug, Clone, PartialEq)]
 pub struct StepFigure {
-    /// Step amplitude [rad].
+    /// Step amplitude \[rad\].
     pub delta: f64,
     /// The runs, in legend order.
     pub runs: Vec<Shown>,
@@ -161,7 +161,7 @@ pub struct StabilityMap {
 /// The phase portrait of the low-friction car at `δ = 0.01`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PortraitResult {
-    /// Steering angle [rad].
+    /// Steering angle \[rad\].
     pub delta: f64,
     /// The portrait on the 80 × 80 grid.
     pub portrait: Portrait,

@@ -4,6 +4,19 @@
 //! [`Marker`]s) rendered by plotters to SVG and PNG with an embedded font (DejaVu Sans, no
 //! system font libraries needed), CSV tables, and atomic file writes (temporary file in the
 //! target folder, then rename) so that no output is ever half-written.
+//!
+//! ```
+//! use skidpad_report::{csv_text, Value};
+//! let text = csv_text(
+//!     std::path::Path::new("t.csv"),
+//!     &["t", "label"],
+//!     [vec![Value::Num(0.5), Value::Text("LP".into())]],
+//! )
+//! .unwrap();
+//! assert_eq!(text, "t,label\n5e-1,LP\n");
+//! // A NaN is refused, never written.
+//! assert!(csv_text(std::path::Path::new("t.csv"), &["t"], [vec![Value::Num(f64::NAN)]]).is_err());
+//! ```
 
 use plotters::coord::Shift;
 use plotters::prelude::*;

@@ -4,7 +4,25 @@
 //! time-varying parameter vector (the steering program): Dormand–Prince 5(4) and 8(5,3)
 //! ([`Method`]), dense output, terminal events located to round-off on the dense output,
 //! restarts at input discontinuities, a step budget and clean failure reporting (step-size
-//! collapse, non-finite state) as a [`Status`], never a panic.
+//! collapse, non-finite state) as a [`Status`], never a panic. [`Solver`] is the stepper itself
+//! (one step at a time); [`simulate`] drives it.
+//!
+//! ```
+//! use skidpad_core::{Scalar, System};
+//! use skidpad_sim::{simulate, Constant, Output, SimOptions, Status};
+//!
+//! /// x' = −k x.
+//! struct Decay;
+//! impl System for Decay {
+//!     fn n_states(&self) -> usize { 1 }
+//!     fn n_params(&self) -> usize { 1 }
+//!     fn rhs<S: Scalar>(&self, x: &[S], p: &[S], f: &mut [S]) { f[0] = -(x[0] * p[0]); }
+//! }
+//! let opts = SimOptions { output: Output::End, ..Default::default() };
+//! let tr = simulate(&Decay, &Constant(vec![2.0]), &[1.0], 0.0, 1.0, &opts, &[]).unwrap();
+//! assert_eq!(tr.status, Status::Completed);
+//! assert!((tr.final_state()[0] - (-2.0f64).exp()).abs() < 1e-9);
+//! ```
 
 mod rk;
 mod solver;

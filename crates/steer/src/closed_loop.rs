@@ -70,11 +70,11 @@ pub fn linear_single_track_reference(car: &Car, v: f64) -> ReferenceModel {
 pub mod layout {
     /// The plant's two states (`β, r`, or `α_r, α_r'` for the canonical plant).
     pub const PLANT: std::ops::Range<usize> = 0..2;
-    /// Heading `ψ` [rad].
+    /// Heading `ψ` \[rad\].
     pub const PSI: usize = 2;
-    /// Ground-plane position `X` [m].
+    /// Ground-plane position `X` \[m\].
     pub const X: usize = 3;
-    /// Ground-plane position `Y` [m].
+    /// Ground-plane position `Y` \[m\].
     pub const Y: usize = 4;
     /// The path states `ψ, X, Y` (they do not feed back into the dynamics).
     pub const PATH: std::ops::Range<usize> = 2..5;

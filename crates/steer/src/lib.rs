@@ -4,6 +4,18 @@
 //! ([`closed_loop::CarSystem`]), the MCS active-steering loops of Catino, Santini & di Bernardo
 //! (CDC 2003, Sections 4–5), and [`run`], which simulates one manoeuvre and reports what a
 //! reader checks: spun or not and when, final state, peak applied steering, tracking error.
+//!
+//! ```
+//! use skidpad_steer::{run, Plant, Reference, RunStatus, SimSpec, Steering};
+//! use skidpad_vehicle::Road;
+//!
+//! // The paper's low-friction car, a 0.03 rad step steer, MCS on the real plant.
+//! let spec = SimSpec::new(Road::Low, Steering::Step { amplitude: 0.03, at: 0.0 })
+//!     .controlled(Plant::Real, Reference::Linear);
+//! let r = run(&spec).unwrap();
+//! assert_eq!(r.status, RunStatus::Completed);
+//! assert!(r.final_r() > 0.1);
+//! ```
 
 pub mod closed_loop;
 pub mod optimise;
@@ -90,7 +102,7 @@ pub struct SimSpec {
     /// The car the controller is designed on (reference model, measurement map); `None` = the
     /// plant car. Set it to study a fixed controller on perturbed cars.
     pub design_car: Option<Car>,
-    /// End time [s].
+    /// End time \[s\].
     pub t_end: f64,
     /// Integrator options (`output` sets the sampling).
     pub options: SimOptions,
@@ -158,7 +170,7 @@ pub enum SteerError {
 /// RMS tracking errors of a run with MCS.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Tracking {
-    /// RMS of `β − β_m` [rad].
+    /// RMS of `β − β_m` \[rad\].
     pub beta: f64,
     /// RMS of `r − r_m` [rad/s].
     pub r: f64,
@@ -198,20 +210,20 @@ impl RunStatus {
 /// Sampled time series of a manoeuvre.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct Series {
-    /// Time [s].
+    /// Time \[s\].
     pub t: Vec<f64>,
-    /// Sideslip `β` [rad].
+    /// Sideslip `β` \[rad\].
     pub beta: Vec<f64>,
     /// Yaw rate `r` [rad/s].
     pub r: Vec<f64>,
-    /// Driver's steering `δ` [rad].
+    /// Driver's steering `δ` \[rad\].
     pub delta: Vec<f64>,
-    /// Applied steering `δ_f` [rad].
+    /// Applied steering `δ_f` \[rad\].
     pub delta_f: Vec<f64>,
-    /// Ground-plane position X [m].
+    /// Ground-plane position X \[m\].
     #[serde(rename = "X")]
     pub x: Vec<f64>,
-    /// Ground-plane position Y [m].
+    /// Ground-plane position Y \[m\].
     #[serde(rename = "Y")]
     pub y: Vec<f64>,
     /// Reference `β_m` (with MCS).
@@ -237,7 +249,7 @@ pub struct CarRun {
     pub final_state: Vec<(String, f64)>,
     /// Time series.
     pub series: Series,
-    /// Largest `|δ_f|` [rad].
+    /// Largest `|δ_f|` \[rad\].
     pub peak_delta_f: f64,
     /// RMS of `β − β_m` and `r − r_m` over the run (with MCS).
     pub rms_tracking: Option<Tracking>,
@@ -252,7 +264,7 @@ pub struct CarRun {
 }
 
 impl CarRun {
-    /// Final sideslip `β` [rad].
+    /// Final sideslip `β` \[rad\].
     pub fn final_beta(&self) -> f64 {
         self.final_state[0].1
     }

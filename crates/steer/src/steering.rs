@@ -44,27 +44,27 @@ impl SteeringSpec {
 pub enum Steering {
     /// Step of `amplitude` at `at`.
     Step {
-        /// Amplitude [rad].
+        /// Amplitude \[rad\].
         amplitude: f64,
-        /// Start time [s].
+        /// Start time \[s\].
         at: f64,
     },
     /// Ramp to `amplitude` over `duration` from `at`.
     Ramp {
-        /// Final value [rad].
+        /// Final value \[rad\].
         amplitude: f64,
-        /// Ramp duration [s].
+        /// Ramp duration \[s\].
         duration: f64,
-        /// Start time [s].
+        /// Start time \[s\].
         at: f64,
     },
     /// Sine of `amplitude` and `frequency` from `at`.
     Sine {
-        /// Amplitude [rad].
+        /// Amplitude \[rad\].
         amplitude: f64,
-        /// Frequency [Hz].
+        /// Frequency \[Hz\].
         frequency: f64,
-        /// Start time [s].
+        /// Start time \[s\].
         at: f64,
     },
     /// Piecewise-linear table of `(t, δ)`, strictly increasing in `t`.

@@ -17,9 +17,9 @@ use std::time::Instant;
 /// Timings of one problem.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Timing {
-    /// Median wall time [s].
+    /// Median wall time \[s\].
     pub median: f64,
-    /// Minimum wall time [s].
+    /// Minimum wall time \[s\].
     pub min: f64,
     /// Repeats timed.
     pub repeats: usize,
@@ -45,7 +45,7 @@ pub fn time<T>(mut f: impl FnMut() -> T) -> Timing {
     }
 }
 
-/// Mean cost [s] of one `f64` RHS evaluation of `m` over the given states.
+/// Mean cost \[s\] of one `f64` RHS evaluation of `m` over the given states.
 pub fn rhs_cost<M: System>(m: &M, states: &[Vec<f64>], p: &[f64]) -> f64 {
     let mut f = vec![0.0; m.n_states()];
     let reps = (200_000 / states.len().max(1)).max(1);
@@ -79,7 +79,7 @@ pub struct Problem {
     pub timing: Timing,
     /// RHS evaluations of one solve (a Jacobian counts as `n + 1` dual sweeps).
     pub rhs_evals: Option<u64>,
-    /// Cost of one bare RHS evaluation [s].
+    /// Cost of one bare RHS evaluation \[s\].
     pub bare_rhs_s: Option<f64>,
     /// A note (points, ...).
     pub note: String,
@@ -97,7 +97,7 @@ impl Problem {
 pub struct SweepTiming {
     /// Threads.
     pub threads: usize,
-    /// Wall time [s].
+    /// Wall time \[s\].
     pub wall_s: f64,
 }
 

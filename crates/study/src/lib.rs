@@ -2,9 +2,9 @@
 //!
 //! - [`sweep`]: grids or seeded Monte Carlo samples of manoeuvres, run in parallel (rayon),
 //!   one typed [`sweep::Row`] per run, streamed to CSV in run order, resumable and shardable;
-//! - [`robustness`]: a controller with fixed weights on perturbed cars, against open loop;
-//! - [`spin_map`]: brute-force spin/no-spin over `(δ, V)` against the fold curve;
-//! - [`bench`]: the standard problems timed with warm-up and repeats.
+//! - [`mod@robustness`]: a controller with fixed weights on perturbed cars, against open loop;
+//! - [`mod@spin_map`]: brute-force spin/no-spin over `(δ, V)` against the fold curve;
+//! - [`mod@bench`]: the standard problems timed with warm-up and repeats.
 //!
 //! ```
 //! use skidpad_study::sweep::{run_one, Design, RowStatus, SweepParam};

@@ -12,9 +12,9 @@ use skidpad_vehicle::{Car, Road};
 pub struct Robustness {
     /// The sampled cars.
     pub design: Design,
-    /// Step amplitude [rad].
+    /// Step amplitude \[rad\].
     pub delta: f64,
-    /// Run length [s].
+    /// Run length \[s\].
     pub t_end: f64,
     /// Open-loop runs.
     pub open: Vec<Row>,
@@ -31,7 +31,7 @@ pub struct LoopSummary {
     pub spun: usize,
     /// Runs that failed or were invalid.
     pub failed: usize,
-    /// Median spin time of the runs that spun [s] (the upper median).
+    /// Median spin time of the runs that spun \[s\] (the upper median).
     pub median_spin_time: Option<f64>,
 }
 

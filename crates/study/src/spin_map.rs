@@ -38,7 +38,7 @@ pub struct SpinCounts {
 pub struct SpinMap {
     /// The grid: `delta` then `speed`.
     pub grid: Design,
-    /// Run length [s].
+    /// Run length \[s\].
     pub t_end: f64,
     /// One row per cell.
     pub rows: Vec<Row>,

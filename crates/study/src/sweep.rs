@@ -18,19 +18,19 @@ skidpad_core::named_enum! {
     /// A parameter a sweep can vary.
     #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
     pub enum SweepParam: "sweep parameter" {
-        /// Steering amplitude [rad].
+        /// Steering amplitude \[rad\].
         Delta = "delta",
         /// Speed [m/s].
         Speed = "speed",
         /// Friction scale.
         Mu = "mu",
-        /// Mass [kg].
+        /// Mass \[kg\].
         Mass = "mass",
         /// Yaw inertia [kg m²].
         YawInertia = "yaw_inertia",
-        /// CoG to front axle [m].
+        /// CoG to front axle \[m\].
         AF = "a_f",
-        /// CoG to rear axle [m].
+        /// CoG to rear axle \[m\].
         AR = "a_r",
         /// MCS α.
         Alpha = "alpha",

@@ -10,6 +10,17 @@
 //! factors `B`, `C`, `E` are unchanged, so the cornering stiffness `B·C·μ·D` scales with `μ`.
 //!
 //! The coefficient sets of the paper's Table 2 are built in ([`Road::Low`], [`Road::High`]).
+//!
+//! ```
+//! use skidpad_tyre::Road;
+//!
+//! let front = Road::Low.tyres().front;
+//! // Slope at the origin: the cornering stiffness B·C·D.
+//! let h = 1e-7_f64;
+//! let slope = (front.force(h, 1.0) - front.force(-h, 1.0)) / (2.0 * h);
+//! assert!((slope - 11.275 * 1.56 * 2574.7).abs() < 1e-3 * slope);
+//! assert!(front.force(0.3, 1.0) <= front.d);
+//! ```
 
 use num_dual::DualNum;
 use serde::{Deserialize, Serialize};
@@ -44,7 +55,7 @@ pub struct MagicFormula {
     /// Shape factor `C` [-].
     #[serde(rename = "C")]
     pub c: f64,
-    /// Peak factor `D` [N]: the largest lateral force at `μ = 1`.
+    /// Peak factor `D` \[N\]: the largest lateral force at `μ = 1`.
     #[serde(rename = "D")]
     pub d: f64,
     /// Curvature factor `E` [-].
@@ -58,7 +69,7 @@ impl MagicFormula {
         Self { b, c, d, e }
     }
 
-    /// Lateral force at slip angle `alpha` [rad] with friction scale `mu` (multiplies `D`).
+    /// Lateral force at slip angle `alpha` \[rad\] with friction scale `mu` (multiplies `D`).
     #[inline]
     pub fn force<S: DualNum<Primitive = f64> + Copy>(&self, alpha: S, mu: S) -> S {
         let ba = alpha * self.b;

@@ -5,6 +5,20 @@
 //! [`skidpad_core::System`]s, generic over the scalar type so that the continuation engine
 //! gets exact Jacobians by automatic differentiation. Cars load from TOML files
 //! ([`Car::from_toml_file`]) with every field validated.
+//!
+//! ```
+//! use skidpad_core::System;
+//! use skidpad_vehicle::{Car, ModelKind, Param, Road, VehicleModel};
+//!
+//! let model = VehicleModel::new(Car::paper(Road::Low), ModelKind::Full);
+//! let mut f = [0.0; 2];
+//! // Straight ahead at δ = 0 is an equilibrium of every model.
+//! model.rhs(&[0.0, 0.0], &model.default_params(0.0), &mut f);
+//! assert_eq!(f, [0.0, 0.0]);
+//! assert_eq!(model.param_names()[Param::Speed.index()], "speed");
+//! let e = Car::from_toml_str("[vehicle]\nmass = 1", "car.toml").unwrap_err();
+//! assert!(e.to_string().starts_with("car.toml"));
+//! ```
 
 pub mod models;
 pub mod params;

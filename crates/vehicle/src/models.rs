@@ -7,7 +7,7 @@
 //! | [`ModelKind::LinearFront`] | (1), (2b), (6), (8): also a linear front tyre `F_f = C_f* α_f` | `beta`, `r` |
 //! | [`ModelKind::Canonical`] | (10)–(11): phase-canonical form, `J = m a_f a_r` | `alpha_r`, `alpha_r_dot` |
 //!
-//! Parameters of every model, in order: `delta` (front steering angle [rad]), `speed` (`V`
+//! Parameters of every model, in order: `delta` (front steering angle \[rad\]), `speed` (`V`
 //! [m/s]) and `mu` (friction scale multiplying both axles' `D`).
 
 use crate::params::Car;
@@ -21,7 +21,7 @@ skidpad_core::named_enum! {
     #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
     #[serde(rename_all = "lowercase")]
     pub enum Param: "parameter" {
-        /// Front steering angle `δ` [rad] (the driver's, or the applied `δ_f` in model (d)).
+        /// Front steering angle `δ` \[rad\] (the driver's, or the applied `δ_f` in model (d)).
         Delta = "delta",
         /// Speed `V` [m/s].
         Speed = "speed",
@@ -46,7 +46,7 @@ impl Param {
         }
     }
 
-    /// Axis label with unit (`δ [rad]`, `V [m/s]`, `μ [-]`).
+    /// Axis label with unit (`δ \[rad\]`, `V [m/s]`, `μ [-]`).
     pub fn axis_label(self) -> &'static str {
         match self {
             Param::Delta => "δ [rad]",

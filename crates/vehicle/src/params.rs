@@ -49,13 +49,13 @@ pub enum VehicleError {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Vehicle {
-    /// Mass `m` [kg].
+    /// Mass `m` \[kg\].
     pub mass: f64,
     /// Yaw moment of inertia `J` [kg m²].
     pub yaw_inertia: f64,
-    /// Distance from the centre of gravity to the front axle `a_f` [m].
+    /// Distance from the centre of gravity to the front axle `a_f` \[m\].
     pub a_f: f64,
-    /// Distance from the centre of gravity to the rear axle `a_r` [m].
+    /// Distance from the centre of gravity to the rear axle `a_r` \[m\].
     pub a_r: f64,
     /// Constant forward speed `V` [m/s].
     pub speed: f64,
