@@ -155,9 +155,9 @@ fn run_closed_loop_map(a: &MapArgs, second: Param) -> Result<(), CliError> {
             "controller": "mcs",
             "closed_loop": rows.iter().map(|s| json!({
                 "params": {name: s.value},
-                "limit_points": s.limit_points.iter().map(|d| json!({"delta": d, name: s.value})).collect::<Vec<_>>(),
-                "delta_range": [s.delta_range.0, s.delta_range.1],
-                "stop_reason": s.stop_reason,
+                "limit_points": s.limit_points().iter().map(|d| json!({"delta": d, name: s.value})).collect::<Vec<_>>(),
+                "delta_range": [s.delta_range().0, s.delta_range().1],
+                "stop_reason": s.curve.stop_summary(),
             })).collect::<Vec<_>>(),
         }))?;
     } else {
@@ -166,9 +166,9 @@ fn run_closed_loop_map(a: &MapArgs, second: Param) -> Result<(), CliError> {
             println!(
                 "  {name} = {:.4}: {} limit points; steady states for delta in [{:+.4}, {:+.4}]",
                 s.value,
-                s.limit_points.len(),
-                s.delta_range.0,
-                s.delta_range.1
+                s.limit_points().len(),
+                s.delta_range().0,
+                s.delta_range().1
             );
         }
     }

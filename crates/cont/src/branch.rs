@@ -135,6 +135,11 @@ pub enum StopReason {
     },
     /// The branch closed on itself (returned to the start point).
     ClosedLoop,
+    /// The observer asked to stop (see `Flow::Stop`).
+    Observer {
+        /// Parameter value at the last accepted point.
+        param: f64,
+    },
 }
 
 impl StopReason {
@@ -157,6 +162,7 @@ impl StopReason {
                 format!("singular or non-finite Jacobian at {param} = {p}")
             }
             StopReason::ClosedLoop => "branch closed on itself".to_string(),
+            StopReason::Observer { param: p } => format!("stopped by the observer at {param} = {p}"),
         }
     }
 

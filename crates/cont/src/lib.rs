@@ -45,7 +45,7 @@ pub use foldcurve::{
 pub use hopfcurve::{hopf_curve, hopf_curve_from, HopfCurve, HopfPoint, HopfStart, HopfSystem};
 pub use palc::{
     continuation, continuation_with_observer, project_on_curve, ContError, ContinuationPar,
-    Directions, Event, NoObserver, Observer, Palc, Problem, Step,
+    Directions, Event, Flow, NoObserver, Observer, Palc, Problem, Step,
 };
 /// The problem interface and the Newton solve, from the bottom layer.
 pub use skidpad_core::{

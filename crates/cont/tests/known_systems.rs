@@ -470,3 +470,36 @@ fn an_lp_carries_its_tangent_and_null_vectors() {
     assert_eq!(b.params, vec![1.0]);
     assert_eq!(b.free, 0);
 }
+
+#[test]
+fn an_observer_can_stop_a_run() {
+    use skidpad_cont::{continuation_with_observer, Directions, Event, Flow, Observer};
+    /// Stops after `left` accepted points.
+    struct StopAfter {
+        left: usize,
+        events: usize,
+    }
+    impl Observer for StopAfter {
+        fn observe(&mut self, event: Event<'_>) -> Flow {
+            self.events += 1;
+            if let Event::Point(_) = event {
+                self.left = self.left.saturating_sub(1);
+                if self.left == 0 {
+                    return Flow::Stop;
+                }
+            }
+            Flow::Continue
+        }
+    }
+    let par = ContinuationPar {
+        directions: Directions::Forward,
+        ..par(-2.0, 2.0)
+    };
+    let mut obs = StopAfter { left: 5, events: 0 };
+    let b = continuation_with_observer(&Problem::new(Fold2, vec![1.0], 0), &[1.0, 0.5], &par, &mut obs)
+        .unwrap();
+    // The start point and the five points the observer saw.
+    assert_eq!(b.points.len(), 6);
+    assert!(matches!(b.stop_forward, Some(StopReason::Observer { .. })), "{:?}", b.stop_forward);
+    assert_eq!(obs.events, 6, "five points and the stop");
+}

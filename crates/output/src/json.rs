@@ -106,7 +106,7 @@ pub fn run(spec: &SimSpec, r: &CarRun, tuned: Option<&optimise::Tuned>) -> Value
         _ => None,
     };
     let reason = match &r.status {
-        RunStatus::Failed { reason, .. } => Some(reason.clone()),
+        RunStatus::Failed { reason, .. } => Some(reason.to_string()),
         _ => None,
     };
     json!({

@@ -369,10 +369,20 @@ impl Panel {
     }
 }
 
+/// A drawing backend's message (plotters' errors are generic over the backend; they end up as
+/// the text of a `ReportError::Render`).
+struct DrawError(String);
+
+impl DrawError {
+    fn of(e: impl std::fmt::Display) -> DrawError {
+        DrawError(e.to_string())
+    }
+}
+
 fn draw_panel<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     panel: &Panel,
-) -> Result<(), String> {
+) -> Result<(), DrawError> {
     let ((x0, x1), (y0, y1)) = panel.ranges();
     let mut chart = ChartBuilder::on(area)
         .caption(&panel.title, ("sans-serif", 20))
@@ -380,7 +390,7 @@ fn draw_panel<DB: DrawingBackend>(
         .x_label_area_size(45)
         .y_label_area_size(70)
         .build_cartesian_2d(x0..x1, y0..y1)
-        .map_err(|e| e.to_string())?;
+        .map_err(DrawError::of)?;
     chart
         .configure_mesh()
         .x_desc(&panel.x_label)
@@ -389,7 +399,7 @@ fn draw_panel<DB: DrawingBackend>(
         .axis_desc_style(("sans-serif", 16))
         .light_line_style(RGBColor(235, 235, 235))
         .draw()
-        .map_err(|e| e.to_string())?;
+        .map_err(DrawError::of)?;
     for c in &panel.cells {
         let col = color(c.color).mix(c.alpha.clamp(0.0, 1.0));
         chart
@@ -397,7 +407,7 @@ fn draw_panel<DB: DrawingBackend>(
                 [c.from, c.to],
                 col.filled(),
             )))
-            .map_err(|e| e.to_string())?;
+            .map_err(DrawError::of)?;
     }
     let inside = |p: &(f64, f64)| p.0 >= x0 && p.0 <= x1 && p.1 >= y0 && p.1 <= y1;
     let mut any_label = false;
@@ -420,11 +430,11 @@ fn draw_panel<DB: DrawingBackend>(
             let anno = if s.style.dashed {
                 chart
                     .draw_series(DashedLineSeries::new(run, 8, 6, style))
-                    .map_err(|e| e.to_string())?
+                    .map_err(DrawError::of)?
             } else {
                 chart
                     .draw_series(LineSeries::new(run, style))
-                    .map_err(|e| e.to_string())?
+                    .map_err(DrawError::of)?
             };
             if let (Some(l), false) = (&s.label, labelled) {
                 let dashed = s.style.dashed;
@@ -444,14 +454,14 @@ fn draw_panel<DB: DrawingBackend>(
         let c = color(m.color);
         chart
             .draw_series(std::iter::once(Circle::new(m.at, 5, c.filled())))
-            .map_err(|e| e.to_string())?;
+            .map_err(DrawError::of)?;
         chart
             .draw_series(std::iter::once(Text::new(
                 m.text.clone(),
                 m.at,
                 ("sans-serif", 15).into_font().color(&BLACK),
             )))
-            .map_err(|e| e.to_string())?;
+            .map_err(DrawError::of)?;
     }
     if any_label {
         chart
@@ -466,7 +476,7 @@ fn draw_panel<DB: DrawingBackend>(
             .border_style(RGBColor(180, 180, 180))
             .label_font(("sans-serif", 14))
             .draw()
-            .map_err(|e| e.to_string())?;
+            .map_err(DrawError::of)?;
     }
     Ok(())
 }
@@ -474,18 +484,18 @@ fn draw_panel<DB: DrawingBackend>(
 fn draw_figure<DB: DrawingBackend>(
     root: DrawingArea<DB, Shift>,
     fig: &Figure,
-) -> Result<(), String> {
-    root.fill(&WHITE).map_err(|e| e.to_string())?;
+) -> Result<(), DrawError> {
+    root.fill(&WHITE).map_err(DrawError::of)?;
     let root = root
         .titled(&fig.title, ("sans-serif", 22))
-        .map_err(|e| e.to_string())?;
+        .map_err(DrawError::of)?;
     let cols = fig.columns.max(1);
     let rows = fig.panels.len().div_ceil(cols).max(1);
     let areas = root.split_evenly((rows, cols));
     for (panel, area) in fig.panels.iter().zip(areas.iter()) {
         draw_panel(area, panel)?;
     }
-    root.present().map_err(|e| e.to_string())
+    root.present().map_err(DrawError::of)
 }
 
 /// Renders `fig` to `<stem>.svg` and `<stem>.png`, each written atomically.
@@ -493,9 +503,9 @@ pub fn render(fig: &Figure, stem: &Path) -> Result<Vec<PathBuf>, ReportError> {
     ensure_font();
     let svg_path = stem.with_extension("svg");
     let png_path = stem.with_extension("png");
-    let err = |p: &Path, m: String| ReportError::Render {
+    let err = |p: &Path, m: DrawError| ReportError::Render {
         path: p.display().to_string(),
-        message: m,
+        message: m.0,
     };
     let mut svg = String::new();
     {

@@ -192,7 +192,7 @@ pub enum RunStatus {
         /// Time reached.
         t: f64,
         /// Cause.
-        reason: String,
+        reason: skidpad_sim::Failure,
     },
 }
 
@@ -378,7 +378,7 @@ pub fn run(spec: &SimSpec) -> Result<CarRun, SteerError> {
         Status::Event { t, .. } => RunStatus::Spun { t: *t },
         Status::Failed { t, reason } => RunStatus::Failed {
             t: *t,
-            reason: reason.to_string(),
+            reason: reason.clone(),
         },
     };
     let mut s = Series::default();

@@ -203,12 +203,25 @@ pub fn simulated_steady_state(
 pub struct ClosedLoopSlice {
     /// Value of the second parameter.
     pub value: f64,
+    /// The steady-state curve in `δ` there.
+    pub curve: Branch,
+}
+
+impl ClosedLoopSlice {
     /// `δ` of every limit point of the steady-state curve (a closed-loop fold).
-    pub limit_points: Vec<f64>,
+    pub fn limit_points(&self) -> Vec<f64> {
+        self.curve.special(Label::Lp).map(|s| s.param).collect()
+    }
+
     /// The `δ` range the curve covers, `(min, max)`.
-    pub delta_range: (f64, f64),
-    /// Why the continuation stopped.
-    pub stop_reason: String,
+    pub fn delta_range(&self) -> (f64, f64) {
+        self.curve
+            .points
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+                (a.min(p.param), b.max(p.param))
+            })
+    }
 }
 
 /// The closed-loop counterpart of a stability map: the MCS loop of `base` (its car with the
@@ -235,18 +248,9 @@ pub fn closed_loop_fold_scan(
             Param::Mu => spec.car.mu = value,
             Param::Delta => {}
         }
-        let curve = steady_curve(&spec, w)?;
-        let delta_range = curve
-            .points
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
-                (a.min(p.param), b.max(p.param))
-            });
         out.push(ClosedLoopSlice {
             value,
-            limit_points: curve.special(Label::Lp).map(|s| s.param).collect(),
-            delta_range,
-            stop_reason: curve.stop_summary(),
+            curve: steady_curve(&spec, w)?,
         });
     }
     Ok(out)

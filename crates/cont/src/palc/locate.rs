@@ -1,0 +1,239 @@
+//! Locating special points between two branch points: LP by the fold system (with a fallback
+//! on the test function), H and BP by Illinois iteration on their test functions, and the
+//! kernels (null vectors, critical eigenvector) a special point carries.
+
+use super::{OnBranch, Palc, Tests};
+use crate::branch::{Kernel, Label, Location, Point, SpecialPoint};
+use crate::fold::locate_fold;
+use skidpad_core::linalg::{dot, norm, null_vector, state_block};
+use skidpad_core::System;
+
+impl<'a, M: System> Palc<'a, M> {
+    /// Illinois (modified regula falsi, [`skidpad_core::root`]) on the arclength `s ∈ [0, s1]`
+    /// for the test function picked by `pick`. Returns the located point, the iterations, and
+    /// whether the test function's zero was located to `locate_tol` (else only bracketed).
+    pub(super) fn locate_on_branch(
+        &mut self,
+        za: &[f64],
+        taua: &[f64],
+        s1: f64,
+        phi_a: f64,
+        phi_b: f64,
+        pick: fn(&Tests) -> f64,
+    ) -> Option<OnBranch> {
+        let mut best: Option<(Vec<f64>, Vec<f64>, Point)> = None;
+        let tol = self.par.locate_tol * (1.0 + s1.abs());
+        let root = skidpad_core::root::illinois(
+            |sc| {
+                let (y, t, pt, tests) = self.point_at(za, taua, sc).ok_or(())?;
+                self.newton_iterations += 1;
+                best = Some((y, t, pt));
+                Ok::<f64, ()>(pick(&tests))
+            },
+            (0.0, s1),
+            (phi_a, phi_b),
+            |width, _| width <= tol,
+            100,
+        )
+        .ok()?;
+        let (z, tangent, point) = best?;
+        Some(OnBranch {
+            z,
+            tangent,
+            point,
+            iterations: root.iterations(),
+            located: root.is_located(),
+        })
+    }
+
+    pub(super) fn locate_lp(
+        &mut self,
+        z: &[f64],
+        tau: &[f64],
+        y: &[f64],
+        s1: f64,
+        phi_a: f64,
+        phi_b: f64,
+    ) -> Option<(f64, SpecialPoint, Point)> {
+        let n = self.n;
+        // Start Newton from the end with the smaller tangent parameter component; its tangent's
+        // state part approximates the null vector.
+        let (z0, v0) = if phi_a.abs() <= phi_b.abs() {
+            (z.to_vec(), tau[..n].to_vec())
+        } else {
+            (y.to_vec(), self.tau_guess_at(y, tau)?[..n].to_vec())
+        };
+        let mut its = self.newton_iterations;
+        let lf = locate_fold(&mut self.ev, &z0, &v0, self.par.locate_tol, 30, &mut its);
+        self.newton_iterations = its;
+        let lf = match lf {
+            // Accept only a fold that lies between the two bracketing points.
+            Some(lf) if between(z, tau, s1, &lf.z) => lf,
+            // The fold system did not converge: the zero of the tangent's parameter component
+            // is reported, as only bracketed and without a normal form.
+            _ => {
+                let b = self.locate_on_branch(z, tau, s1, phi_a, phi_b, |t| t.lp)?;
+                let mut sp =
+                    self.special_from(Label::Lp, &b.z, b.point, b.iterations, b.tangent, false);
+                sp.1.normal_form = None;
+                return Some(sp);
+            }
+        };
+        self.ev.f_jac(&lf.z, &mut self.f, &mut self.jac);
+        let (t, bp) = self.tangent(tau)?;
+        let (pt, _) = self.analyse(&lf.z, &t, bp)?;
+        let mut out = self.special_from(Label::Lp, &lf.z, pt, lf.iterations, t, true);
+        out.1.normal_form = Some(lf.normal_form);
+        out.1.residual = lf.residual;
+        Some(out)
+    }
+
+    pub(super) fn tau_guess_at(&mut self, y: &[f64], tau: &[f64]) -> Option<Vec<f64>> {
+        self.ev.f_jac(y, &mut self.f, &mut self.jac);
+        self.tangent(tau).map(|(t, _)| t)
+    }
+
+    pub(super) fn locate_hopf(
+        &mut self,
+        z: &[f64],
+        tau: &[f64],
+        s1: f64,
+        phi_a: f64,
+        phi_b: f64,
+    ) -> Option<(f64, SpecialPoint, Point)> {
+        let OnBranch {
+            z: yz,
+            tangent: t,
+            point: pt,
+            iterations: it,
+            located,
+        } = self.locate_on_branch(z, tau, s1, phi_a, phi_b, |t| t.hopf.unwrap_or(0.0))?;
+        // Tell a Hopf point from a neutral saddle: the pair whose sum vanishes must be complex.
+        let ev = &pt.eigenvalues;
+        let mut best = (f64::INFINITY, 0.0);
+        for i in 0..ev.len() {
+            for j in i + 1..ev.len() {
+                let s = ((ev[i].re + ev[j].re).powi(2) + (ev[i].im + ev[j].im).powi(2)).sqrt();
+                if s < best.0 {
+                    best = (s, ev[i].im.abs().min(ev[j].im.abs()));
+                }
+            }
+        }
+        let scale = ev.iter().map(|e| e.re.hypot(e.im)).fold(1e-300, f64::max);
+        if best.1 <= 1e-8 * scale {
+            return None; // neutral saddle: real pair λ, −λ
+        }
+        let mut sp = self.special_from(Label::Hopf, &yz, pt, it, t, located);
+        sp.1.frequency = Some(best.1);
+        sp.1.kernel = hopf_kernel(&state_block(&self.jac, self.n), self.n, best.1);
+        // First Lyapunov coefficient (negative: supercritical).
+        sp.1.normal_form = crate::lyapunov::first_lyapunov(&mut self.ev, &yz, best.1);
+        Some(sp)
+    }
+
+    pub(super) fn locate_generic(
+        &mut self,
+        z: &[f64],
+        tau: &[f64],
+        s1: f64,
+        phi_a: f64,
+        phi_b: f64,
+        label: Label,
+    ) -> Option<(f64, SpecialPoint, Point)> {
+        let b = self.locate_on_branch(z, tau, s1, phi_a, phi_b, |t| t.bp)?;
+        Some(self.special_from(label, &b.z, b.point, b.iterations, b.tangent, b.located))
+    }
+
+    pub(super) fn special_from(
+        &mut self,
+        label: Label,
+        yz: &[f64],
+        mut pt: Point,
+        iterations: usize,
+        tangent: Vec<f64>,
+        located: bool,
+    ) -> (f64, SpecialPoint, Point) {
+        let n = self.n;
+        // `self.jac` holds the Jacobian at `yz` (the last point corrected or located).
+        let kernel = (label == Label::Lp)
+            .then(|| fold_kernel(&state_block(&self.jac, n), n))
+            .flatten();
+        let mut f = vec![0.0; n];
+        self.ev.f(yz, &mut f);
+        pt.label = Some(label);
+        let key = dot(
+            &self.tau,
+            &yz.iter()
+                .zip(&self.z)
+                .map(|(a, b)| a - b)
+                .collect::<Vec<_>>(),
+        );
+        let sp = SpecialPoint {
+            label,
+            param: yz[n],
+            state: yz[..n].to_vec(),
+            eigenvalues: pt.eigenvalues.clone(),
+            index: 0,
+            normal_form: None,
+            frequency: None,
+            residual: norm(&f),
+            iterations,
+            status: if located {
+                Location::Located
+            } else {
+                Location::Bracketed
+            },
+            tangent,
+            kernel,
+        };
+        (key, sp, pt)
+    }
+}
+
+/// Null vectors of the state Jacobian `a` at an LP: `q` unit with its largest component
+/// positive, `p` scaled so that `pᵀ q = 1`.
+fn fold_kernel(a: &[f64], n: usize) -> Option<Kernel> {
+    let mut q = null_vector(a, n)?;
+    let big = q
+        .iter()
+        .copied()
+        .fold(0.0_f64, |m, v| if v.abs() > m.abs() { v } else { m });
+    if big < 0.0 {
+        q.iter_mut().for_each(|v| *v = -*v);
+    }
+    let mut p = null_vector(&skidpad_core::linalg::transpose(a, n), n)?;
+    let pq = dot(&p, &q);
+    if pq == 0.0 || !pq.is_finite() {
+        return None;
+    }
+    p.iter_mut().for_each(|v| *v /= pq);
+    Some(Kernel::Fold { q, p })
+}
+
+/// The critical eigenvector `v = v_re + i v_im`, `a v = iω v`, at an H point: a null vector of
+/// the real `2n × 2n` matrix `[[a, ωI], [−ωI, a]]`.
+fn hopf_kernel(a: &[f64], n: usize, omega: f64) -> Option<Kernel> {
+    let m = 2 * n;
+    let mut big = vec![0.0; m * m];
+    for i in 0..n {
+        for j in 0..n {
+            big[i * m + j] = a[i * n + j];
+            big[(n + i) * m + n + j] = a[i * n + j];
+        }
+        big[i * m + n + i] = omega;
+        big[(n + i) * m + i] = -omega;
+    }
+    let u = null_vector(&big, m)?;
+    Some(Kernel::Hopf {
+        v_re: u[..n].to_vec(),
+        v_im: u[n..].to_vec(),
+    })
+}
+
+/// Whether `c` lies on the step from `z` (tangent `tau`, step `s1`): its arclength projection
+/// within the step (with a margin) and its distance from `z` of the order of the step.
+fn between(z: &[f64], tau: &[f64], s1: f64, c: &[f64]) -> bool {
+    let d: Vec<f64> = c.iter().zip(z).map(|(a, b)| a - b).collect();
+    let s = dot(tau, &d) / s1;
+    (-0.25..=1.25).contains(&s) && norm(&d) <= 2.0 * s1.abs()
+}
