@@ -576,3 +576,58 @@ fn portrait_json_and_files() {
     assert_eq!(out.status.code(), Some(2));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn mcs_settings_without_mcs_are_rejected() {
+    for (args, want) in [
+        (
+            &["simulate", "--steer", "step:0.03", "--alpha", "5"][..],
+            "--alpha",
+        ),
+        (
+            &[
+                "simulate",
+                "--steer",
+                "step:0.03",
+                "--reference",
+                "nonlinear",
+            ][..],
+            "--reference",
+        ),
+        (
+            &["simulate", "--steer", "step:0.03", "--c-e", "1,2"][..],
+            "--c-e",
+        ),
+        (
+            &[
+                "simulate",
+                "--steer",
+                "step:0.03",
+                "--plant",
+                "untransformed",
+            ][..],
+            "untransformed",
+        ),
+        (
+            &[
+                "sweep",
+                "--steer",
+                "step:0.03",
+                "--vary",
+                "beta_w=1:2:2",
+                "--csv",
+                "/tmp/skidpad-never.csv",
+            ][..],
+            "beta_w",
+        ),
+    ] {
+        let out = skidpad(args);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(
+            err.contains(want) && err.to_lowercase().contains("mcs"),
+            "{args:?}: {err}"
+        );
+    }
+    assert!(!std::path::Path::new("/tmp/skidpad-never.csv").exists());
+}

@@ -6,7 +6,8 @@ use clap::Args;
 use skidpad_mcs::McsWeights;
 use skidpad_sim::{Method, Output};
 use skidpad_steer::{
-    optimise, Controller, Plant, Reference, SimSpec, SteeringSpec, DEFAULT_WEIGHTS,
+    optimise, Control, Controller, McsConfig, OpenPlant, Plant, Reference, SimSpec, SteeringSpec,
+    DEFAULT_WEIGHTS,
 };
 use std::path::PathBuf;
 
@@ -22,9 +23,10 @@ pub struct SimulateArgs {
     /// Controller: none or mcs.
     #[arg(long, default_value = "none")]
     pub controller: Controller,
-    /// MCS reference model: linear (the linearised canonical model) or nonlinear (HFR car).
-    #[arg(long, default_value = "linear")]
-    pub reference: Reference,
+    /// MCS reference model: linear (the linearised canonical model; the default) or nonlinear
+    /// (HFR car). Only with --controller mcs.
+    #[arg(long)]
+    pub reference: Option<Reference>,
     /// Plant: canonical (Eq. 10), real (Eqs. 1-3) or untransformed (MCS in (beta, r), Fig. 11).
     #[arg(long, default_value = "real")]
     pub plant: Plant,
@@ -46,16 +48,17 @@ pub struct SimulateArgs {
     /// Sampling interval of the series \[s\].
     #[arg(long, default_value_t = 0.01, allow_hyphen_values = true)]
     pub dt: f64,
-    /// MCS integral weight alpha.
-    #[arg(long, default_value_t = DEFAULT_WEIGHTS.alpha, allow_hyphen_values = true)]
-    pub alpha: f64,
-    /// MCS proportional weight beta_w.
-    #[arg(long, default_value_t = DEFAULT_WEIGHTS.beta_w, allow_hyphen_values = true)]
-    pub beta_w: f64,
-    /// MCS leakage sigma (sigma-modification; 0 = off).
-    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
-    pub sigma: f64,
-    /// Output weights C_e as `c1,c2` (default: [0 1] P; tuned by Nelder-Mead for the untransformed plant).
+    /// MCS integral weight alpha [default: 1e5]. Only with --controller mcs.
+    #[arg(long, allow_hyphen_values = true)]
+    pub alpha: Option<f64>,
+    /// MCS proportional weight beta_w [default: 6e3]. Only with --controller mcs.
+    #[arg(long, allow_hyphen_values = true)]
+    pub beta_w: Option<f64>,
+    /// MCS leakage sigma (sigma-modification) [default: 0 = off]. Only with --controller mcs.
+    #[arg(long, allow_hyphen_values = true)]
+    pub sigma: Option<f64>,
+    /// Output weights C_e as `c1,c2` (default: [0 1] P; tuned by Nelder-Mead for the
+    /// untransformed plant). Only with --controller mcs.
     #[arg(long, allow_hyphen_values = true)]
     pub c_e: Option<String>,
     /// Print one JSON document on stdout.
@@ -103,14 +106,7 @@ pub fn spec_from(a: &SimulateArgs) -> Result<SimSpec, CliError> {
     }
     let mut spec = SimSpec::new(a.car.road, steering);
     spec.car = car;
-    spec.controller = a.controller;
-    spec.plant = a.plant;
-    spec.reference = a.reference;
-    spec.weights = McsWeights {
-        alpha: a.alpha,
-        beta_w: a.beta_w,
-        sigma: a.sigma,
-    };
+    spec.control = control(a)?;
     spec.t_end = a.t_end;
     spec.options.rtol = a.rtol;
     spec.options.atol = a.atol;
@@ -120,18 +116,51 @@ pub fn spec_from(a: &SimulateArgs) -> Result<SimSpec, CliError> {
         return Err(usage!("--max-steps 0: expected at least 1"));
     }
     spec.options.max_steps = a.max_steps;
-    if let Some(c) = &a.c_e {
-        spec.c_e = Some(parse_c_e(c)?);
-    }
     Ok(spec)
+}
+
+/// The controller of the arguments; an MCS option without MCS is an error (it would act on
+/// nothing), as is the untransformed plant without MCS (it is MCS applied in `(β, r)`).
+fn control(a: &SimulateArgs) -> Result<Control, CliError> {
+    if a.controller == Controller::None {
+        let mcs_only = [
+            ("reference", a.reference.is_some()),
+            ("alpha", a.alpha.is_some()),
+            ("beta-w", a.beta_w.is_some()),
+            ("sigma", a.sigma.is_some()),
+            ("c-e", a.c_e.is_some()),
+        ];
+        if let Some((name, _)) = mcs_only.iter().find(|(_, given)| *given) {
+            return Err(usage!(
+                "--{name} is an MCS setting: it needs --controller mcs"
+            ));
+        }
+        return match a.plant {
+            Plant::Canonical => Ok(Control::Open(OpenPlant::Canonical)),
+            Plant::Real => Ok(Control::Open(OpenPlant::Real)),
+            Plant::Untransformed => Err(usage!(
+                "--plant untransformed is MCS applied in (beta, r): it needs --controller mcs (without control it is the real plant)"
+            )),
+        };
+    }
+    let mut m = McsConfig::new(a.plant, a.reference.unwrap_or(Reference::Linear));
+    m.weights = McsWeights {
+        alpha: a.alpha.unwrap_or(DEFAULT_WEIGHTS.alpha),
+        beta_w: a.beta_w.unwrap_or(DEFAULT_WEIGHTS.beta_w),
+        sigma: a.sigma.unwrap_or(DEFAULT_WEIGHTS.sigma),
+    };
+    if let Some(c) = &a.c_e {
+        m.c_e = Some(parse_c_e(c)?);
+    }
+    Ok(Control::Mcs(Box::new(m)))
 }
 
 /// Tunes `C_e` for an untransformed-plant spec without one (Fig. 11's procedure) and sets it.
 pub fn ensure_c_e(spec: &mut SimSpec) -> Result<Option<optimise::Tuned>, CliError> {
     let tuned = optimise::tune_if_needed(spec, 100)
         .map_err(|e| CliError::runtime(anyhow::anyhow!("tuning C_e: {e}")))?;
-    if let Some(t) = &tuned {
-        spec.c_e = Some(t.c_e.clone());
+    if let (Some(t), Some(m)) = (&tuned, spec.mcs_mut()) {
+        m.c_e = Some(t.c_e.clone());
     }
     Ok(tuned)
 }

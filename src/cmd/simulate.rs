@@ -3,7 +3,7 @@
 use crate::cli::{ensure_c_e, prepare_out_dir, print_json, spec_from, CliError, SimulateArgs};
 use skidpad_output::{json, run_figure, text, write_run};
 use skidpad_report::render;
-use skidpad_steer::{run, Controller, RunStatus};
+use skidpad_steer::{run, RunStatus};
 
 /// `skidpad simulate`.
 pub fn run_simulate(a: &SimulateArgs) -> Result<(), CliError> {
@@ -32,7 +32,7 @@ pub fn run_simulate(a: &SimulateArgs) -> Result<(), CliError> {
         let fig = run_figure(
             "skidpad simulate",
             &[(&r, "run".to_string())],
-            spec.controller == Controller::Mcs,
+            spec.mcs().is_some(),
         );
         render(&fig, &dir.join("simulation")).map_err(CliError::runtime)?;
     }

@@ -3,7 +3,7 @@
 use crate::cli::{spec_from, CliError, SimulateArgs};
 use crate::usage;
 use clap::Args;
-use skidpad_study::sweep::{sweep_to_file, Design, Shard};
+use skidpad_study::sweep::{check_design, sweep_to_file, Design, Shard};
 use std::path::PathBuf;
 
 /// Arguments of `skidpad sweep`.
@@ -51,6 +51,7 @@ pub fn run_sweep(a: &SweepArgs) -> Result<(), CliError> {
     }
     base.options.output = skidpad_sim::Output::Every(a.metrics_dt);
     let design = Design::parse(&a.vary, a.samples, a.seed).map_err(|e| usage!("--vary: {e}"))?;
+    check_design(&base, &design).map_err(|e| usage!("--vary: {e}"))?;
     let shard = Shard::parse(&a.shard).map_err(CliError::usage)?;
     if let Some(dir) = a.csv.parent().filter(|d| !d.as_os_str().is_empty()) {
         if !dir.is_dir() {

@@ -162,7 +162,9 @@ impl StopReason {
                 format!("singular or non-finite Jacobian at {param} = {p}")
             }
             StopReason::ClosedLoop => "branch closed on itself".to_string(),
-            StopReason::Observer { param: p } => format!("stopped by the observer at {param} = {p}"),
+            StopReason::Observer { param: p } => {
+                format!("stopped by the observer at {param} = {p}")
+            }
         }
     }
 

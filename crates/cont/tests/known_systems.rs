@@ -496,10 +496,19 @@ fn an_observer_can_stop_a_run() {
         ..par(-2.0, 2.0)
     };
     let mut obs = StopAfter { left: 5, events: 0 };
-    let b = continuation_with_observer(&Problem::new(Fold2, vec![1.0], 0), &[1.0, 0.5], &par, &mut obs)
-        .unwrap();
+    let b = continuation_with_observer(
+        &Problem::new(Fold2, vec![1.0], 0),
+        &[1.0, 0.5],
+        &par,
+        &mut obs,
+    )
+    .unwrap();
     // The start point and the five points the observer saw.
     assert_eq!(b.points.len(), 6);
-    assert!(matches!(b.stop_forward, Some(StopReason::Observer { .. })), "{:?}", b.stop_forward);
+    assert!(
+        matches!(b.stop_forward, Some(StopReason::Observer { .. })),
+        "{:?}",
+        b.stop_forward
+    );
     assert_eq!(obs.events, 6, "five points and the stop");
 }

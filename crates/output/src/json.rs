@@ -6,7 +6,7 @@ use crate::named;
 use serde_json::{json, Map, Value};
 use skidpad_analysis::Portrait;
 use skidpad_cont::{Branch, FoldCurve, FoldLabel};
-use skidpad_steer::{optimise, CarRun, Controller, RunStatus, SimSpec};
+use skidpad_steer::{optimise, CarRun, RunStatus, SimSpec};
 use skidpad_study::bench::BenchReport;
 use skidpad_vehicle::ModelKind;
 
@@ -93,7 +93,7 @@ pub fn run(spec: &SimSpec, r: &CarRun, tuned: Option<&optimise::Tuned>) -> Value
     let mut series = json!({
         "t": s.t, "beta": s.beta, "r": s.r, "delta": s.delta, "delta_f": s.delta_f, "X": s.x, "Y": s.y,
     });
-    if spec.controller == Controller::Mcs {
+    if spec.mcs().is_some() {
         let m = series.as_object_mut().expect("object");
         m.insert("k1".into(), json!(s.k1));
         m.insert("k2".into(), json!(s.k2));
@@ -117,8 +117,8 @@ pub fn run(spec: &SimSpec, r: &CarRun, tuned: Option<&optimise::Tuned>) -> Value
         "final_state": fs,
         "peak_delta_f": r.peak_delta_f,
         "rms_tracking": r.rms_tracking.map(|t| json!({"beta": t.beta, "r": t.r})),
-        "controller": match spec.controller { Controller::Mcs => "mcs", Controller::None => "none" },
-        "weights": (spec.controller == Controller::Mcs).then(|| json!({"alpha": spec.weights.alpha, "beta_w": spec.weights.beta_w, "sigma": spec.weights.sigma})),
+        "controller": spec.controller().as_str(),
+        "weights": spec.mcs().map(|m| json!({"alpha": m.weights.alpha, "beta_w": m.weights.beta_w, "sigma": m.weights.sigma})),
         "c_e": r.c_e,
         "c_e_tuning": tuned.map(|t| json!({"cost": t.cost, "iterations": t.iterations, "evaluations": t.evaluations})),
         "series": series,

@@ -226,7 +226,9 @@ fn mcs(
 ) -> Result<CarRun, PaperError> {
     let mut s = SimSpec::new(Road::Low, step(d)).controlled(plant, reference);
     s.t_end = t_end;
-    s.c_e = c_e;
+    if let Some(m) = s.mcs_mut() {
+        m.c_e = c_e;
+    }
     run(&s).map_err(steer_err("MCS run"))
 }
 

@@ -190,7 +190,7 @@ fn fig10_mcs_absorbs_the_simplifications() {
 /// reference values.
 fn tracking_cost(c_e: &[f64]) -> f64 {
     let mut spec = skidpad_steer::optimise::tuning_spec();
-    spec.c_e = Some(c_e.to_vec());
+    spec.mcs_mut().unwrap().c_e = Some(c_e.to_vec());
     let run = skidpad_steer::run(&spec).unwrap();
     assert_eq!(run.status, RunStatus::Completed);
     let s = &run.series;

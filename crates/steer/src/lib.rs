@@ -80,18 +80,34 @@ pub const DEFAULT_WEIGHTS: McsWeights = McsWeights {
     sigma: 0.0,
 };
 
-/// One manoeuvre.
+skidpad_core::named_enum! {
+    /// The plant model of an open-loop run.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+    #[serde(rename_all = "lowercase")]
+    pub enum OpenPlant: "open-loop plant" {
+        /// The phase-canonical model (10)–(11).
+        Canonical = "canonical",
+        /// The real plant (1)–(3).
+        Real = "real",
+    }
+}
+
+impl From<OpenPlant> for Plant {
+    fn from(p: OpenPlant) -> Plant {
+        match p {
+            OpenPlant::Canonical => Plant::Canonical,
+            OpenPlant::Real => Plant::Real,
+        }
+    }
+}
+
+/// Everything MCS active steering needs besides the car.
 #[derive(Debug, Clone, PartialEq)]
-pub struct SimSpec {
-    /// The plant car.
-    pub car: Car,
-    /// The driver's steering.
-    pub steering: Steering,
-    /// Controller.
-    pub controller: Controller,
-    /// Plant model.
+pub struct McsConfig {
+    /// The plant and the coordinates the controller works in: the canonical plant, the real
+    /// plant seen through the canonical map, or the real plant in `(β, r)` (Fig. 11).
     pub plant: Plant,
-    /// Reference model (with MCS).
+    /// The reference model.
     pub reference: Reference,
     /// Adaptation weights.
     pub weights: McsWeights,
@@ -102,6 +118,42 @@ pub struct SimSpec {
     /// The car the controller is designed on (reference model, measurement map); `None` = the
     /// plant car. Set it to study a fixed controller on perturbed cars.
     pub design_car: Option<Car>,
+}
+
+impl McsConfig {
+    /// MCS on `plant` with `reference`, the default weights, `C_e = [0 1] P`, the paper's
+    /// high-friction car as the nonlinear reference.
+    pub fn new(plant: Plant, reference: Reference) -> Self {
+        Self {
+            plant,
+            reference,
+            weights: DEFAULT_WEIGHTS,
+            c_e: None,
+            ref_car: Car::paper(Road::High),
+            design_car: None,
+        }
+    }
+}
+
+/// How the steering reaches the wheels: straight from the driver, or through MCS. MCS owns its
+/// whole configuration, so a spec cannot hold MCS settings without MCS.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Control {
+    /// No controller: the driver's steering goes to the wheels of this plant model.
+    Open(OpenPlant),
+    /// MCS active steering (boxed: it holds two cars).
+    Mcs(Box<McsConfig>),
+}
+
+/// One manoeuvre.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SimSpec {
+    /// The plant car.
+    pub car: Car,
+    /// The driver's steering.
+    pub steering: Steering,
+    /// Open loop or MCS.
+    pub control: Control,
     /// End time \[s\].
     pub t_end: f64,
     /// Integrator options (`output` sets the sampling).
@@ -114,24 +166,48 @@ impl SimSpec {
         Self {
             car: Car::paper(road),
             steering,
-            controller: Controller::None,
-            plant: Plant::Real,
-            reference: Reference::Linear,
-            weights: DEFAULT_WEIGHTS,
-            c_e: None,
-            ref_car: Car::paper(Road::High),
-            design_car: None,
+            control: Control::Open(OpenPlant::Real),
             t_end: 4.0,
             options: SimOptions::default(),
         }
     }
 
-    /// With MCS, `plant` and `reference`.
+    /// With MCS on `plant` with `reference` and the defaults of [`McsConfig::new`].
     pub fn controlled(mut self, plant: Plant, reference: Reference) -> Self {
-        self.controller = Controller::Mcs;
-        self.plant = plant;
-        self.reference = reference;
+        self.control = Control::Mcs(Box::new(McsConfig::new(plant, reference)));
         self
+    }
+
+    /// Which controller.
+    pub fn controller(&self) -> Controller {
+        match self.control {
+            Control::Open(_) => Controller::None,
+            Control::Mcs(_) => Controller::Mcs,
+        }
+    }
+
+    /// The plant model (and, with MCS, its coordinates).
+    pub fn plant(&self) -> Plant {
+        match &self.control {
+            Control::Open(p) => (*p).into(),
+            Control::Mcs(m) => m.plant,
+        }
+    }
+
+    /// The MCS configuration, if controlled.
+    pub fn mcs(&self) -> Option<&McsConfig> {
+        match &self.control {
+            Control::Mcs(m) => Some(m),
+            Control::Open(_) => None,
+        }
+    }
+
+    /// The MCS configuration to change, if controlled.
+    pub fn mcs_mut(&mut self) -> Option<&mut McsConfig> {
+        match &mut self.control {
+            Control::Mcs(m) => Some(m),
+            Control::Open(_) => None,
+        }
     }
 }
 
@@ -147,9 +223,6 @@ pub enum SteerError {
     /// Invalid car.
     #[error(transparent)]
     Vehicle(#[from] skidpad_vehicle::VehicleError),
-    /// The untransformed plant was asked for without MCS.
-    #[error("plant `untransformed` is MCS applied in (beta, r): it needs the MCS controller (without control it is the real plant)")]
-    UntransformedWithoutMcs,
     /// Closed-loop steady states were asked for without MCS.
     #[error("closed-loop steady states need the MCS controller")]
     SteadyNeedsMcs,
@@ -314,19 +387,19 @@ impl Event for Spin<'_> {
     }
 }
 
-/// Builds the MCS design for a spec (reference model, `P`, `C_e`).
-pub fn design_for(spec: &SimSpec) -> Result<McsDesign, SteerError> {
-    let v = spec.car.vehicle.speed;
-    let reference = match (spec.plant, spec.reference) {
-        (Plant::Untransformed, Reference::Linear) => linear_single_track_reference(&spec.car, v),
+/// Builds the MCS design of `mcs` for `car` (reference model, `P`, `C_e`).
+pub fn design_for(car: &Car, mcs: &McsConfig) -> Result<McsDesign, SteerError> {
+    let v = car.vehicle.speed;
+    let reference = match (mcs.plant, mcs.reference) {
+        (Plant::Untransformed, Reference::Linear) => linear_single_track_reference(car, v),
         (Plant::Untransformed, Reference::Nonlinear) => {
-            linear_single_track_reference(&spec.ref_car, v)
+            linear_single_track_reference(&mcs.ref_car, v)
         }
-        (_, Reference::Linear) => linear_canonical_reference(&spec.car, v),
-        (_, Reference::Nonlinear) => linear_canonical_reference(&spec.ref_car, v),
+        (_, Reference::Linear) => linear_canonical_reference(car, v),
+        (_, Reference::Nonlinear) => linear_canonical_reference(&mcs.ref_car, v),
     };
-    let mut design = McsDesign::new(reference, None, spec.weights)?;
-    if let Some(c) = &spec.c_e {
+    let mut design = McsDesign::new(reference, None, mcs.weights)?;
+    if let Some(c) = &mcs.c_e {
         design = design.with_c_e(c.clone())?;
     }
     Ok(design)
@@ -335,25 +408,30 @@ pub fn design_for(spec: &SimSpec) -> Result<McsDesign, SteerError> {
 /// Assembles the simulated system of a spec.
 pub fn system_for(spec: &SimSpec) -> Result<CarSystem, SteerError> {
     spec.car.validate()?;
-    spec.ref_car.validate()?;
-    let design = match spec.controller {
-        Controller::Mcs => Some(design_for(spec)?),
-        Controller::None => None,
-    };
-    if spec.controller == Controller::None && spec.plant == Plant::Untransformed {
-        return Err(SteerError::UntransformedWithoutMcs);
-    }
-    let sys = CarSystem::new(
-        spec.car,
-        spec.plant,
-        spec.controller,
-        spec.reference,
-        spec.ref_car,
-        design,
-    );
-    Ok(match spec.design_car {
-        Some(d) => sys.with_design_car(d),
-        None => sys,
+    Ok(match &spec.control {
+        Control::Open(plant) => CarSystem::new(
+            spec.car,
+            (*plant).into(),
+            Controller::None,
+            Reference::Linear,
+            Car::paper(Road::High),
+            None,
+        ),
+        Control::Mcs(m) => {
+            m.ref_car.validate()?;
+            let sys = CarSystem::new(
+                spec.car,
+                m.plant,
+                Controller::Mcs,
+                m.reference,
+                m.ref_car,
+                Some(design_for(&spec.car, m)?),
+            );
+            match m.design_car {
+                Some(d) => sys.with_design_car(d),
+                None => sys,
+            }
+        }
     })
 }
 

@@ -25,6 +25,9 @@ pub enum TuneError {
     /// The design the start comes from failed.
     #[error("the MCS design to start from failed: {0}")]
     Design(#[from] crate::SteerError),
+    /// The spec to tune has no MCS controller.
+    #[error("C_e is tuned for MCS; the spec has no controller")]
+    NotMcs,
     /// The optimiser failed.
     #[error("Nelder–Mead failed: {0}")]
     Optimiser(String),
@@ -57,7 +60,9 @@ impl Cost {
     fn eval(&self, c: &[f64]) -> f64 {
         self.count.set(self.count.get() + 1);
         let mut spec = self.base.clone();
-        spec.c_e = Some(c.to_vec());
+        if let Some(m) = spec.mcs_mut() {
+            m.c_e = Some(c.to_vec());
+        }
         let Ok(res) = run(&spec) else {
             return 1e6;
         };
@@ -151,16 +156,16 @@ pub fn tune_c_e(base: &SimSpec, start: &[f64], max_iters: u64) -> Result<Tuned, 
 /// Tunes `C_e` for `base` starting from the `[0 1] P` of its own design (the `(β, r)` reference
 /// for the untransformed plant); returns the start and the result.
 pub fn tune_from_design(base: &SimSpec, max_iters: u64) -> Result<(Vec<f64>, Tuned), TuneError> {
-    let start = crate::design_for(base)?.c_e;
+    let mcs = base.mcs().ok_or(TuneError::NotMcs)?;
+    let start = crate::design_for(&base.car, mcs)?.c_e;
     let tuned = tune_c_e(base, &start, max_iters)?;
     Ok((start, tuned))
 }
 
 /// Whether `spec` needs a tuned `C_e`: MCS on the untransformed plant without one given.
 pub fn needs_tuning(spec: &SimSpec) -> bool {
-    spec.controller == crate::Controller::Mcs
-        && spec.plant == Plant::Untransformed
-        && spec.c_e.is_none()
+    spec.mcs()
+        .is_some_and(|m| m.plant == Plant::Untransformed && m.c_e.is_none())
 }
 
 /// Fig. 11's procedure for any spec that needs it (see [`needs_tuning`]): `C_e` tuned on
@@ -170,9 +175,13 @@ pub fn tune_if_needed(spec: &SimSpec, max_iters: u64) -> Result<Option<Tuned>, T
     if !needs_tuning(spec) {
         return Ok(None);
     }
-    let mut base = tuning_spec();
+    let (Some(m), mut base) = (spec.mcs(), tuning_spec()) else {
+        return Ok(None);
+    };
     base.car = spec.car;
-    base.weights = spec.weights;
-    base.reference = spec.reference;
+    if let Some(b) = base.mcs_mut() {
+        b.weights = m.weights;
+        b.reference = m.reference;
+    }
     Ok(Some(tune_from_design(&base, max_iters)?.1))
 }

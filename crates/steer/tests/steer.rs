@@ -147,13 +147,13 @@ fn closed_loop_has_no_fold_and_stable_steady_states() {
 #[test]
 fn bad_requests_are_errors() {
     let mut s = SimSpec::new(Road::Low, step(0.02)).controlled(Plant::Real, Reference::Linear);
-    s.weights.alpha = -1.0;
+    s.mcs_mut().unwrap().weights.alpha = -1.0;
     assert!(run(&s).unwrap_err().to_string().contains("alpha"));
     let mut s = SimSpec::new(Road::Low, step(0.02));
     s.options.rtol = 0.0;
     assert!(run(&s).unwrap_err().to_string().contains("rtol"));
     let mut s =
         SimSpec::new(Road::Low, step(0.02)).controlled(Plant::Untransformed, Reference::Linear);
-    s.c_e = Some(vec![f64::NAN, 1.0]);
+    s.mcs_mut().unwrap().c_e = Some(vec![f64::NAN, 1.0]);
     assert!(run(&s).unwrap_err().to_string().contains("c_e"));
 }

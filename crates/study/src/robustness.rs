@@ -87,7 +87,9 @@ pub fn robustness(nominal: &Car, samples: u64, seed: u64) -> Robustness {
     open.t_end = t_end;
     open.options.output = Output::Every(0.05);
     let mut mcs = open.clone().controlled(Plant::Real, Reference::Linear);
-    mcs.design_car = Some(*nominal);
+    if let Some(m) = mcs.mcs_mut() {
+        m.design_car = Some(*nominal);
+    }
     let rows = |base: &SimSpec| -> Vec<Row> {
         (0..samples)
             .into_par_iter()

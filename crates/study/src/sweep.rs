@@ -10,6 +10,7 @@
 
 use rayon::prelude::*;
 use skidpad_core::ParseNameError;
+use skidpad_mcs::McsWeights;
 use skidpad_steer::{run, RunStatus, SimSpec};
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
@@ -84,6 +85,11 @@ pub enum DesignProblem {
     Empty,
 }
 
+/// A sweep parameter that does not act on the base manoeuvre (an MCS weight without MCS).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+#[error("`{0}` is an MCS weight: the manoeuvre has no MCS controller to apply it to")]
+pub struct NotApplicable(pub SweepParam);
+
 /// A malformed `i/n` shard.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 #[error("--shard `{0}`: expected i/n with 0 <= i < n")]
@@ -125,7 +131,14 @@ impl SweepParam {
     }
 
     /// Sets this parameter in a spec.
-    pub fn apply(self, spec: &mut SimSpec, v: f64) {
+    ///
+    /// An MCS weight on a spec without MCS is an error: it would act on nothing.
+    pub fn apply(self, spec: &mut SimSpec, v: f64) -> Result<(), NotApplicable> {
+        fn mcs(spec: &mut SimSpec, p: SweepParam) -> Result<&mut McsWeights, NotApplicable> {
+            spec.mcs_mut()
+                .map(|m| &mut m.weights)
+                .ok_or(NotApplicable(p))
+        }
         match self {
             SweepParam::Delta => spec.steering = spec.steering.with_amplitude(v),
             SweepParam::Speed => spec.car.vehicle.speed = v,
@@ -134,9 +147,10 @@ impl SweepParam {
             SweepParam::YawInertia => spec.car.vehicle.yaw_inertia = v,
             SweepParam::AF => spec.car.vehicle.a_f = v,
             SweepParam::AR => spec.car.vehicle.a_r = v,
-            SweepParam::Alpha => spec.weights.alpha = v,
-            SweepParam::BetaW => spec.weights.beta_w = v,
+            SweepParam::Alpha => mcs(spec, self)?.alpha = v,
+            SweepParam::BetaW => mcs(spec, self)?.beta_w = v,
         }
+        Ok(())
     }
 }
 
@@ -367,15 +381,27 @@ pub fn header(design: &Design) -> String {
     h.join(",")
 }
 
-/// Runs run `i` of the sweep.
+/// Checks that every parameter of `design` acts on `base` (an MCS weight needs MCS).
+pub fn check_design(base: &SimSpec, design: &Design) -> Result<(), NotApplicable> {
+    let mut spec = base.clone();
+    design
+        .params()
+        .iter()
+        .zip(design.values(0))
+        .try_for_each(|(p, v)| p.apply(&mut spec, v))
+}
+
+/// Runs run `i` of the sweep (a row `invalid` when its parameters do not validate).
 pub fn run_one(base: &SimSpec, design: &Design, i: u64) -> Row {
     let values = design.values(i);
     let mut spec = base.clone();
-    for (p, v) in design.params().iter().zip(&values) {
-        p.apply(&mut spec, *v);
-    }
-    match run(&spec) {
-        Ok(r) => {
+    let applied = design
+        .params()
+        .iter()
+        .zip(&values)
+        .try_for_each(|(p, v)| p.apply(&mut spec, *v));
+    match applied.ok().map(|()| run(&spec)) {
+        Some(Ok(r)) => {
             let (status, spin_time) = match r.status {
                 RunStatus::Completed => (RowStatus::Completed, None),
                 RunStatus::Spun { t } => (RowStatus::Spun, Some(t)),
@@ -393,7 +419,7 @@ pub fn run_one(base: &SimSpec, design: &Design, i: u64) -> Row {
                 rms: r.rms_tracking,
             }
         }
-        Err(_) => Row {
+        _ => Row {
             run: i,
             values,
             status: RowStatus::Invalid,

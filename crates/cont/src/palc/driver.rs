@@ -1,6 +1,6 @@
 //! The driver: both directions of a continuation from a start guess, assembled into a branch.
 
-use super::{Event, Observer, Palc, Problem, Step, NoObserver};
+use super::{Event, NoObserver, Observer, Palc, Problem, Step};
 use crate::branch::{Branch, Point, SpecialPoint, Stats};
 use crate::palc::{ContError, ContinuationPar, Directions};
 use skidpad_core::linalg::{norm, Lu};
