@@ -60,15 +60,54 @@ enum Command {
     },
 }
 
+/// Anything that still panics becomes one line on stderr and exit 1, not a backtrace and 101.
+fn install_panic_hook() {
+    std::panic::set_hook(Box::new(|info| {
+        let what = info
+            .payload()
+            .downcast_ref::<&str>()
+            .map(|s| s.to_string())
+            .or_else(|| info.payload().downcast_ref::<String>().cloned())
+            .unwrap_or_default();
+        let at = info
+            .location()
+            .map(|l| format!(" at {}:{}", l.file(), l.line()))
+            .unwrap_or_default();
+        cli::note(&format!(
+            "error: internal error{at}: {what} (a bug in skidpad: please report the command)"
+        ));
+        std::process::exit(1);
+    }));
+}
+
+/// The worker pool of every parallel computation (`paper`, `portrait`, studies), built here so
+/// that a machine that cannot start the threads (a tight `ulimit -v`) gets one thread or a clear
+/// error instead of a panic deep in a computation.
+fn start_pool() -> Result<(), cli::CliError> {
+    if rayon::ThreadPoolBuilder::new().build_global().is_ok() {
+        return Ok(());
+    }
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build_global()
+        .map_err(|e| cli::CliError::runtime(anyhow::anyhow!("cannot start a worker thread: {e}")))
+}
+
 fn main() -> ExitCode {
+    install_panic_hook();
     let cli = match Cli::try_parse() {
         Ok(c) => c,
         Err(e) => {
             let code = if e.use_stderr() { 2 } else { 0 };
+            // `--help` into a closed pipe: nothing to do.
             let _ = e.print();
             return ExitCode::from(code);
         }
     };
+    if let Err(e) = start_pool() {
+        cli::note(&format!("error: {:#}", e.error));
+        return ExitCode::from(e.code);
+    }
     let result = match cli.command {
         Command::Continue(args) => continue_::run_continue(&args),
         Command::Simulate(args) => simulate::run_simulate(&args),
@@ -82,7 +121,9 @@ fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {:#}", e.error);
+            if e.code != cli::CliError::BROKEN_PIPE {
+                cli::note(&format!("error: {:#}", e.error));
+            }
             ExitCode::from(e.code)
         }
     }

@@ -502,8 +502,89 @@ fn sweeps_are_reproducible_shardable_and_resumable() {
         cut.to_str().unwrap(),
         "--resume",
     ]);
-    assert_eq!(out.status.code(), Some(1));
+    assert_eq!(
+        out.status.code(),
+        Some(2),
+        "a file of another sweep is bad input"
+    );
     assert!(String::from_utf8_lossy(&out.stderr).contains("different sweep"));
+    // doctored files: each is refused (exit 2) and left as it was
+    let lines: Vec<&str> = w.lines().collect();
+    let join = |ls: &[&str]| ls.iter().map(|l| format!("{l}\n")).collect::<String>();
+    let other_seed = {
+        // the same design with another seed
+        let p = dir.join("seed8.csv");
+        let out = skidpad(&[
+            "sweep",
+            "--steer",
+            "step:0.03",
+            "--controller",
+            "mcs",
+            "--t-end",
+            "2",
+            "--vary",
+            "mass=1200:1800,yaw_inertia=2400:3600,mu=0.7:1.3,speed=10:40",
+            "--samples",
+            "24",
+            "--seed",
+            "8",
+            "--csv",
+            p.to_str().unwrap(),
+        ]);
+        assert!(out.status.success());
+        std::fs::read_to_string(&p).unwrap()
+    };
+    assert_ne!(other_seed, w);
+    let mut edited = lines.clone();
+    let e = edited[3].replacen(",1.", ",2.", 1);
+    edited[3] = &e;
+    let doctored: Vec<(&str, String)> = vec![
+        ("another seed", other_seed),
+        (
+            "a duplicated row",
+            join(&[&lines[..4], &lines[3..4]].concat()),
+        ),
+        (
+            "reordered rows",
+            join(&[&lines[..2], &lines[3..4], &lines[2..3]].concat()),
+        ),
+        ("an edited parameter", join(&edited)),
+        ("CRLF line ends", join(&lines).replace('\n', "\r\n")),
+        ("another shard", {
+            let p = dir.join("shard1.csv");
+            std::fs::read_to_string(&p).unwrap()
+        }),
+    ];
+    for (what, text) in doctored {
+        std::fs::write(&cut, &text).unwrap();
+        let mut args = vec![
+            "sweep",
+            "--steer",
+            "step:0.03",
+            "--controller",
+            "mcs",
+            "--t-end",
+            "2",
+            "--vary",
+            "mass=1200:1800,yaw_inertia=2400:3600,mu=0.7:1.3,speed=10:40",
+            "--samples",
+            "24",
+            "--seed",
+            "7",
+            "--csv",
+        ];
+        args.push(cut.to_str().unwrap());
+        args.push("--resume");
+        let out = skidpad(&args);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{what}: {err}");
+        assert!(err.contains("--resume"), "{what}: {err}");
+        assert_eq!(
+            std::fs::read_to_string(&cut).unwrap(),
+            text,
+            "{what}: the file is left alone"
+        );
+    }
     // no NaN in a sweep file
     assert!(!w.contains("NaN") && !w.contains("inf"));
     let _ = std::fs::remove_dir_all(&dir);
@@ -630,4 +711,190 @@ fn mcs_settings_without_mcs_are_rejected() {
         );
     }
     assert!(!std::path::Path::new("/tmp/skidpad-never.csv").exists());
+}
+
+#[test]
+fn a_second_sweep_into_a_locked_file_fails_and_leaves_the_first_intact() {
+    let dir = tmpdir("sweep-lock");
+    std::fs::create_dir_all(&dir).unwrap();
+    let csv = dir.join("s.csv");
+    let args = |csv: &str| {
+        vec![
+            "sweep".to_string(),
+            "--steer".into(),
+            "step:0.03".into(),
+            "--controller".into(),
+            "mcs".into(),
+            "--vary".into(),
+            "delta=0.01:0.05:400".into(),
+            "--threads".into(),
+            "1".into(),
+            "--csv".into(),
+            csv.to_string(),
+        ]
+    };
+    let first = Command::new(env!("CARGO_BIN_EXE_skidpad"))
+        .args(args(csv.to_str().unwrap()))
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    // wait until the first sweep has the file (its header is written once it holds the lock)
+    let t0 = std::time::Instant::now();
+    while std::fs::read_to_string(&csv).map_or(true, |s| s.is_empty()) {
+        assert!(t0.elapsed().as_secs() < 60, "the first sweep did not start");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let second = Command::new(env!("CARGO_BIN_EXE_skidpad"))
+        .args(args(csv.to_str().unwrap()))
+        .output()
+        .unwrap();
+    let out = first.wait_with_output().unwrap();
+    assert!(out.status.success());
+    let err = String::from_utf8_lossy(&second.stderr);
+    assert_eq!(second.status.code(), Some(1), "{err}");
+    assert!(err.contains("locked"), "{err}");
+    // the first file is a complete, clean sweep: the same as one written alone
+    let alone = dir.join("alone.csv");
+    let out = Command::new(env!("CARGO_BIN_EXE_skidpad"))
+        .args(args(alone.to_str().unwrap()))
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    assert_eq!(
+        std::fs::read_to_string(&csv).unwrap(),
+        std::fs::read_to_string(&alone).unwrap()
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Runs the binary with `args` (stdin closed, stdout to `stdout`), killing it after 60 s.
+fn run_bounded(args: &[&str], stdout: std::process::Stdio) -> (Option<i32>, String) {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_skidpad"))
+        .args(args)
+        .stdin(std::process::Stdio::null())
+        .stdout(stdout)
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let t0 = std::time::Instant::now();
+    loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            let mut err = String::new();
+            std::io::Read::read_to_string(child.stderr.as_mut().unwrap(), &mut err).unwrap();
+            return (status.code(), err);
+        }
+        if t0.elapsed().as_secs() > 60 {
+            let _ = child.kill();
+            panic!("{args:?} hangs");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+}
+
+#[test]
+fn no_input_of_the_hardening_review_panics_or_hangs() {
+    let dir = tmpdir("hardening");
+    std::fs::create_dir_all(&dir).unwrap();
+    let tiny = dir.join("tiny.csv");
+    std::fs::write(&tiny, "0,0\n1e-320,0.03\n1,0.03\n").unwrap();
+    let tiny_spec = format!("file:{}", tiny.display());
+    let out = dir.join("out");
+    let null = std::process::Stdio::null;
+    let cases: Vec<(Vec<&str>, i32, &str)> = vec![
+        (vec!["simulate", "--steer", "ramp:0.03,1e-320"], 0, ""),
+        (vec!["simulate", "--steer", "step:0.03@1e-320"], 0, ""),
+        (vec!["simulate", "--steer", &tiny_spec], 0, ""),
+        (
+            vec![
+                "simulate",
+                "--steer",
+                "sine:1e308,1",
+                "--out",
+                out.to_str().unwrap(),
+            ],
+            1,
+            "cannot be drawn",
+        ),
+        (vec!["portrait", "--beta=-1e308,1e308"], 2, "--beta"),
+        (vec!["continue", "--vehicle", "/dev/zero"], 2, "larger than"),
+        (
+            vec!["simulate", "--steer", "file:/dev/zero"],
+            2,
+            "larger than",
+        ),
+        (
+            vec![
+                "sweep",
+                "--steer",
+                "step:0.03",
+                "--vary",
+                "delta=0:1:2",
+                "--metrics-dt",
+                "1e-9",
+                "--csv",
+                "/tmp/skidpad-never.csv",
+            ],
+            2,
+            "--metrics-dt",
+        ),
+        (
+            vec![
+                "sweep",
+                "--steer",
+                "step:0.03",
+                "--vary",
+                "delta=0:1:2",
+                "--threads",
+                "100000",
+                "--csv",
+                "/tmp/skidpad-never.csv",
+            ],
+            2,
+            "--threads",
+        ),
+        (
+            vec![
+                "sweep",
+                "--steer",
+                "step:0.03",
+                "--vary",
+                "delta=-1e308:1e308:3",
+                "--csv",
+                "/tmp/skidpad-never.csv",
+            ],
+            2,
+            "too wide",
+        ),
+        (
+            vec!["bench", "--sweep-runs", "18446744073709551615"],
+            2,
+            "--sweep-runs",
+        ),
+        (vec!["portrait", "--grid", "1000"], 2, "--grid"),
+    ];
+    for (args, code, needle) in &cases {
+        let (got, err) = run_bounded(args, null());
+        assert_eq!(got, Some(*code), "{args:?}: {err}");
+        assert!(err.contains(needle), "{args:?}: {err}");
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+    }
+    // A full disk is a runtime error naming standard output.
+    let full = std::fs::File::create("/dev/full").unwrap();
+    let (got, err) = run_bounded(&["continue"], full.into());
+    assert_eq!(got, Some(1), "{err}");
+    assert!(err.contains("standard output"), "{err}");
+    // A reader that goes away ends the command quietly.
+    let mut child = Command::new(env!("CARGO_BIN_EXE_skidpad"))
+        .args(["map", "--json"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(141), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+    assert!(!std::path::Path::new("/tmp/skidpad-never.csv").exists());
+    let _ = std::fs::remove_dir_all(&dir);
 }

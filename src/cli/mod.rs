@@ -37,6 +37,38 @@ impl CliError {
     }
 }
 
+impl CliError {
+    /// Exit status of a command whose output pipe was closed (128 + SIGPIPE, as a shell reports
+    /// a tool killed by the signal): the reader went away, so nothing is printed.
+    pub const BROKEN_PIPE: u8 = 141;
+}
+
+/// Writes `text` to stdout. A closed pipe (`skidpad … | head -1`) ends the command quietly with
+/// [`CliError::BROKEN_PIPE`]; any other write error (a full disk) is a runtime error.
+pub fn out(text: &str) -> Result<(), CliError> {
+    use std::io::Write as _;
+    let mut stdout = std::io::stdout().lock();
+    match stdout
+        .write_all(text.as_bytes())
+        .and_then(|()| stdout.flush())
+    {
+        Ok(()) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Err(CliError {
+            code: CliError::BROKEN_PIPE,
+            error: anyhow::anyhow!("broken pipe"),
+        }),
+        Err(e) => Err(CliError::runtime(anyhow::anyhow!(
+            "cannot write to standard output: {e}"
+        ))),
+    }
+}
+
+/// Writes a line to stderr; a closed or full stderr is ignored (it must not stop the work).
+pub fn note(text: &str) {
+    use std::io::Write as _;
+    let _ = writeln!(std::io::stderr().lock(), "{text}");
+}
+
 /// A usage error with a formatted message.
 #[macro_export]
 macro_rules! usage {
@@ -81,11 +113,9 @@ pub fn parse_pair(s: &str, what: &str, expected: &str) -> Result<(f64, f64), Cli
 /// carries NaN or infinity.
 pub fn print_json(doc: &Value) -> Result<(), CliError> {
     skidpad_output::json::check_finite(doc).map_err(CliError::runtime)?;
-    println!(
-        "{}",
-        serde_json::to_string_pretty(doc).map_err(CliError::runtime)?
-    );
-    Ok(())
+    let mut text = serde_json::to_string_pretty(doc).map_err(CliError::runtime)?;
+    text.push('\n');
+    out(&text)
 }
 
 /// Creates `dir` and checks that it is a writable folder, before any work starts.
@@ -104,5 +134,7 @@ pub fn prepare_out_dir(dir: &Path) -> Result<(), CliError> {
         .with_context(|| format!("--out `{}`: the folder is not writable", dir.display()))
         .map_err(CliError::usage)?;
     let _ = std::fs::remove_file(&probe);
+    // The temporary files of a killed earlier run into this folder.
+    skidpad_report::clean_stale_temps(dir);
     Ok(())
 }

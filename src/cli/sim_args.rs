@@ -30,7 +30,7 @@ pub struct SimulateArgs {
     /// Plant: canonical (Eq. 10), real (Eqs. 1-3) or untransformed (MCS in (beta, r), Fig. 11).
     #[arg(long, default_value = "real")]
     pub plant: Plant,
-    /// End time \[s\].
+    /// End time [s].
     #[arg(long, default_value_t = 4.0, allow_hyphen_values = true)]
     pub t_end: f64,
     /// Relative tolerance.
@@ -45,7 +45,7 @@ pub struct SimulateArgs {
     /// Budget of integration steps (accepted + rejected); the run fails cleanly past it.
     #[arg(long, default_value_t = 200_000)]
     pub max_steps: u64,
-    /// Sampling interval of the series \[s\].
+    /// Sampling interval of the series [s].
     #[arg(long, default_value_t = 0.01, allow_hyphen_values = true)]
     pub dt: f64,
     /// MCS integral weight alpha [default: 1e5]. Only with --controller mcs.
@@ -94,15 +94,15 @@ pub fn spec_from(a: &SimulateArgs) -> Result<SimSpec, CliError> {
     pos("rtol", a.rtol)?;
     pos("atol", a.atol)?;
     pos("dt", a.dt)?;
-    if a.t_end / a.dt > 1e7 {
+    if a.t_end > 3600.0 {
+        return Err(usage!("--t-end {} s: expected at most 3600 s", a.t_end));
+    }
+    if a.t_end / a.dt > 1e6 {
         return Err(usage!(
-            "--dt {} over --t-end {} gives more than 10^7 samples",
+            "--dt {} over --t-end {} gives more than 10^6 samples",
             a.dt,
             a.t_end
         ));
-    }
-    if a.t_end > 3600.0 {
-        return Err(usage!("--t-end {} s: expected at most 3600 s", a.t_end));
     }
     let mut spec = SimSpec::new(a.car.road, steering);
     spec.car = car;

@@ -1,6 +1,6 @@
 //! `skidpad bench`: the standard problems, timed with warm-up and repeats.
 
-use crate::cli::{print_json, CliError};
+use crate::cli::{out, print_json, CliError};
 use crate::usage;
 use clap::Args;
 use skidpad_output::{json, text};
@@ -19,14 +19,14 @@ pub struct BenchArgs {
 
 /// `skidpad bench`.
 pub fn run_bench(a: &BenchArgs) -> Result<(), CliError> {
-    if a.sweep_runs == 0 {
-        return Err(usage!("--sweep-runs 0: expected at least 1"));
+    if a.sweep_runs == 0 || a.sweep_runs > 10_000_000 {
+        return Err(usage!("--sweep-runs {}: expected 1..=10^7", a.sweep_runs));
     }
     let report = standard_problems(a.sweep_runs).map_err(CliError::runtime)?;
     if a.json {
         print_json(&json::bench(&report))
     } else {
-        print!("{}", text::bench(&report));
+        out(&text::bench(&report))?;
         Ok(())
     }
 }

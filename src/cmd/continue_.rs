@@ -1,6 +1,6 @@
 //! `skidpad continue`.
 
-use crate::cli::{prepare_out_dir, print_json, CarArgs, CliError};
+use crate::cli::{note, out, prepare_out_dir, print_json, CarArgs, CliError};
 use crate::usage;
 use clap::Args;
 use skidpad_analysis::{diagram, DiagramError, DiagramSpec};
@@ -27,7 +27,7 @@ pub struct ContinueArgs {
     /// Upper end of the parameter window (default: delta 0.1, speed 60, mu 1.5).
     #[arg(long, allow_hyphen_values = true)]
     pub max: Option<f64>,
-    /// Fixed steering angle \[rad\] when delta is not free.
+    /// Fixed steering angle [rad] when delta is not free.
     #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
     pub delta: f64,
     /// Fixed speed [m/s] when speed is not free (default: the car's).
@@ -37,13 +37,13 @@ pub struct ContinueArgs {
     #[arg(long, default_value_t = 1.0, allow_hyphen_values = true)]
     pub mu: f64,
     /// Initial pseudo-arclength step (default: 1/200 of the window width, at most 1e-3).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub ds: Option<f64>,
     /// Largest pseudo-arclength step (default: 1/40 of the window width, at least 0.05).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub ds_max: Option<f64>,
-    /// Point budget per direction.
-    #[arg(long, default_value_t = ContinuationPar::default().max_points)]
+    /// Point budget per direction (at most 10^6).
+    #[arg(long, default_value_t = ContinuationPar::default().max_points, allow_hyphen_values = true)]
     pub max_points: usize,
     /// Print one JSON document on stdout instead of the table.
     #[arg(long)]
@@ -76,6 +76,23 @@ pub fn run_continue(a: &ContinueArgs) -> Result<(), CliError> {
             window.1
         ));
     }
+    // The fixed value of the free parameter is its start: rejected rather than ignored.
+    let unused = match a.param {
+        Param::Delta => (a.delta != 0.0).then_some("delta"),
+        Param::Speed => a.speed.is_some().then_some("speed"),
+        Param::Mu => (a.mu != 1.0).then_some("mu"),
+    };
+    if let Some(name) = unused {
+        return Err(usage!(
+            "--{name} fixes {name} when another parameter is free; with --param {name} use --min/--max"
+        ));
+    }
+    if a.max_points > 1_000_000 {
+        return Err(usage!(
+            "--max-points {}: expected at most 10^6",
+            a.max_points
+        ));
+    }
     if let Some(dir) = &a.out {
         prepare_out_dir(dir)?;
     }
@@ -95,12 +112,12 @@ pub fn run_continue(a: &ContinueArgs) -> Result<(), CliError> {
         let doc = json::branch(&branch, &car_name, a.model);
         print_json(&doc)?;
     } else {
-        print!(
-            "{}",
-            text::special_points(&branch, &format!("{car_name}, model {}", a.model.as_str()))
-        );
+        out(&text::special_points(
+            &branch,
+            &format!("{car_name}, model {}", a.model.as_str()),
+        ))?;
     }
-    eprintln!("skidpad continue: {}", branch.stop_summary());
+    note(&format!("skidpad continue: {}", branch.stop_summary()));
     if let Some(dir) = &a.out {
         let stem = format!(
             "branch_{}_{}_{}",

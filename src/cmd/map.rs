@@ -1,6 +1,6 @@
 //! `skidpad map`: stability boundaries as fold curves in two parameters.
 
-use crate::cli::{parse_pair, prepare_out_dir, print_json, CarArgs, CliError};
+use crate::cli::{note, out, parse_pair, prepare_out_dir, print_json, CarArgs, CliError};
 use crate::usage;
 use clap::Args;
 use serde_json::json;
@@ -111,10 +111,10 @@ pub fn run_map(a: &MapArgs) -> Result<(), CliError> {
             "curves": curves.iter().map(json::fold_curve).collect::<Vec<_>>(),
         }))?;
     } else {
-        print!("{}", text::fold_curves(&curves));
+        out(&text::fold_curves(&curves))?;
     }
     for c in &curves {
-        eprintln!("skidpad map: {}", c.branch.stop_summary());
+        note(&format!("skidpad map: {}", c.branch.stop_summary()));
     }
     if let Some(dir) = &a.out {
         let stem = format!("map_{}", second.as_str());
@@ -161,15 +161,15 @@ fn run_closed_loop_map(a: &MapArgs, second: Param) -> Result<(), CliError> {
             })).collect::<Vec<_>>(),
         }))?;
     } else {
-        println!("MCS closed loop (real plant, linear reference): steady states continued in delta over [-{w}, {w}] (existence and folds; their stability at the converged gains is what Fig. 7 of `skidpad paper` checks)");
+        out(&format!("MCS closed loop (real plant, linear reference): steady states continued in delta over [-{w}, {w}] (existence and folds; their stability at the converged gains is what Fig. 7 of `skidpad paper` checks)\n"))?;
         for s in &rows {
-            println!(
-                "  {name} = {:.4}: {} limit points; steady states for delta in [{:+.4}, {:+.4}]",
+            out(&format!(
+                "  {name} = {:.4}: {} limit points; steady states for delta in [{:+.4}, {:+.4}]\n",
                 s.value,
                 s.limit_points().len(),
                 s.delta_range().0,
                 s.delta_range().1
-            );
+            ))?;
         }
     }
     Ok(())

@@ -1,6 +1,6 @@
 //! `skidpad paper` and `skidpad tire`.
 
-use crate::cli::{prepare_out_dir, CliError};
+use crate::cli::{note, prepare_out_dir, CliError};
 use std::path::Path;
 
 /// `skidpad paper`: every figure of the paper and the report.
@@ -9,7 +9,7 @@ pub fn run_paper(out: &Path) -> Result<(), CliError> {
     let paper = skidpad_paper::compute().map_err(CliError::runtime)?;
     let files = skidpad_paper::render(&paper, out).map_err(CliError::runtime)?;
     for f in files {
-        println!("{}", f.display());
+        crate::cli::out(&format!("{}\n", f.display()))?;
     }
     Ok(())
 }
@@ -18,6 +18,6 @@ pub fn run_paper(out: &Path) -> Result<(), CliError> {
 pub fn run_tire(out: &Path) -> Result<(), CliError> {
     prepare_out_dir(out)?;
     skidpad_paper::render_fig4(out).map_err(CliError::runtime)?;
-    eprintln!("skidpad tire: wrote fig4 to {}", out.display());
+    note(&format!("skidpad tire: wrote fig4 to {}", out.display()));
     Ok(())
 }

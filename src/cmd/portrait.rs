@@ -1,6 +1,6 @@
 //! `skidpad portrait`.
 
-use crate::cli::{parse_pair, prepare_out_dir, print_json, CarArgs, CliError};
+use crate::cli::{out, parse_pair, prepare_out_dir, print_json, CarArgs, CliError};
 use crate::usage;
 use clap::Args;
 use skidpad_analysis::{car_portrait, PortraitSpec};
@@ -16,22 +16,22 @@ pub struct PortraitArgs {
     /// The car: built-in on a road, or from a file.
     #[command(flatten)]
     pub car: CarArgs,
-    /// Steering angle \[rad\].
+    /// Steering angle [rad].
     #[arg(long, default_value_t = 0.01, allow_hyphen_values = true)]
     pub delta: f64,
-    /// β window `lo,hi` \[rad\].
+    /// β window `lo,hi` [rad].
     #[arg(long, default_value = "-0.3,0.3", allow_hyphen_values = true)]
     pub beta: String,
     /// r window `lo,hi` [rad/s].
     #[arg(long, default_value = "-0.6,0.6", allow_hyphen_values = true)]
     pub r: String,
-    /// Basin grid cells per axis.
-    #[arg(long, default_value_t = 80)]
+    /// Basin grid cells per axis (at most 400: 160 000 simulations).
+    #[arg(long, default_value_t = 80, allow_hyphen_values = true)]
     pub grid: usize,
-    /// Integration time for basin cells and separatrices \[s\].
+    /// Integration time for basin cells and separatrices [s].
     #[arg(long, default_value_t = 20.0)]
     pub t_end: f64,
-    /// Controller: only none (the MCS loop is 10-dimensional: no phase plane).
+    /// Controller: only none (the MCS loop has 7 dynamic states: no phase plane).
     #[arg(long, default_value = "none")]
     pub controller: Controller,
     /// Print one JSON document on stdout.
@@ -61,8 +61,15 @@ pub fn run_portrait(a: &PortraitArgs) -> Result<(), CliError> {
     if !a.delta.is_finite() {
         return Err(usage!("--delta {}: expected a finite angle", a.delta));
     }
-    if a.grid == 0 || a.grid > 1000 {
-        return Err(usage!("--grid {}: expected 1..=1000", a.grid));
+    if a.grid == 0 || a.grid > 400 {
+        return Err(usage!("--grid {}: expected 1..=400", a.grid));
+    }
+    for (name, (lo, hi)) in [("beta", w[0]), ("r", w[1])] {
+        if !((hi - lo).is_finite() && lo.abs().max(hi.abs()) <= 1e3) {
+            return Err(usage!(
+                "--{name} {lo:e},{hi:e}: expected a window within ±1000 (the car spins at |β| = π/2)"
+            ));
+        }
     }
     if !(a.t_end > 0.0 && a.t_end <= 3600.0) {
         return Err(usage!(
@@ -82,7 +89,7 @@ pub fn run_portrait(a: &PortraitArgs) -> Result<(), CliError> {
     if a.json {
         print_json(&json::portrait(&pt, a.delta))?;
     } else {
-        print!("{}", text::portrait(&pt));
+        out(&text::portrait(&pt))?;
     }
     if let Some(dir) = &a.out {
         write_separatrices(&pt, &dir.join("portrait_separatrices.csv"))

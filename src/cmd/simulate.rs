@@ -1,6 +1,8 @@
 //! `skidpad simulate`.
 
-use crate::cli::{ensure_c_e, prepare_out_dir, print_json, spec_from, CliError, SimulateArgs};
+use crate::cli::{
+    ensure_c_e, note, out, prepare_out_dir, print_json, spec_from, CliError, SimulateArgs,
+};
 use skidpad_output::{json, run_figure, text, write_run};
 use skidpad_report::render;
 use skidpad_steer::{run, RunStatus};
@@ -16,15 +18,15 @@ pub fn run_simulate(a: &SimulateArgs) -> Result<(), CliError> {
     if a.json {
         print_json(&json::run(&spec, &r, tuned.as_ref()))?;
     } else {
-        print!("{}", text::run_summary(&r));
+        out(&text::run_summary(&r))?;
     }
     match &r.status {
-        RunStatus::Completed => eprintln!("skidpad simulate: completed at t = {}", r.t_final),
-        RunStatus::Spun { t } => {
-            eprintln!("skidpad simulate: the car spun (|beta| reached pi/2) at t = {t:.6} s")
-        }
+        RunStatus::Completed => note(&format!("skidpad simulate: completed at t = {}", r.t_final)),
+        RunStatus::Spun { t } => note(&format!(
+            "skidpad simulate: the car spun (|beta| reached pi/2) at t = {t:.6} s"
+        )),
         RunStatus::Failed { t, reason } => {
-            eprintln!("skidpad simulate: failed at t = {t}: {reason}")
+            note(&format!("skidpad simulate: failed at t = {t}: {reason}"))
         }
     }
     if let Some(dir) = &a.out {

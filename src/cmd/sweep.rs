@@ -1,9 +1,9 @@
 //! `skidpad sweep`.
 
-use crate::cli::{spec_from, CliError, SimulateArgs};
+use crate::cli::{note, spec_from, CliError, SimulateArgs};
 use crate::usage;
 use clap::Args;
-use skidpad_study::sweep::{check_design, sweep_to_file, Design, Shard};
+use skidpad_study::sweep::{check_design, sweep_to_file, Design, Shard, SweepError};
 use std::path::PathBuf;
 
 /// Arguments of `skidpad sweep`.
@@ -31,7 +31,7 @@ pub struct SweepArgs {
     /// The CSV file the rows are streamed to.
     #[arg(long)]
     pub csv: PathBuf,
-    /// Sampling interval \[s\] on which each run's peak δ_f and RMS tracking error are evaluated.
+    /// Sampling interval [s] on which each run's peak δ_f and RMS tracking error are evaluated.
     #[arg(long, default_value_t = 0.05)]
     pub metrics_dt: f64,
     /// Worker threads (default: every core).
@@ -43,13 +43,18 @@ pub struct SweepArgs {
 pub fn run_sweep(a: &SweepArgs) -> Result<(), CliError> {
     let base = spec_from(&a.sim)?;
     let mut base = base;
-    if !(a.metrics_dt.is_finite() && a.metrics_dt > 0.0) {
+    // Each run keeps its metric samples in memory: at most 10^5 of them.
+    if !(a.metrics_dt.is_finite() && a.metrics_dt > 0.0) || base.t_end / a.metrics_dt > 1e5 {
         return Err(usage!(
-            "--metrics-dt {}: expected a positive interval",
-            a.metrics_dt
+            "--metrics-dt {}: expected a positive interval giving at most 10^5 samples over --t-end {}",
+            a.metrics_dt,
+            base.t_end
         ));
     }
     base.options.output = skidpad_sim::Output::Every(a.metrics_dt);
+    if a.samples == Some(0) {
+        return Err(usage!("--samples 0: expected at least 1"));
+    }
     let design = Design::parse(&a.vary, a.samples, a.seed).map_err(|e| usage!("--vary: {e}"))?;
     check_design(&base, &design).map_err(|e| usage!("--vary: {e}"))?;
     let shard = Shard::parse(&a.shard).map_err(CliError::usage)?;
@@ -62,8 +67,12 @@ pub fn run_sweep(a: &SweepArgs) -> Result<(), CliError> {
             ));
         }
     }
-    if a.threads == Some(0) {
-        return Err(usage!("--threads 0: expected at least 1"));
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    if let Some(t) = a.threads.filter(|&t| t == 0 || t > 4 * cores) {
+        return Err(usage!(
+            "--threads {t}: expected 1..={} (four per core of this machine)",
+            4 * cores
+        ));
     }
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(a.threads.unwrap_or(0))
@@ -82,13 +91,19 @@ pub fn run_sweep(a: &SweepArgs) -> Result<(), CliError> {
     let t0 = std::time::Instant::now();
     let n = pool
         .install(|| sweep_to_file(&base, &design, shard, &a.csv, a.resume, &|k| bar.inc(k)))
-        .map_err(CliError::runtime)?;
+        .map_err(|e| match e {
+            // Before any run: the file named is not one this sweep can write or continue.
+            SweepError::Open { .. }
+            | SweepError::ResumeHeader { .. }
+            | SweepError::ResumeRow { .. } => CliError::usage(e),
+            _ => CliError::runtime(e),
+        })?;
     bar.finish_and_clear();
-    eprintln!(
+    note(&format!(
         "skidpad sweep: {n} runs written to {} in {:.3} s on {} threads",
         a.csv.display(),
         t0.elapsed().as_secs_f64(),
         pool.current_num_threads()
-    );
+    ));
     Ok(())
 }

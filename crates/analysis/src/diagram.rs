@@ -108,6 +108,10 @@ pub fn diagram(spec: &DiagramSpec) -> Result<Branch, DiagramError> {
     finite_positive("speed", spec.speed)?;
     finite_positive("mu", spec.mu)?;
     finite("delta", spec.delta)?;
+    if spec.free != Param::Delta {
+        // Speed and friction are positive: a window reaching 0 would walk out of the model.
+        finite_positive(&format!("{} window lower end", spec.free), spec.window.0)?;
+    }
     let model = VehicleModel::new(spec.car, spec.model);
     let mut params = vec![0.0, spec.speed, spec.mu];
     let mut x0 = vec![0.0, 0.0];
@@ -122,23 +126,32 @@ pub fn diagram(spec: &DiagramSpec) -> Result<Branch, DiagramError> {
             },
             detect_bp: false,
             detect_hopf: false,
-            detect_lp: false,
             ..spec.options.clone()
         };
         let b = continuation(&Problem::new(model, params.clone(), DELTA), &x0, &par)?;
-        let last = b.points.last().expect("a branch holds its start point");
-        if last.param != spec.delta {
-            let turn =
-                b.points
-                    .iter()
-                    .map(|p| p.param)
-                    .fold(0.0, |m: f64, p| if p.abs() > m.abs() { p } else { m });
+        // The run lands exactly on the window bound it reaches (a backward-only branch lists
+        // its points from that end to the start).
+        let Some(end) = b.points.iter().find(|p| p.param == spec.delta) else {
+            // The branch folds first: report the located fold (or the furthest point).
+            let turn = b
+                .special(Label::Lp)
+                .next()
+                .map(|s| s.param)
+                .unwrap_or_else(|| {
+                    b.points.iter().map(|p| p.param).fold(0.0, |m: f64, p| {
+                        if p.abs() > m.abs() {
+                            p
+                        } else {
+                            m
+                        }
+                    })
+                });
             return Err(DiagramError::Unreachable {
                 delta: spec.delta,
                 turn,
             });
-        }
-        x0 = last.state.clone();
+        };
+        x0 = end.state.clone();
     }
     params[DELTA] = spec.delta;
     if spec.free == Param::Delta {

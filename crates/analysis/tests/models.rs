@@ -443,3 +443,45 @@ fn fold_curve_in_delta_and_speed() {
     };
     assert!(at(8.0) > at(40.0));
 }
+
+#[test]
+fn speed_diagrams_at_mirrored_steering_angles_are_mirrored() {
+    // The branch in V at δ = −0.01 is the mirror image of the one at +0.01 (a session-2 review
+    // found every negative δ reported as unreachable).
+    let lp = |delta: f64| {
+        let mut spec = skidpad_analysis::DiagramSpec::new(
+            Car::paper(Road::Low),
+            ModelKind::Full,
+            skidpad_vehicle::Param::Speed,
+        );
+        spec.delta = delta;
+        let b = skidpad_analysis::diagram(&spec).unwrap();
+        let found = b.special(Label::Lp).next().cloned();
+        found.expect("a fold in V")
+    };
+    let (p, m) = (lp(0.01), lp(-0.01));
+    assert!(
+        (p.param - m.param).abs() < 1e-9,
+        "{} vs {}",
+        p.param,
+        m.param
+    );
+    for (a, b) in p.state.iter().zip(&m.state) {
+        assert!((a + b).abs() < 1e-9, "{:?} vs {:?}", p.state, m.state);
+    }
+    // Beyond the fold the start cannot be reached, on either side, and the message names it.
+    for d in [0.05, -0.05] {
+        let mut spec = skidpad_analysis::DiagramSpec::new(
+            Car::paper(Road::Low),
+            ModelKind::Full,
+            skidpad_vehicle::Param::Speed,
+        );
+        spec.delta = d;
+        match skidpad_analysis::diagram(&spec) {
+            Err(skidpad_analysis::DiagramError::Unreachable { turn, .. }) => {
+                assert!((turn.abs() - 0.015841341802151).abs() < 1e-9, "{turn}")
+            }
+            other => panic!("{other:?}"),
+        }
+    }
+}

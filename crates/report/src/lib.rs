@@ -86,6 +86,37 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), ReportError> {
     })
 }
 
+/// Removes the temporary files ([`write_atomic`]'s `.tmp-<pid>-<name>`) that a killed run left
+/// in `dir`: those whose process is gone (on Linux, no `/proc/<pid>`; elsewhere nothing is
+/// removed). Returns how many were removed.
+pub fn clean_stale_temps(dir: &Path) -> usize {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return 0;
+    };
+    let proc = Path::new("/proc");
+    if !proc.join("self").exists() {
+        return 0;
+    }
+    let mut removed = 0;
+    for e in entries.flatten() {
+        let name = e.file_name().to_string_lossy().to_string();
+        let Some(pid) = name
+            .strip_prefix(".tmp-")
+            .and_then(|rest| rest.split_once('-'))
+            .and_then(|(pid, _)| pid.parse::<u32>().ok())
+        else {
+            continue;
+        };
+        if pid != std::process::id()
+            && !proc.join(pid.to_string()).exists()
+            && std::fs::remove_file(e.path()).is_ok()
+        {
+            removed += 1;
+        }
+    }
+    removed
+}
+
 /// A temporary sibling of `path` that keeps its extension (image encoders look at it).
 fn temp_path(path: &Path) -> PathBuf {
     let name = path
@@ -379,11 +410,25 @@ impl DrawError {
     }
 }
 
+/// The largest axis value a figure draws: beyond it the tick computation of the plotting
+/// library does not terminate (ranges near ±1e308), and no physical quantity of skidpad's is
+/// that large.
+pub const MAX_AXIS: f64 = 1e100;
+
 fn draw_panel<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     panel: &Panel,
 ) -> Result<(), DrawError> {
     let ((x0, x1), (y0, y1)) = panel.ranges();
+    for (axis, lo, hi) in [("x", x0, x1), ("y", y0, y1)] {
+        let ok = lo.is_finite() && hi.is_finite() && lo < hi && lo.abs().max(hi.abs()) <= MAX_AXIS;
+        if !ok {
+            return Err(DrawError(format!(
+                "panel `{}`: the {axis} range [{lo:.3e}, {hi:.3e}] cannot be drawn (finite, increasing and within ±{MAX_AXIS:e} expected)",
+                panel.title
+            )));
+        }
+    }
     let mut chart = ChartBuilder::on(area)
         .caption(&panel.title, ("sans-serif", 20))
         .margin(12)
@@ -585,5 +630,30 @@ mod tests {
         );
         assert!(!dir.join("u.csv").exists());
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
+
+#[cfg(test)]
+mod stale {
+    use super::*;
+
+    #[test]
+    fn temporaries_of_dead_processes_are_removed_and_others_kept() {
+        let dir = std::env::temp_dir().join(format!("skidpad-stale-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        // pid 4194304 is above Linux's largest pid: that process cannot exist.
+        let dead = dir.join(".tmp-4194304-fig.png");
+        let mine = dir.join(format!(".tmp-{}-fig.png", std::process::id()));
+        let data = dir.join("fig.png");
+        for p in [&dead, &mine, &data] {
+            std::fs::write(p, b"x").unwrap();
+        }
+        let removed = clean_stale_temps(&dir);
+        if Path::new("/proc/self").exists() {
+            assert_eq!(removed, 1);
+            assert!(!dead.exists());
+        }
+        assert!(mine.exists() && data.exists());
+        let _ = std::fs::remove_dir_all(&dir);
     }
 }

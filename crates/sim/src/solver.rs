@@ -52,8 +52,10 @@ pub enum StepOutcome {
 macro_rules! segment_rhs {
     ($s:ident) => {{
         let (a, end, stop) = ($s.seg_start, $s.ends[$s.seg], $s.stop);
+        // Never below the segment's start: breakpoints as close as 1e-320 make the shift
+        // larger than the segment.
         let left = if end < stop {
-            end - 1e-12 * (end - a).max(1e-300)
+            (end - 1e-12 * (end - a).max(1e-300)).max(a)
         } else {
             end
         };

@@ -71,6 +71,9 @@ pub enum Steering {
     Table(Vec<(f64, f64)>),
 }
 
+/// The largest steering file read (16 MiB, some 500 000 rows): a bound on memory for any input.
+pub const MAX_FILE_BYTES: u64 = 16 << 20;
+
 /// A malformed steering spec or file.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SteeringError {
@@ -81,6 +84,22 @@ pub enum SteeringError {
         spec: String,
         /// What is wrong.
         message: String,
+    },
+    /// The CSV file cannot be read.
+    #[error("cannot read steering file `{path}`: {message}")]
+    Io {
+        /// File path.
+        path: String,
+        /// OS message.
+        message: String,
+    },
+    /// The file is larger than [`MAX_FILE_BYTES`].
+    #[error("steering file `{path}` is larger than {limit} bytes: not a steering table")]
+    TooLarge {
+        /// File path.
+        path: String,
+        /// The limit.
+        limit: u64,
     },
     /// The CSV file is malformed.
     #[error("{path}:{line}: {message}")]
@@ -231,11 +250,23 @@ impl Steering {
     /// [`Steering::from_csv_str`] on a file.
     pub fn from_csv_file(path: &Path) -> Result<Steering, SteeringError> {
         let p = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| SteeringError::File {
+        let io = |e: std::io::Error| SteeringError::Io {
             path: p.clone(),
-            line: 0,
             message: e.to_string(),
-        })?;
+        };
+        let mut text = String::new();
+        let file = std::fs::File::open(path).map_err(io)?;
+        std::io::Read::read_to_string(
+            &mut std::io::Read::take(file, MAX_FILE_BYTES + 1),
+            &mut text,
+        )
+        .map_err(io)?;
+        if text.len() as u64 > MAX_FILE_BYTES {
+            return Err(SteeringError::TooLarge {
+                path: p,
+                limit: MAX_FILE_BYTES,
+            });
+        }
         Steering::from_csv_str(&text, &p)
     }
 

@@ -62,6 +62,9 @@ pub enum DesignProblem {
     /// A bound is not a finite number.
     #[error("`{0}` is not a finite number")]
     Number(String),
+    /// The range is so wide that its width overflows.
+    #[error("the range of `{0}` is too wide (its width is not a finite number)")]
+    Width(String),
     /// A count is not an integer.
     #[error("`{0}` is not a count")]
     Count(String),
@@ -113,6 +116,30 @@ pub enum SweepError {
         path: PathBuf,
         /// The header found.
         header: String,
+    },
+    /// A row of the file to resume is not a row of this sweep.
+    #[error("--resume: `{path}` line {line}: {problem}; it was not written by this sweep")]
+    ResumeRow {
+        /// The file.
+        path: PathBuf,
+        /// 1-based line.
+        line: usize,
+        /// What does not match.
+        problem: String,
+    },
+    /// Another process is writing the file.
+    #[error("`{path}` is being written by another sweep (it is locked); wait for it or choose another file")]
+    Locked {
+        /// The file.
+        path: PathBuf,
+    },
+    /// The file cannot be opened for writing.
+    #[error("cannot open `{path}` for writing: {source}")]
+    Open {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        source: std::io::Error,
     },
     /// Writing the file failed.
     #[error("cannot write `{path}`: {source}")]
@@ -195,6 +222,13 @@ impl Design {
                     .filter(|v| v.is_finite())
                     .ok_or_else(|| err(DesignProblem::Number(s.to_string())))
             };
+            let width_ok = |lo: f64, hi: f64| {
+                if (hi - lo).is_finite() {
+                    Ok((lo, hi))
+                } else {
+                    Err(err(DesignProblem::Width(item.to_string())))
+                }
+            };
             match (samples.is_some(), parts.len()) {
                 (false, 3) => {
                     let n: usize = parts[2]
@@ -204,9 +238,13 @@ impl Design {
                     if n == 0 || n > 100_000 {
                         return Err(err(DesignProblem::CountRange(n)));
                     }
-                    grid.push((p, num(parts[0])?, num(parts[1])?, n));
+                    let (lo, hi) = width_ok(num(parts[0])?, num(parts[1])?)?;
+                    grid.push((p, lo, hi, n));
                 }
-                (true, 2) => ranges.push((p, num(parts[0])?, num(parts[1])?)),
+                (true, 2) => {
+                    let (lo, hi) = width_ok(num(parts[0])?, num(parts[1])?)?;
+                    ranges.push((p, lo, hi));
+                }
                 _ => return Err(err(DesignProblem::Fields(item.to_string()))),
             }
         }
@@ -461,12 +499,21 @@ impl Shard {
     }
 }
 
-/// Reads the run indices already in a (possibly torn) sweep CSV, and the byte length of its
-/// complete lines (a torn last line is cut off on resume).
+/// Checks a (possibly torn) sweep CSV against the sweep it claims to continue and returns the
+/// run indices it already holds and the byte length of its complete lines (a torn last line is
+/// cut off on resume).
+///
+/// Every complete row must be a row of this sweep: its header, LF line ends, the right number of
+/// columns, the shard's runs in order from its first (the sweep writes rows in run order, so an
+/// interrupted file holds a prefix), and parameter values equal to
+/// those the design gives the run (so a file of another seed, design or shard, or with
+/// duplicated, reordered or edited parameters, is refused; the outcome columns are not re-run).
 pub fn completed_runs(
     path: &Path,
-    expected_header: &str,
+    design: &Design,
+    shard: Shard,
 ) -> Result<(std::collections::BTreeSet<u64>, u64), SweepError> {
+    let expected_header = header(design);
     let text = std::fs::read_to_string(path).map_err(|source| SweepError::ResumeRead {
         path: path.to_path_buf(),
         source,
@@ -474,26 +521,58 @@ pub fn completed_runs(
     let mut done = std::collections::BTreeSet::new();
     let mut len = 0u64;
     let cols = expected_header.split(',').count();
+    let bad = |line: usize, problem: String| SweepError::ResumeRow {
+        path: path.to_path_buf(),
+        line,
+        problem,
+    };
     for (k, line) in text.split_inclusive('\n').enumerate() {
         if !line.ends_with('\n') {
             break; // torn last line
         }
-        let l = line.trim_end();
+        if line.ends_with("\r\n") {
+            return Err(bad(k + 1, "CRLF line end (the sweep writes LF)".into()));
+        }
+        let l = &line[..line.len() - 1];
         if k == 0 {
             if l != expected_header {
                 return Err(SweepError::ResumeHeader {
                     path: path.to_path_buf(),
-                    header: l.to_string(),
+                    header: l.chars().take(200).collect(),
                 });
             }
-        } else {
-            if l.split(',').count() != cols {
-                break;
-            }
-            if let Ok(i) = l.split(',').next().unwrap_or("").parse::<u64>() {
-                done.insert(i);
-            }
+            len += line.len() as u64;
+            continue;
         }
+        let cells: Vec<&str> = l.split(',').collect();
+        if cells.len() != cols {
+            return Err(bad(
+                k + 1,
+                format!("{} columns, expected {cols}", cells.len()),
+            ));
+        }
+        let i: u64 = cells[0]
+            .parse()
+            .map_err(|_| bad(k + 1, format!("run index `{}` is not a count", cells[0])))?;
+        // Rows are written in run order, so a partial file holds the first runs of the shard.
+        let expected = shard.index + done.len() as u64 * shard.count;
+        if i != expected || i >= design.len() {
+            return Err(bad(
+                k + 1,
+                format!("run {i} where this sweep and shard write run {expected}"),
+            ));
+        }
+        let want: Vec<String> = design.values(i).iter().map(|v| fmt(*v)).collect();
+        if cells[1..=want.len()] != want.iter().map(String::as_str).collect::<Vec<_>>()[..] {
+            return Err(bad(
+                k + 1,
+                format!(
+                    "the parameters of run {i} are not the design's ({})",
+                    want.join(",")
+                ),
+            ));
+        }
+        done.insert(i);
         len += line.len() as u64;
     }
     Ok((done, len))
@@ -531,7 +610,9 @@ pub fn run_sweep(
     Ok(count)
 }
 
-/// Writes `header` + rows of a fresh sweep into `path` (truncating), or resumes it.
+/// Writes `header` + rows of a fresh sweep into `path` (truncating), or resumes it after
+/// checking it (see [`completed_runs`]). The file is locked exclusively while the sweep runs: a
+/// second sweep into it fails with [`SweepError::Locked`] and leaves it alone.
 pub fn sweep_to_file(
     base: &SimSpec,
     design: &Design,
@@ -545,24 +626,39 @@ pub fn sweep_to_file(
         path: path.to_path_buf(),
         source,
     };
-    let (done, keep) = if resume && path.exists() {
-        completed_runs(path, &head)?
+    // Open without truncating, lock, and only then decide what to keep.
+    let mut f = std::fs::OpenOptions::new()
+        .read(true)
+        .write(true)
+        .create(true)
+        .truncate(false)
+        .open(path)
+        .map_err(|source| SweepError::Open {
+            path: path.to_path_buf(),
+            source,
+        })?;
+    match f.try_lock() {
+        Ok(()) => {}
+        Err(std::fs::TryLockError::WouldBlock) => {
+            return Err(SweepError::Locked {
+                path: path.to_path_buf(),
+            })
+        }
+        Err(std::fs::TryLockError::Error(e)) => return Err(write_err(e)),
+    }
+    let (done, keep) = if resume {
+        completed_runs(path, design, shard)?
     } else {
         (Default::default(), 0)
     };
-    let mut f = if keep > 0 {
+    if keep > 0 {
         // Cut a torn last line, then append after the complete ones.
-        let mut f = std::fs::OpenOptions::new()
-            .write(true)
-            .open(path)
-            .map_err(write_err)?;
         f.set_len(keep).map_err(write_err)?;
         std::io::Seek::seek(&mut f, std::io::SeekFrom::End(0)).map_err(write_err)?;
-        f
     } else {
-        let mut f = std::fs::File::create(path).map_err(write_err)?;
+        f.set_len(0).map_err(write_err)?;
+        std::io::Seek::seek(&mut f, std::io::SeekFrom::Start(0)).map_err(write_err)?;
         writeln!(f, "{head}").map_err(write_err)?;
-        f
-    };
+    }
     run_sweep(base, design, shard, &done, &mut f, progress).map_err(write_err)
 }

@@ -4,6 +4,10 @@ use serde::{Deserialize, Serialize};
 use skidpad_tyre::{AxleTyres, MagicFormula, Road, TyreError};
 use std::path::Path;
 
+/// The largest car file read (64 KiB; the example files are under 1 KiB): a bound on the memory
+/// any input can take.
+pub const MAX_FILE_BYTES: u64 = 64 << 10;
+
 /// Errors of vehicle construction and file loading.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum VehicleError {
@@ -34,6 +38,14 @@ pub enum VehicleError {
         path: String,
         /// Parser message (with line and column).
         message: String,
+    },
+    /// The file is larger than [`MAX_FILE_BYTES`].
+    #[error("vehicle file `{path}` is larger than {limit} bytes: not a car file")]
+    TooLarge {
+        /// File path.
+        path: String,
+        /// The limit.
+        limit: u64,
     },
     /// The file could not be read.
     #[error("cannot read vehicle file `{path}`: {message}")]
@@ -236,12 +248,29 @@ impl Car {
         Ok(car)
     }
 
-    /// Loads a car from a TOML file.
+    /// Loads a car from a TOML file (at most [`MAX_FILE_BYTES`]).
     pub fn from_toml_file(path: &Path) -> Result<Car, VehicleError> {
         let p = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| VehicleError::Io {
+        let io = |e: std::io::Error| VehicleError::Io {
             path: p.clone(),
             message: e.to_string(),
+        };
+        let file = std::fs::File::open(path).map_err(io)?;
+        let mut bytes = Vec::new();
+        std::io::Read::read_to_end(
+            &mut std::io::Read::take(file, MAX_FILE_BYTES + 1),
+            &mut bytes,
+        )
+        .map_err(io)?;
+        if bytes.len() as u64 > MAX_FILE_BYTES {
+            return Err(VehicleError::TooLarge {
+                path: p,
+                limit: MAX_FILE_BYTES,
+            });
+        }
+        let text = String::from_utf8(bytes).map_err(|e| VehicleError::Io {
+            path: p.clone(),
+            message: format!("not UTF-8 text ({e})"),
         })?;
         Car::from_toml_str(&text, &p)
     }
