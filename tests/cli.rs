@@ -421,8 +421,9 @@ fn map_json_has_params_objects() {
     );
 }
 
-fn sweep(csv: &std::path::Path, extra: &[&str]) -> std::process::Output {
-    let mut args = vec![
+/// The arguments of the test sweep with `seed`, into `csv`.
+fn sweep_args<'a>(csv: &'a std::path::Path, seed: &'a str) -> Vec<&'a str> {
+    vec![
         "sweep",
         "--steer",
         "step:0.03",
@@ -435,10 +436,14 @@ fn sweep(csv: &std::path::Path, extra: &[&str]) -> std::process::Output {
         "--samples",
         "24",
         "--seed",
-        "7",
+        seed,
         "--csv",
         csv.to_str().unwrap(),
-    ];
+    ]
+}
+
+fn sweep(csv: &std::path::Path, extra: &[&str]) -> std::process::Output {
+    let mut args = sweep_args(csv, "7");
     args.extend_from_slice(extra);
     let out = skidpad(&args);
     assert!(

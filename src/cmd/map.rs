@@ -148,29 +148,9 @@ fn run_closed_loop_map(a: &MapArgs, second: Param) -> Result<(), CliError> {
     base.car = car;
     let rows =
         closed_loop_fold_scan(&base, second, (lo.1, hi.1), w, 12).map_err(CliError::runtime)?;
-    let name = second.as_str();
     if a.json {
-        print_json(&json!({
-            "params": ["delta", name],
-            "controller": "mcs",
-            "closed_loop": rows.iter().map(|s| json!({
-                "params": {name: s.value},
-                "limit_points": s.limit_points().iter().map(|d| json!({"delta": d, name: s.value})).collect::<Vec<_>>(),
-                "delta_range": [s.delta_range().0, s.delta_range().1],
-                "stop_reason": s.curve.stop_summary(),
-            })).collect::<Vec<_>>(),
-        }))?;
+        print_json(&json::closed_loop_scan(&rows, second))
     } else {
-        out(&format!("MCS closed loop (real plant, linear reference): steady states continued in delta over [-{w}, {w}] (existence and folds; their stability at the converged gains is what Fig. 7 of `skidpad paper` checks)\n"))?;
-        for s in &rows {
-            out(&format!(
-                "  {name} = {:.4}: {} limit points; steady states for delta in [{:+.4}, {:+.4}]\n",
-                s.value,
-                s.limit_points().len(),
-                s.delta_range().0,
-                s.delta_range().1
-            ))?;
-        }
+        out(&text::closed_loop_scan(&rows, second, w))
     }
-    Ok(())
 }

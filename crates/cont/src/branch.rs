@@ -223,6 +223,21 @@ pub struct Branch {
 }
 
 impl Branch {
+    /// The parameter vector at the special point `sp` of this branch, checked for a two-parameter
+    /// continuation in the branch's free parameter and `pb`.
+    pub fn params_at(&self, sp: &SpecialPoint, pb: usize) -> Result<Vec<f64>, crate::ContError> {
+        let mut params = self.params.clone();
+        if self.free >= params.len() || pb >= params.len() || pb == self.free {
+            return Err(crate::ContError::Dimension {
+                what: "second parameter index",
+                got: pb,
+                expected: params.len(),
+            });
+        }
+        params[self.free] = sp.param;
+        Ok(params)
+    }
+
     /// Both stop reasons in one line.
     pub fn stop_summary(&self) -> String {
         let mut parts = Vec::new();

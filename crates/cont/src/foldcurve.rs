@@ -243,17 +243,8 @@ impl FoldStart {
                 }
             },
         };
-        let mut params = branch.params.clone();
-        if branch.free >= params.len() || pb >= params.len() || pb == branch.free {
-            return Err(ContError::Dimension {
-                what: "second parameter index",
-                got: pb,
-                expected: params.len(),
-            });
-        }
-        params[branch.free] = lp.param;
         Ok(FoldStart {
-            params,
+            params: branch.params_at(lp, pb)?,
             pa: branch.free,
             pb,
             x0: lp.state.clone(),

@@ -135,17 +135,8 @@ impl HopfStart {
                 param: h.param,
             });
         };
-        let mut params = branch.params.clone();
-        if branch.free >= params.len() || pb >= params.len() || pb == branch.free {
-            return Err(ContError::Dimension {
-                what: "second parameter index",
-                got: pb,
-                expected: params.len(),
-            });
-        }
-        params[branch.free] = h.param;
         Ok(HopfStart {
-            params,
+            params: branch.params_at(h, pb)?,
             pa: branch.free,
             pb,
             x0: h.state.clone(),

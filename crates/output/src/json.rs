@@ -6,9 +6,10 @@ use crate::named;
 use serde_json::{json, Map, Value};
 use skidpad_analysis::Portrait;
 use skidpad_cont::{Branch, FoldCurve, FoldLabel};
+use skidpad_steer::steady::ClosedLoopSlice;
 use skidpad_steer::{optimise, CarRun, RunStatus, SimSpec};
 use skidpad_study::bench::BenchReport;
-use skidpad_vehicle::ModelKind;
+use skidpad_vehicle::{ModelKind, Param};
 
 /// A `null` (a non-finite number) at a path of a document.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
@@ -177,5 +178,21 @@ pub fn bench(report: &BenchReport) -> Value {
     json!({
         "problems": probs,
         "sweep": { "runs": report.sweep_runs, "timings": report.sweep },
+    })
+}
+
+/// The document of `skidpad map --controller mcs --json`: the closed loop's steady states per
+/// value of the second parameter.
+pub fn closed_loop_scan(rows: &[ClosedLoopSlice], second: Param) -> Value {
+    let name = second.as_str();
+    json!({
+        "params": ["delta", name],
+        "controller": "mcs",
+        "closed_loop": rows.iter().map(|s| json!({
+            "params": {name: s.value},
+            "limit_points": s.limit_points().iter().map(|d| json!({"delta": d, name: s.value})).collect::<Vec<_>>(),
+            "delta_range": [s.delta_range().0, s.delta_range().1],
+            "stop_reason": s.curve.stop_summary(),
+        })).collect::<Vec<_>>(),
     })
 }

@@ -2,8 +2,10 @@
 
 use skidpad_analysis::Portrait;
 use skidpad_cont::{Branch, FoldCurve};
+use skidpad_steer::steady::ClosedLoopSlice;
 use skidpad_steer::{CarRun, RunStatus};
 use skidpad_study::bench::BenchReport;
+use skidpad_vehicle::Param;
 use std::fmt::Write as _;
 
 /// MATCONT-like table of a branch's special points and a summary of the work.
@@ -198,5 +200,21 @@ pub fn bench(report: &BenchReport) -> String {
         s,
         "(lfr_diagram counts a Jacobian as 3 RHS-equivalent dual sweeps in its ratio.)"
     );
+    s
+}
+
+/// The closed loop's steady states per value of the second parameter, over `|δ| ≤ w`.
+pub fn closed_loop_scan(rows: &[ClosedLoopSlice], second: Param, w: f64) -> String {
+    let mut s = format!("MCS closed loop (real plant, linear reference): steady states continued in delta over [-{w}, {w}] (existence and folds; their stability at the converged gains is what Fig. 7 of `skidpad paper` checks)\n");
+    for r in rows {
+        let (lo, hi) = r.delta_range();
+        let _ = writeln!(
+            s,
+            "  {} = {:.4}: {} limit points; steady states for delta in [{lo:+.4}, {hi:+.4}]",
+            second.as_str(),
+            r.value,
+            r.limit_points().len()
+        );
+    }
     s
 }
