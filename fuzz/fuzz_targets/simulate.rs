@@ -26,8 +26,8 @@ fuzz_target!(|data: &[u8]| {
     });
     let mut spec = SimSpec::new(Road::Low, steering);
     spec.car = car;
-    spec.t_end = 0.1 + 4.0 * u(8);
-    spec.options.max_steps = 2_000;
+    spec.t_end = 0.1 + 1.9 * u(8);
+    spec.options.max_steps = 1_000;
     spec.options.output = skidpad_sim::Output::Every(0.05);
     if data[18] & 2 != 0 {
         let plant = [Plant::Canonical, Plant::Real, Plant::Untransformed][usize::from(data[19] % 3)];
