@@ -903,3 +903,28 @@ fn no_input_of_the_hardening_review_panics_or_hangs() {
     assert!(!std::path::Path::new("/tmp/skidpad-never.csv").exists());
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn one_exit_code_rule_across_commands() {
+    // A start point outside the window is bad input for every command that meets it.
+    for args in [
+        &["continue", "--min", "0.1", "--max", "0.2"][..],
+        &["map", "--min=-0.5,70", "--max", "0.5,80"][..],
+    ] {
+        let out = skidpad(args);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains("outside the window"), "{args:?}: {err}");
+    }
+    // A start that the branch from straight-ahead driving cannot reach is a runtime failure.
+    let out = skidpad(&["continue", "--param", "speed", "--delta", "0.05"]);
+    assert_eq!(out.status.code(), Some(1));
+    // A long step past the window bound lands on it rather than leaving the model's domain.
+    let out = skidpad(&["continue", "--param", "speed", "--min", "1", "--max", "300"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(
+        err.contains("at speed = 300") && err.contains("at speed = 1"),
+        "{err}"
+    );
+}

@@ -38,6 +38,19 @@ impl CliError {
 }
 
 impl CliError {
+    /// The one rule for diagrams and maps: a numerical failure at the start (Newton, the
+    /// tangent) or an unreachable start is a runtime failure (1); anything else — an option, a
+    /// window, a car — is bad input (2).
+    pub fn from_diagram(e: skidpad_analysis::DiagramError) -> Self {
+        use skidpad_analysis::DiagramError as D;
+        use skidpad_cont::ContError as C;
+        match e {
+            D::Continuation(C::StartNotConverged { .. } | C::StartTangent)
+            | D::Unreachable { .. } => CliError::runtime(e),
+            _ => CliError::usage(e),
+        }
+    }
+
     /// Exit status of a command whose output pipe was closed (128 + SIGPIPE, as a shell reports
     /// a tool killed by the signal): the reader went away, so nothing is printed.
     pub const BROKEN_PIPE: u8 = 141;

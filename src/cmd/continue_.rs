@@ -3,7 +3,7 @@
 use crate::cli::{note, out, prepare_out_dir, print_json, CarArgs, CliError};
 use crate::usage;
 use clap::Args;
-use skidpad_analysis::{diagram, DiagramError, DiagramSpec};
+use skidpad_analysis::{diagram, DiagramSpec};
 use skidpad_cont::ContinuationPar;
 use skidpad_output::{diagram_figure, json, text, write_branch_csv};
 use skidpad_vehicle::{ModelKind, Param};
@@ -53,17 +53,6 @@ pub struct ContinueArgs {
     pub out: Option<PathBuf>,
 }
 
-fn diagram_error(e: DiagramError) -> CliError {
-    match e {
-        DiagramError::Continuation(
-            skidpad_cont::ContError::StartNotConverged { .. }
-            | skidpad_cont::ContError::StartTangent,
-        )
-        | DiagramError::Unreachable { .. } => CliError::runtime(e),
-        _ => CliError::usage(e),
-    }
-}
-
 /// `skidpad continue`.
 pub fn run_continue(a: &ContinueArgs) -> Result<(), CliError> {
     let (car, car_name) = a.car.load()?;
@@ -107,7 +96,7 @@ pub fn run_continue(a: &ContinueArgs) -> Result<(), CliError> {
     if let Some(ds_max) = a.ds_max {
         spec.options.ds_max = ds_max;
     }
-    let branch = diagram(&spec).map_err(diagram_error)?;
+    let branch = diagram(&spec).map_err(CliError::from_diagram)?;
     if a.json {
         let doc = json::branch(&branch, &car_name, a.model);
         print_json(&doc)?;

@@ -4,7 +4,7 @@ use crate::cli::{note, out, parse_pair, prepare_out_dir, print_json, CarArgs, Cl
 use crate::usage;
 use clap::Args;
 use serde_json::json;
-use skidpad_analysis::{fold_curves, DiagramError};
+use skidpad_analysis::fold_curves;
 use skidpad_cont::FoldCurve;
 use skidpad_output::{json, map_figure, text, write_curves};
 use skidpad_report::render;
@@ -87,10 +87,7 @@ fn compute(
     dwin: (f64, f64),
     swin: (f64, f64),
 ) -> Result<Vec<FoldCurve>, CliError> {
-    fold_curves(car, model, second, swin, dwin).map_err(|e| match e {
-        DiagramError::Continuation(_) => CliError::runtime(e),
-        _ => CliError::usage(e),
-    })
+    fold_curves(car, model, second, swin, dwin).map_err(CliError::from_diagram)
 }
 
 /// `skidpad map`.

@@ -234,9 +234,6 @@ impl<'a, M: System> Palc<'a, M> {
         if angle > self.par.max_angle && self.ds > 2.0 * self.par.ds_min {
             return reject(self, obs);
         }
-        if !self.ev.in_domain(&y) {
-            return Step::Stopped(StopReason::LeftDomain { param: z[n] });
-        }
         let mut s_new = self.ds;
         // Parameter window: land exactly on the bound.
         let mut hit_bound = None;
@@ -271,6 +268,11 @@ impl<'a, M: System> Palc<'a, M> {
                     return Step::Stopped(StopReason::ParameterWindow { bound });
                 }
             }
+        }
+        // The domain is checked on the point kept: a step that overshoots the window is first
+        // shortened to the bound, so a window inside the domain is never left by a long step.
+        if !self.ev.in_domain(&y) {
+            return Step::Stopped(StopReason::LeftDomain { param: z[n] });
         }
         let Some((mut pt, tests)) = self.analyse(&y, &t, bp) else {
             return Step::Stopped(StopReason::SingularJacobian { param: z[n] });
