@@ -202,25 +202,19 @@ pub struct McsWeights {
 
 impl McsWeights {
     fn validate(&self) -> Result<(), McsError> {
-        for (name, v, pos) in [
-            ("alpha", self.alpha, true),
-            ("beta_w", self.beta_w, true),
-            ("sigma", self.sigma, false),
-        ] {
-            let ok = v.is_finite() && if pos { v > 0.0 } else { v >= 0.0 };
-            if !ok {
-                return Err(McsError::Weight {
+        use skidpad_core::validate::{finite_non_negative, finite_positive};
+        let weight = |name: &'static str, v: f64, check: fn(&str, f64) -> Result<f64, _>| {
+            check(name, v)
+                .map(|_| ())
+                .map_err(|e: skidpad_core::InvalidValue| McsError::Weight {
                     name,
                     value: v,
-                    expected: if pos {
-                        "a finite positive number"
-                    } else {
-                        "a finite number ≥ 0"
-                    },
-                });
-            }
-        }
-        Ok(())
+                    expected: e.expected,
+                })
+        };
+        weight("alpha", self.alpha, finite_positive)?;
+        weight("beta_w", self.beta_w, finite_positive)?;
+        weight("sigma", self.sigma, finite_non_negative)
     }
 }
 

@@ -197,15 +197,13 @@ impl Trajectory {
 }
 
 fn check_pos(name: &'static str, v: f64) -> Result<(), SimError> {
-    if v.is_finite() && v > 0.0 {
-        Ok(())
-    } else {
-        Err(SimError::InvalidOption {
+    skidpad_core::validate::finite_positive(name, v)
+        .map(|_| ())
+        .map_err(|e| SimError::InvalidOption {
             name,
             value: v,
-            expected: "a finite positive number",
+            expected: e.expected,
         })
-    }
 }
 
 /// Checks the options, the time span and the initial state.

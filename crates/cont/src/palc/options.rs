@@ -3,6 +3,7 @@
 use crate::branch::Label;
 use serde::{Deserialize, Serialize};
 use skidpad_core::newton::NewtonError;
+use skidpad_core::validate::finite_positive;
 
 /// Which way(s) to continue from the start point.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -171,15 +172,13 @@ impl ContinuationPar {
     /// Checks every option, naming the offending one.
     pub fn validate(&self) -> Result<(), ContError> {
         let pos = |name: &'static str, v: f64| {
-            if v.is_finite() && v > 0.0 {
-                Ok(())
-            } else {
-                Err(ContError::InvalidOption {
+            finite_positive(name, v)
+                .map(|_| ())
+                .map_err(|e| ContError::InvalidOption {
                     name,
                     value: v,
-                    expected: "a finite positive number",
+                    expected: e.expected,
                 })
-            }
         };
         pos("ds", self.ds)?;
         pos("ds_min", self.ds_min)?;
