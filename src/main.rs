@@ -1,7 +1,8 @@
 //! `skidpad`: bifurcation analysis of a single-track car and the figures of Catino, Santini &
 //! di Bernardo (CDC 2003). A thin client of the skidpad library crates.
 //!
-//! Exit codes: 0 success, 2 usage or validation error, 1 runtime failure.
+//! Exit codes: 0 success, 2 usage or validation error, 1 runtime failure, 141 when the reader
+//! of the output went away.
 
 mod cli;
 mod cmd {

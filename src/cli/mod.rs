@@ -122,8 +122,8 @@ pub fn parse_pair(s: &str, what: &str, expected: &str) -> Result<(f64, f64), Cli
     }
 }
 
-/// Prints a JSON document, refusing one that holds a non-finite number: no output ever
-/// carries NaN or infinity.
+/// Prints a JSON document, refusing one with a `null` in an array (where serde_json writes a
+/// NaN or infinity); `null` object fields are absent values.
 pub fn print_json(doc: &Value) -> Result<(), CliError> {
     skidpad_output::json::check_finite(doc).map_err(CliError::runtime)?;
     let mut text = serde_json::to_string_pretty(doc).map_err(CliError::runtime)?;

@@ -94,6 +94,7 @@ pub fn run_sweep(a: &SweepArgs) -> Result<(), CliError> {
         .map_err(|e| match e {
             // Before any run: the file named is not one this sweep can write or continue.
             SweepError::Open { .. }
+            | SweepError::ResumeRead { .. }
             | SweepError::ResumeHeader { .. }
             | SweepError::ResumeRow { .. } => CliError::usage(e),
             _ => CliError::runtime(e),

@@ -355,6 +355,12 @@ fn hopf_curve_of_the_brusselator() {
         (vr[0].hypot(vi[0]) * 3f64.sqrt() - 1.0).abs() < 1e-9,
         "unit norm"
     );
+    // The phase is fixed: the real part the larger, orthogonal to the imaginary part.
+    let d = |a: &[f64], b: &[f64]| a[0] * b[0] + a[1] * b[1];
+    assert!(
+        d(&vr, &vr) >= d(&vi, &vi) && d(&vr, &vi).abs() < 1e-9,
+        "{vr:?} {vi:?}"
+    );
     let hc = skidpad_cont::hopf_curve(
         &Brusselator,
         &b,

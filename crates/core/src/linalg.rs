@@ -201,7 +201,13 @@ pub fn null_vector(a: &[f64], n: usize) -> Option<Vec<f64>> {
     if n == 0 || !scale.is_finite() {
         return None;
     }
-    let shift = 1e-10 * scale.max(f64::MIN_POSITIVE);
+    if scale == 0.0 {
+        // The zero matrix: every vector is a null vector.
+        let mut e = vec![0.0; n];
+        e[0] = 1.0;
+        return Some(e);
+    }
+    let shift = 1e-10 * scale;
     let mut m = a.to_vec();
     for i in 0..n {
         m[i * n + i] -= shift;
@@ -219,7 +225,12 @@ pub fn null_vector(a: &[f64], n: usize) -> Option<Vec<f64>> {
         }
         v.iter_mut().for_each(|x| *x /= nv);
     }
-    Some(v)
+    // Only a vector the matrix (nearly) annihilates is a null vector.
+    let av = (0..n)
+        .map(|i| (0..n).map(|j| a[i * n + j] * v[j]).sum::<f64>().powi(2))
+        .sum::<f64>()
+        .sqrt();
+    (av <= 1e-6 * scale * n as f64).then_some(v)
 }
 
 /// Eigenvalues of the row-major `n × n` matrix `a`, sorted by decreasing real part.
@@ -307,6 +318,12 @@ mod tests {
         for (x, y) in v.iter().zip(e) {
             assert!((x - s * y).abs() < 1e-12, "{v:?}");
         }
+    }
+
+    #[test]
+    fn null_vectors_of_the_zero_matrix_and_none_of_a_regular_one() {
+        assert_eq!(null_vector(&[0.0; 4], 2), Some(vec![1.0, 0.0]));
+        assert_eq!(null_vector(&[2.0, 0.0, 0.0, 3.0], 2), None);
     }
 
     #[test]

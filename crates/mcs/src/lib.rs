@@ -383,10 +383,8 @@ impl LoopLayout {
 /// unknown to the controller, which sees only `x`.
 #[derive(Debug, Clone)]
 pub struct McsLoop<P> {
-    /// The plant.
-    pub plant: P,
-    /// The controller.
-    pub design: McsDesign,
+    plant: P,
+    design: McsDesign,
 }
 
 impl<P: System> McsLoop<P> {
@@ -398,6 +396,16 @@ impl<P: System> McsLoop<P> {
             }));
         }
         Ok(Self { plant, design })
+    }
+
+    /// The plant.
+    pub fn plant(&self) -> &P {
+        &self.plant
+    }
+
+    /// The controller.
+    pub fn design(&self) -> &McsDesign {
+        &self.design
     }
 
     /// Where the states are.
@@ -457,6 +465,11 @@ impl<P: System> System for McsLoop<P> {
             .rhs(&y[l.reference.clone()], rho, &mut f[l.reference]);
         f[l.gains].copy_from_slice(&dk[..n]);
         f[l.gain_r] = dk[n];
+    }
+    /// The plant's domain (at the reference input in place of the control, which the domain of
+    /// a phase-canonical plant does not depend on).
+    fn in_domain(&self, y: &[f64], p: &[f64]) -> bool {
+        self.plant.in_domain(&y[self.layout().plant], p) && y.iter().all(|v| v.is_finite())
     }
 }
 

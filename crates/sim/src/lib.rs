@@ -30,7 +30,7 @@ mod tableau;
 
 use serde::{Deserialize, Serialize};
 use skidpad_core::System;
-pub use solver::{Failure, Solver, StepOutcome};
+pub use solver::{Failure, NoStep, Solver, StepOutcome};
 use std::time::Instant;
 pub use tableau::Method;
 
@@ -321,7 +321,8 @@ pub fn simulate<M: System, I: Input>(
                 break;
             }
             let to = to.min(t_stop);
-            solver.interpolate(to, &mut buf);
+            // A step was just accepted: its dense output exists.
+            let _ = solver.interpolate(to, &mut buf);
             traj.t.push(to);
             traj.y.push(buf.clone());
             next_out_k += 1;
@@ -331,7 +332,7 @@ pub fn simulate<M: System, I: Input>(
             traj.y.push(solver.y().to_vec());
         }
         if let Some((k, te)) = fired {
-            solver.interpolate(te, &mut buf);
+            let _ = solver.interpolate(te, &mut buf);
             traj.t.push(te);
             traj.y.push(buf.clone());
             traj.status = Status::Event {
@@ -366,7 +367,7 @@ fn locate<M: System, I: Input>(
 ) -> f64 {
     let root = skidpad_core::root::illinois(
         |t| {
-            solver.interpolate(t, buf);
+            let _ = solver.interpolate(t, buf);
             Ok::<f64, std::convert::Infallible>(ev.value(t, buf))
         },
         (ta, tb),

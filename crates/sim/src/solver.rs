@@ -31,6 +31,11 @@ pub enum Failure {
     NonFinite,
 }
 
+/// [`Solver::interpolate`] without a step just accepted to interpolate in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+#[error("no accepted step to interpolate in: call Solver::step first")]
+pub struct NoStep;
+
 /// The result of [`Solver::step`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum StepOutcome {
@@ -216,14 +221,17 @@ impl<'a, M: System, I: Input> Solver<'a, M, I> {
         }
     }
 
-    /// The solution at `t` within the last accepted step, from its dense output (7th order
-    /// for DOP853, 4th for DOPRI5).
-    pub fn interpolate(&mut self, t: f64, out: &mut [f64]) {
-        if self.pending {
-            let mut f = segment_rhs!(self);
-            self.st.ensure_dense(&mut f);
+    /// The solution at `t` within the step [`Solver::step`] just accepted, from its dense
+    /// output (7th order for DOP853, 4th for DOPRI5). There is none before the first step, after
+    /// `Finished` or a failure, and after [`Solver::set_stop_time`]: [`NoStep`].
+    pub fn interpolate(&mut self, t: f64, out: &mut [f64]) -> Result<(), NoStep> {
+        if !self.pending {
+            return Err(NoStep);
         }
+        let mut f = segment_rhs!(self);
+        self.st.ensure_dense(&mut f);
         self.st.interpolate(t, out);
+        Ok(())
     }
 
     /// Current time.

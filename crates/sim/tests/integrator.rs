@@ -261,7 +261,7 @@ fn the_public_stepper_lands_on_stop_times_and_interpolates_the_exact_solution() 
     while let StepOutcome::Accepted { t_old, t } = s.step().unwrap() {
         steps += 1;
         let tm = 0.5 * (t_old + t);
-        s.interpolate(tm, &mut y);
+        s.interpolate(tm, &mut y).unwrap();
         assert!((y[0] - (w * tm).cos()).abs() < 1e-8, "t = {tm}: {y:?}");
     }
     assert!(steps > 3);
@@ -276,6 +276,7 @@ fn the_public_stepper_lands_on_stop_times_and_interpolates_the_exact_solution() 
         s.set_stop_time(2.0).is_err(),
         "the stop time cannot go back"
     );
+    assert!(s.interpolate(2.4, &mut y).is_err(), "no step just accepted");
     // The driver gives the same end state and work as driving the stepper by hand to t = 1
     // (with no sampling, so no dense output: the same steps).
     let o = SimOptions {

@@ -528,7 +528,14 @@ pub fn completed_runs(
     };
     for (k, line) in text.split_inclusive('\n').enumerate() {
         if !line.ends_with('\n') {
-            break; // torn last line
+            // A torn last line; a torn header must at least be the start of this header.
+            if k == 0 && !expected_header.starts_with(line) {
+                return Err(SweepError::ResumeHeader {
+                    path: path.to_path_buf(),
+                    header: line.chars().take(200).collect(),
+                });
+            }
+            break;
         }
         if line.ends_with("\r\n") {
             return Err(bad(k + 1, "CRLF line end (the sweep writes LF)".into()));
@@ -651,13 +658,17 @@ pub fn sweep_to_file(
     } else {
         (Default::default(), 0)
     };
+    // A regular file is cut to what is kept; a device or pipe (`/dev/null`) is written as is.
+    let regular = f.metadata().map(|m| m.is_file()).unwrap_or(false);
     if keep > 0 {
         // Cut a torn last line, then append after the complete ones.
         f.set_len(keep).map_err(write_err)?;
         std::io::Seek::seek(&mut f, std::io::SeekFrom::End(0)).map_err(write_err)?;
     } else {
-        f.set_len(0).map_err(write_err)?;
-        std::io::Seek::seek(&mut f, std::io::SeekFrom::Start(0)).map_err(write_err)?;
+        if regular {
+            f.set_len(0).map_err(write_err)?;
+            std::io::Seek::seek(&mut f, std::io::SeekFrom::Start(0)).map_err(write_err)?;
+        }
         writeln!(f, "{head}").map_err(write_err)?;
     }
     run_sweep(base, design, shard, &done, &mut f, progress).map_err(write_err)

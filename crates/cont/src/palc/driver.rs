@@ -48,6 +48,13 @@ pub fn continuation_with_observer<M: System>(
             p_max: par.p_max,
         });
     }
+    if problem.params.len() != sys.n_params() {
+        return Err(ContError::Dimension {
+            what: "parameter vector",
+            got: problem.params.len(),
+            expected: sys.n_params(),
+        });
+    }
     let mut ev = Evaluator::new(sys, &problem.params, problem.free);
     if x0.len() != n {
         return Err(ContError::Dimension {

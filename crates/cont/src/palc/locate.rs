@@ -224,9 +224,15 @@ fn hopf_kernel(a: &[f64], n: usize, omega: f64) -> Option<Kernel> {
         big[(n + i) * m + i] = -omega;
     }
     let u = null_vector(&big, m)?;
+    // Any complex multiple e^{iθ} v is an eigenvector: rotate so that the real part is the
+    // larger and orthogonal to the imaginary part (a Hopf curve normalises by v_re).
+    let (vr, vi) = (&u[..n], &u[n..]);
+    let (a, b, c) = (dot(vr, vr), dot(vi, vi), dot(vr, vi));
+    let th = 0.5 * (-2.0 * c).atan2(a - b);
+    let (cs, sn) = (th.cos(), th.sin());
     Some(Kernel::Hopf {
-        v_re: u[..n].to_vec(),
-        v_im: u[n..].to_vec(),
+        v_re: vr.iter().zip(vi).map(|(r, i)| r * cs - i * sn).collect(),
+        v_im: vr.iter().zip(vi).map(|(r, i)| r * sn + i * cs).collect(),
     })
 }
 

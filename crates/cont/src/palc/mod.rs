@@ -235,6 +235,9 @@ impl<'a, M: System> Palc<'a, M> {
             return reject(self, obs);
         }
         let mut s_new = self.ds;
+        // Whether the step (before any landing) stayed in the domain: a failed landing of a
+        // step that had left it is reported as leaving the domain.
+        let stayed_in = self.ev.in_domain(&y);
         // Parameter window: land exactly on the bound.
         let mut hit_bound = None;
         let p_new = y[n];
@@ -264,6 +267,9 @@ impl<'a, M: System> Palc<'a, M> {
                     let diff: Vec<f64> = y.iter().zip(&z).map(|(a, b)| a - b).collect();
                     s_new = dot(&tau, &diff);
                 }
+                None if !stayed_in => {
+                    return Step::Stopped(StopReason::LeftDomain { param: z[n] });
+                }
                 None => {
                     return Step::Stopped(StopReason::ParameterWindow { bound });
                 }
@@ -271,7 +277,12 @@ impl<'a, M: System> Palc<'a, M> {
         }
         // The domain is checked on the point kept: a step that overshoots the window is first
         // shortened to the bound, so a window inside the domain is never left by a long step.
-        if !self.ev.in_domain(&y) {
+        let kept_in = if hit_bound.is_some() {
+            self.ev.in_domain(&y)
+        } else {
+            stayed_in
+        };
+        if !kept_in {
             return Step::Stopped(StopReason::LeftDomain { param: z[n] });
         }
         let Some((mut pt, tests)) = self.analyse(&y, &t, bp) else {
