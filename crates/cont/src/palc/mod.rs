@@ -1,6 +1,6 @@
 //! Pseudo-arclength continuation (PALC) of equilibria, written as a state machine
 //! ([`Palc::init`], [`Palc::next_point`]) driven by [`continuation`], with an [`Observer`] hook
-//! that can stop a run. One module per concern: [`options`](self::options) (options and errors),
+//! that can stop a run. One module per concern: `options` (options and errors),
 //! the problem and its events, the state machine (here), the corrector, the location of special
 //! points, and the driver.
 

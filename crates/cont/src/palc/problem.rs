@@ -66,7 +66,7 @@ impl Observer for NoObserver {
     }
 }
 
-/// Result of one [`Palc::next_point`] call.
+/// Result of one [`crate::Palc::next_point`] call.
 #[derive(Debug)]
 pub enum Step {
     /// New points (special points located in the step first, then the new regular point).
