@@ -519,23 +519,7 @@ fn sweeps_are_reproducible_shardable_and_resumable() {
     let other_seed = {
         // the same design with another seed
         let p = dir.join("seed8.csv");
-        let out = skidpad(&[
-            "sweep",
-            "--steer",
-            "step:0.03",
-            "--controller",
-            "mcs",
-            "--t-end",
-            "2",
-            "--vary",
-            "mass=1200:1800,yaw_inertia=2400:3600,mu=0.7:1.3,speed=10:40",
-            "--samples",
-            "24",
-            "--seed",
-            "8",
-            "--csv",
-            p.to_str().unwrap(),
-        ]);
+        let out = skidpad(&sweep_args(&p, "8"));
         assert!(out.status.success());
         std::fs::read_to_string(&p).unwrap()
     };
@@ -562,23 +546,7 @@ fn sweeps_are_reproducible_shardable_and_resumable() {
     ];
     for (what, text) in doctored {
         std::fs::write(&cut, &text).unwrap();
-        let mut args = vec![
-            "sweep",
-            "--steer",
-            "step:0.03",
-            "--controller",
-            "mcs",
-            "--t-end",
-            "2",
-            "--vary",
-            "mass=1200:1800,yaw_inertia=2400:3600,mu=0.7:1.3,speed=10:40",
-            "--samples",
-            "24",
-            "--seed",
-            "7",
-            "--csv",
-        ];
-        args.push(cut.to_str().unwrap());
+        let mut args = sweep_args(&cut, "7");
         args.push("--resume");
         let out = skidpad(&args);
         let err = String::from_utf8_lossy(&out.stderr);
