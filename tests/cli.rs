@@ -896,3 +896,91 @@ fn one_exit_code_rule_across_commands() {
         "{err}"
     );
 }
+
+#[test]
+fn each_kind_of_error_has_one_exit_code_in_every_command() {
+    let dir = tmpdir("exit-table");
+    std::fs::create_dir_all(&dir).unwrap();
+    let bad_car = dir.join("bad.toml");
+    std::fs::write(&bad_car, "[vehicle]\nmass = -1\n").unwrap();
+    let bad = bad_car.to_str().unwrap();
+    let file = dir.join("a-file");
+    std::fs::write(&file, "x").unwrap();
+    let f = file.to_str().unwrap();
+    // (kind, command line, exit code)
+    let table: Vec<(&str, Vec<&str>, i32)> = vec![
+        ("invalid car", vec!["continue", "--vehicle", bad], 2),
+        (
+            "invalid car",
+            vec!["simulate", "--vehicle", bad, "--steer", "step:0.01"],
+            2,
+        ),
+        ("invalid car", vec!["map", "--vehicle", bad], 2),
+        ("invalid car", vec!["portrait", "--vehicle", bad], 2),
+        (
+            "invalid car",
+            vec![
+                "sweep",
+                "--vehicle",
+                bad,
+                "--steer",
+                "step:0.01",
+                "--vary",
+                "delta=0:1:2",
+                "--csv",
+                "/tmp/skidpad-never.csv",
+            ],
+            2,
+        ),
+        ("unknown name", vec!["continue", "--model", "fulll"], 2),
+        (
+            "unknown name",
+            vec!["simulate", "--steer", "step:0.01", "--method", "rk4"],
+            2,
+        ),
+        ("unknown name", vec!["map", "--road", "icy"], 2),
+        ("out is a file", vec!["continue", "--out", f], 2),
+        (
+            "out is a file",
+            vec!["simulate", "--steer", "step:0.01", "--out", f],
+            2,
+        ),
+        ("out is a file", vec!["map", "--out", f], 2),
+        ("out is a file", vec!["portrait", "--out", f], 2),
+        ("out is a file", vec!["paper", "--out", f], 2),
+        ("out is a file", vec!["tire", "--out", f], 2),
+        (
+            "csv in a missing folder",
+            vec![
+                "sweep",
+                "--steer",
+                "step:0.01",
+                "--vary",
+                "delta=0:1:2",
+                "--csv",
+                "/nonexistent-skidpad/s.csv",
+            ],
+            2,
+        ),
+        (
+            "unreachable start",
+            vec!["continue", "--param", "speed", "--delta", "0.05"],
+            1,
+        ),
+        (
+            "unreachable start",
+            vec!["continue", "--param", "mu", "--delta", "-0.05"],
+            1,
+        ),
+    ];
+    for (kind, args, code) in &table {
+        let out = skidpad(args);
+        assert_eq!(
+            out.status.code(),
+            Some(*code),
+            "{kind}: {args:?}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

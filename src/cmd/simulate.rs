@@ -3,6 +3,7 @@
 use crate::cli::{
     ensure_c_e, note, out, prepare_out_dir, print_json, spec_from, CliError, SimulateArgs,
 };
+use skidpad_core::validate::short;
 use skidpad_output::{json, run_figure, text, write_run};
 use skidpad_report::render;
 use skidpad_steer::{run, RunStatus};
@@ -25,9 +26,10 @@ pub fn run_simulate(a: &SimulateArgs) -> Result<(), CliError> {
         RunStatus::Spun { t } => note(&format!(
             "skidpad simulate: the car spun (|beta| reached pi/2) at t = {t:.6} s"
         )),
-        RunStatus::Failed { t, reason } => {
-            note(&format!("skidpad simulate: failed at t = {t}: {reason}"))
-        }
+        RunStatus::Failed { t, reason } => note(&format!(
+            "skidpad simulate: failed at t = {} s: {reason}",
+            short(*t)
+        )),
     }
     if let Some(dir) = &a.out {
         write_run(dir, "simulation", &r).map_err(CliError::runtime)?;
@@ -42,7 +44,8 @@ pub fn run_simulate(a: &SimulateArgs) -> Result<(), CliError> {
     // after the partial result has been printed and written.
     if let RunStatus::Failed { t, reason } = &r.status {
         return Err(CliError::runtime(anyhow::anyhow!(
-            "the simulation failed at t = {t}: {reason}"
+            "the simulation failed at t = {} s: {reason}",
+            short(*t)
         )));
     }
     Ok(())

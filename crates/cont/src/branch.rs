@@ -145,25 +145,32 @@ pub enum StopReason {
 impl StopReason {
     /// One line naming the free parameter, e.g. `step size below minimum at delta = 0.0158`.
     pub fn describe(&self, param: &str) -> String {
+        use skidpad_core::validate::short;
         match self {
             StopReason::ParameterWindow { bound } => {
-                format!("parameter window reached at {param} = {bound}")
+                format!("parameter window reached at {param} = {}", short(*bound))
             }
             StopReason::PointBudget { max_points } => {
                 format!("point budget reached ({max_points} points)")
             }
             StopReason::StepSizeTooSmall { param: p, ds } => {
-                format!("step size below minimum at {param} = {p} (ds = {ds:.3e})")
+                format!(
+                    "step size below minimum at {param} = {} (ds = {ds:.3e})",
+                    short(*p)
+                )
             }
             StopReason::LeftDomain { param: p } => {
-                format!("left the model's domain of validity at {param} = {p}")
+                format!(
+                    "left the model's domain of validity at {param} = {}",
+                    short(*p)
+                )
             }
             StopReason::SingularJacobian { param: p } => {
-                format!("singular or non-finite Jacobian at {param} = {p}")
+                format!("singular or non-finite Jacobian at {param} = {}", short(*p))
             }
             StopReason::ClosedLoop => "branch closed on itself".to_string(),
             StopReason::Observer { param: p } => {
-                format!("stopped by the observer at {param} = {p}")
+                format!("stopped by the observer at {param} = {}", short(*p))
             }
         }
     }

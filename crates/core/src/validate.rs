@@ -23,6 +23,22 @@ impl InvalidValue {
     }
 }
 
+/// `x` rounded to 7 significant digits and printed in its shortest form, for messages:
+/// `0.006201797387083176` → `0.006201797`, `-0.06` → `-0.06`, `1e300` → `1e300`.
+pub fn short(x: f64) -> String {
+    if !x.is_finite() || x == 0.0 {
+        return format!("{x}");
+    }
+    let rounded: f64 = format!("{x:.6e}").parse().unwrap_or(x);
+    let plain = format!("{rounded}");
+    let sci = format!("{rounded:e}");
+    if plain.len() <= sci.len() + 2 {
+        plain
+    } else {
+        sci
+    }
+}
+
 /// `value` must be finite and `> 0`.
 pub fn finite_positive(field: &str, value: f64) -> Result<f64, InvalidValue> {
     if value.is_finite() && value > 0.0 {
@@ -68,6 +84,16 @@ pub fn window(field: &str, (lo, hi): (f64, f64)) -> Result<(f64, f64), InvalidVa
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn short_numbers_for_messages() {
+        assert_eq!(short(0.006201797387083176), "0.006201797");
+        assert_eq!(short(-0.06), "-0.06");
+        assert_eq!(short(60.0), "60");
+        assert_eq!(short(1e300), "1e300");
+        assert_eq!(short(-1.543000386028369), "-1.543");
+        assert_eq!(short(f64::NAN), "NaN");
+    }
 
     #[test]
     fn messages_name_the_field_and_the_expectation() {
