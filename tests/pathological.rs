@@ -41,6 +41,9 @@ fn assert_no_null(v: &Value, path: &str) {
             for (k, x) in m {
                 let allowed_null = [
                     "spin_time",
+                    "lost_control_at",
+                    "actuator",
+                    "anti_windup",
                     "failure",
                     "rms_tracking",
                     "weights",
@@ -88,7 +91,10 @@ fn check_simulate(args: &[&str]) {
     let (code, doc, err) = run(&a);
     let doc = doc.expect("JSON");
     let st = doc["status"].as_str().unwrap();
-    assert!(["completed", "spun", "failed"].contains(&st), "{st}");
+    assert!(
+        ["completed", "lost_control", "spun", "failed"].contains(&st),
+        "{st}"
+    );
     // exit 0 for results (completed, spun), 1 for a numerical failure
     assert_eq!(code, if st == "failed" { 1 } else { 0 }, "{a:?}: {err}");
     assert_no_null(&doc, "$");

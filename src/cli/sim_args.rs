@@ -6,9 +6,10 @@ use clap::Args;
 use skidpad_mcs::McsWeights;
 use skidpad_sim::{Method, Output};
 use skidpad_steer::{
-    optimise, Control, Controller, McsConfig, OpenPlant, Plant, Reference, SimSpec, SteeringSpec,
-    DEFAULT_WEIGHTS,
+    optimise, AntiWindup, Control, Controller, McsConfig, OpenPlant, Plant, Reference, SimSpec,
+    SteeringSpec, DEFAULT_WEIGHTS,
 };
+use skidpad_vehicle::ActuatorModel;
 use std::path::PathBuf;
 
 /// Arguments of `skidpad simulate`.
@@ -61,6 +62,29 @@ pub struct SimulateArgs {
     /// untransformed plant). Only with --controller mcs.
     #[arg(long, allow_hyphen_values = true)]
     pub c_e: Option<String>,
+    /// Steering actuator: limited (angle limit, rate limit, servo lag; the car file's
+    /// `[actuator]`, defaults 0.5 rad, 0.4 rad/s, 0.02 s) or ideal (no limits). Only with
+    /// --controller mcs [default: the car's, limited for the built-in cars].
+    #[arg(long)]
+    pub actuator: Option<ActuatorModel>,
+    /// Road-wheel angle limit of the actuator [rad]. Only with a limited actuator.
+    #[arg(long, allow_hyphen_values = true)]
+    pub max_steer: Option<f64>,
+    /// Rate limit of the actuator [rad/s]. Only with a limited actuator.
+    #[arg(long, allow_hyphen_values = true)]
+    pub max_steer_rate: Option<f64>,
+    /// Servo time constant of the actuator [s]. Only with a limited actuator.
+    #[arg(long, allow_hyphen_values = true)]
+    pub actuator_lag: Option<f64>,
+    /// MCS integral anti-windup under actuator saturation: conditional (freeze the integral
+    /// gains while a limit acts and adaptation pushes into it) or none. Only with a limited
+    /// actuator [default: conditional].
+    #[arg(long)]
+    pub anti_windup: Option<AntiWindup>,
+    /// Loss of control: |beta| beyond this angle [rad] gives the status lost_control
+    /// [default: 0.1745 = 10 deg].
+    #[arg(long, allow_hyphen_values = true)]
+    pub sideslip_limit: Option<f64>,
     /// Print one JSON document on stdout.
     #[arg(long)]
     pub json: bool,
@@ -107,6 +131,15 @@ pub fn spec_from(a: &SimulateArgs) -> Result<SimSpec, CliError> {
     let mut spec = SimSpec::new(a.car.road, steering);
     spec.car = car;
     spec.control = control(a)?;
+    actuator(a, &mut spec)?;
+    if let Some(l) = a.sideslip_limit {
+        if !(l.is_finite() && l > 0.0 && l < std::f64::consts::FRAC_PI_2) {
+            return Err(usage!(
+                "--sideslip-limit {l}: expected an angle in (0, pi/2) rad"
+            ));
+        }
+        spec.sideslip_limit = l;
+    }
     spec.t_end = a.t_end;
     spec.options.rtol = a.rtol;
     spec.options.atol = a.atol;
@@ -117,6 +150,61 @@ pub fn spec_from(a: &SimulateArgs) -> Result<SimSpec, CliError> {
     }
     spec.options.max_steps = a.max_steps;
     Ok(spec)
+}
+
+/// The actuator settings: they act only through a controller, and the limits only on a limited
+/// actuator, so either combination without it is an error (the option would act on nothing).
+fn actuator(a: &SimulateArgs, spec: &mut SimSpec) -> Result<(), CliError> {
+    let limits = [
+        ("max-steer", a.max_steer),
+        ("max-steer-rate", a.max_steer_rate),
+        ("actuator-lag", a.actuator_lag),
+    ];
+    let given = |(name, v): &(&'static str, Option<f64>)| v.map(|_| *name);
+    if spec.mcs().is_none() {
+        let named = limits
+            .iter()
+            .find_map(given)
+            .or(a.actuator.map(|_| "actuator"))
+            .or(a.anti_windup.map(|_| "anti-windup"));
+        if let Some(name) = named {
+            return Err(usage!(
+                "--{name} sets the steering actuator a controller acts through: it needs --controller mcs (without a controller the driver's steering reaches the wheels as given)"
+            ));
+        }
+        return Ok(());
+    }
+    let act = &mut spec.car.actuator;
+    if let Some(m) = a.actuator {
+        act.model = m;
+    }
+    if !act.limited() {
+        let named = limits
+            .iter()
+            .find_map(given)
+            .or(a.anti_windup.map(|_| "anti-windup"));
+        if let Some(name) = named {
+            return Err(usage!(
+                "--{name} acts on a limited actuator, but the actuator is ideal (--actuator limited turns the limits on)"
+            ));
+        }
+    }
+    let set = |name: &str, v: Option<f64>, field: &mut f64| -> Result<(), CliError> {
+        if let Some(v) = v {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(usage!("--{name} {v}: expected a finite positive number"));
+            }
+            *field = v;
+        }
+        Ok(())
+    };
+    set("max-steer", a.max_steer, &mut act.max_angle)?;
+    set("max-steer-rate", a.max_steer_rate, &mut act.max_rate)?;
+    set("actuator-lag", a.actuator_lag, &mut act.time_constant)?;
+    if let (Some(aw), Some(m)) = (a.anti_windup, spec.mcs_mut()) {
+        m.anti_windup = aw;
+    }
+    Ok(())
 }
 
 /// The controller of the arguments; an MCS option without MCS is an error (it would act on

@@ -22,7 +22,14 @@ pub fn run_simulate(a: &SimulateArgs) -> Result<(), CliError> {
         out(&text::run_summary(&r))?;
     }
     match &r.status {
-        RunStatus::Completed => note(&format!("skidpad simulate: completed at t = {}", r.t_final)),
+        RunStatus::Completed => note(&format!(
+            "skidpad simulate: completed at t = {}, |beta| within the sideslip limit",
+            r.t_final
+        )),
+        RunStatus::LostControl { t } => note(&format!(
+            "skidpad simulate: lost control (|beta| passed the sideslip limit of {} rad) at t = {t:.6} s; the run completed",
+            short(spec.sideslip_limit)
+        )),
         RunStatus::Spun { t } => note(&format!(
             "skidpad simulate: the car spun (|beta| reached pi/2) at t = {t:.6} s"
         )),

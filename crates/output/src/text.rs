@@ -65,7 +65,7 @@ pub fn special_points(b: &Branch, title: &str) -> String {
 /// Summary of a manoeuvre: status, final state, metrics, solver statistics.
 pub fn run_summary(r: &CarRun) -> String {
     let mut s = format!("status: {}", r.status.as_str());
-    if let RunStatus::Spun { t } = r.status {
+    if let RunStatus::Spun { t } | RunStatus::LostControl { t } = r.status {
         s += &format!(" at t = {t:.4} s");
     }
     if let RunStatus::Failed { t, reason } = &r.status {
@@ -75,7 +75,12 @@ pub fn run_summary(r: &CarRun) -> String {
     for (k, v) in &r.final_state {
         s += &format!("  {k:<14} = {v:+.6e}\n");
     }
+    if let (Some(t), RunStatus::Spun { .. }) = (r.lost_control_at, &r.status) {
+        s += &format!("lost control (|beta| past the sideslip limit) at t = {t:.4} s\n");
+    }
     s += &format!("peak |delta_f| = {:.6} rad\n", r.peak_delta_f);
+    s += &format!("peak |delta_f rate| = {:.6} rad/s\n", r.peak_delta_f_rate);
+    s += &format!("actuator saturated for {:.4} s\n", r.saturated_time);
     if let Some(t) = r.rms_tracking {
         s += &format!(
             "RMS tracking error: beta {:.3e} rad, r {:.3e} rad/s\n",

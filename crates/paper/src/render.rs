@@ -220,6 +220,7 @@ fn report_md(rows: &[(&str, &str, &Branch)]) -> String {
 fn status_text(r: &CarRun) -> String {
     match &r.status {
         RunStatus::Completed => "no".into(),
+        RunStatus::LostControl { t } => format!("no (|β| > 10° from t = {t:.3} s)"),
         RunStatus::Spun { t } => format!("**yes, at t = {t:.3} s**"),
         RunStatus::Failed { t, reason } => format!("failed at t = {t:.3} s: {reason}"),
     }

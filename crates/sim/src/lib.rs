@@ -60,6 +60,11 @@ pub trait Event {
     fn name(&self) -> &str;
     /// The event function `g(t, y)`.
     fn value(&self, t: f64, y: &[f64]) -> f64;
+    /// Whether the run stops at the event (the default); a non-terminal event is recorded in
+    /// [`Trajectory::crossings`] and the run goes on.
+    fn terminal(&self) -> bool {
+        true
+    }
 }
 
 /// What to record.
@@ -181,6 +186,8 @@ pub struct Trajectory {
     pub y: Vec<Vec<f64>>,
     /// How the run ended.
     pub status: Status,
+    /// Sign changes of the non-terminal events, in time order: `(name, t)`.
+    pub crossings: Vec<(String, f64)>,
     /// Work done.
     pub stats: SimStats,
 }
@@ -270,6 +277,7 @@ pub fn simulate<M: System, I: Input>(
         t: Vec::new(),
         y: Vec::new(),
         status: Status::Completed,
+        crossings: Vec::new(),
         stats: SimStats::default(),
     };
     if opts.output != Output::End {
@@ -283,6 +291,7 @@ pub fn simulate<M: System, I: Input>(
     let mut next_out_k: u64 = 1;
     let mut g_old: Vec<f64> = events.iter().map(|e| e.value(t0, y0)).collect();
     let mut buf = vec![0.0; sys.n_states()];
+    let mut passed: Vec<(usize, f64)> = Vec::new();
     loop {
         let (t_old, t) = match solver.step() {
             Ok(StepOutcome::Accepted { t_old, t }) => (t_old, t),
@@ -301,13 +310,21 @@ pub fn simulate<M: System, I: Input>(
             let g = ev.value(t, solver.y());
             if g_old[k] != 0.0 && g.signum() != g_old[k].signum() {
                 let te = locate(&mut solver, *ev, (t_old, t), (g_old[k], g), &mut buf);
-                if fired.is_none_or(|(_, t)| te < t) {
+                if !ev.terminal() {
+                    passed.push((k, te));
+                } else if fired.is_none_or(|(_, t)| te < t) {
                     fired = Some((k, te));
                 }
             }
             g_old[k] = g;
         }
         let t_stop = fired.map(|(_, t)| t).unwrap_or(t);
+        passed.sort_by(|a, b| a.1.total_cmp(&b.1));
+        for (k, te) in passed.drain(..) {
+            if te <= t_stop {
+                traj.crossings.push((events[k].name().to_string(), te));
+            }
+        }
         // Samples on the grid.
         while dt.is_finite() {
             let to = t0 + next_out_k as f64 * dt;

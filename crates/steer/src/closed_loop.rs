@@ -2,8 +2,24 @@
 //! optionally the MCS controller with its reference model and adaptive gains.
 //!
 //! State layout: `[plant₁, plant₂, ψ, X, Y]`, followed with MCS by
-//! `[ref₁, ref₂, K_I,1, K_I,2, K_R,I]`. Parameters: `[ρ, V, μ]` with `ρ` the driver's steering
-//! angle.
+//! `[ref₁, ref₂, K_I,1, K_I,2, K_R,I]` and, with a limited actuator, its angle `δ_f`.
+//! Parameters: `[ρ, V, μ]` with `ρ` the driver's steering angle.
+//!
+//! **Actuator and anti-windup.** With a limited [`Actuator`] the MCS output `u` is a command:
+//! the wheels follow it through the actuator's angle limit, rate limit and lag, and the plant
+//! sees the actuator angle. The adaptive law integrates `K_I' = α y_e x`, `K_R,I' = α y_e ρ`,
+//! which move `u` at the rate `α y_e (|x|² + ρ²)`, i.e. in the direction of `sign(y_e)`. While a
+//! limit acts the plant cannot receive more, so the integrals would wind up. With
+//! [`AntiWindup::Conditional`] (the default) they are frozen while a limit acts *and* the update
+//! would push further into it: the angle limit with `sign(y_e) = sign(u)`, the rate limit with
+//! `sign(y_e) = sign(target − δ_f)` — conditional integration, the standard remedy for integral
+//! windup (Åström & Hägglund, *Advanced PID Control*, 2006, §3.5). The freeze is phased in
+//! over the first 10 % beyond a limit ([`Actuator::integration_factor`]) so that the vector
+//! field stays continuous: a hard switch makes the loop slide along the switching surface and
+//! the integrator chatter (measured: the step budget used up at t = 0.09 s on a 0.03 rad
+//! step). The proportional part
+//! `β_w y_e` is not an integrator and stays. [`AntiWindup::None`] integrates regardless; the
+//! choice is measured in `docs/verification.md`.
 //!
 //! **Measured canonical state of the real plant.** The MCS law designed on (10) needs
 //! `x = (α_r, α_r')` from the measured `β`, `r`. `α_r = −β + a_r r/V` (Eq. (6)); for `α_r'` we
@@ -19,10 +35,10 @@
 //! exact derivative `α_r,m' = −β_m' + a_r r_m'/V` (known, since its input `ρ` is).
 //! `C_e` comes from `P` of the high-friction canonical model linearised at the origin.
 
-use crate::{Controller, Plant, Reference};
+use crate::{AntiWindup, Controller, Plant, Reference};
 use skidpad_core::{Scalar, System};
 use skidpad_mcs::{McsDesign, ReferenceModel};
-use skidpad_vehicle::{Canonical, Car, ModelKind, SingleTrack};
+use skidpad_vehicle::{Actuator, Canonical, Car, ModelKind, Saturation, SingleTrack};
 
 /// The linear reference model (10) linearised at the origin (`F_r ≈ C_r* α_r`) for `car`
 /// at speed `v`: `A_m = [[0, 1], [a1 − c C_r, a2 − l C_r/(m a_f V)]]`, `B_m = [0, b]`.
@@ -86,8 +102,12 @@ pub mod layout {
     pub const GAIN_R: usize = 9;
     /// Number of states without MCS.
     pub const OPEN_LOOP: usize = 5;
-    /// Number of states with MCS.
+    /// Number of states with MCS and an ideal actuator.
     pub const CLOSED_LOOP: usize = 10;
+    /// With MCS and a limited actuator: the actuator's angle `δ_f`.
+    pub const ACTUATOR: usize = 10;
+    /// Number of states with MCS and a limited actuator.
+    pub const CLOSED_LOOP_ACTUATED: usize = 11;
 }
 
 /// The simulated car (open or closed loop). Build it with [`crate::system_for`].
@@ -105,13 +125,22 @@ pub struct CarSystem {
     /// The controller's model of the plant (its measurement map): the plant car unless set by
     /// [`CarSystem::with_design_car`].
     design_can: Canonical,
+    /// The limited actuator, with MCS (`None` = ideal, `δ_f = u`).
+    actuator: Option<Actuator>,
+    anti_windup: AntiWindup,
 }
 
 /// What [`CarSystem::outputs`] returns.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Outputs {
-    /// Applied steering `δ_f`.
+    /// Applied steering `δ_f` (the actuator's angle when it is limited).
     pub delta_f: f64,
+    /// The controller's command `u` (= `δ_f` with an ideal actuator or without a controller).
+    pub command: f64,
+    /// Its rate `δ_f'` [rad/s] with a limited actuator (`None` otherwise).
+    pub rate: Option<f64>,
+    /// Which actuator limits act.
+    pub saturation: Saturation,
     /// Effective gains `(K₁, K₂, K_R)` (with MCS).
     pub gains: Option<[f64; 3]>,
     /// Tracking error `x_m − x` in the controller's coordinates (with MCS).
@@ -158,8 +187,22 @@ impl CarSystem {
             controller,
             reference,
             ref_car,
+            actuator: (controller == Controller::Mcs && car.actuator.limited())
+                .then_some(car.actuator),
+            anti_windup: AntiWindup::Conditional,
             design,
         }
+    }
+
+    /// Sets how the adaptation handles actuator saturation.
+    pub fn with_anti_windup(mut self, a: AntiWindup) -> Self {
+        self.anti_windup = a;
+        self
+    }
+
+    /// The limited actuator in the loop (`None` without MCS or with an ideal actuator).
+    pub fn actuator(&self) -> Option<&Actuator> {
+        self.actuator.as_ref()
     }
 
     /// Uses `design` as the controller's model of the car (for the measured canonical state),
@@ -251,6 +294,9 @@ impl CarSystem {
         let Some(design) = self.design.as_ref().filter(|_| self.controlled()) else {
             return Outputs {
                 delta_f: rho,
+                command: rho,
+                rate: None,
+                saturation: Saturation::default(),
                 gains: None,
                 tracking_error: None,
             };
@@ -261,8 +307,18 @@ impl CarSystem {
         let (k, kr) = (&x[layout::GAINS], x[layout::GAIN_R]);
         let (u, ye) = design.law(&meas, &xm, rho, k, kr, &mut dk);
         let bw = design.weights.beta_w;
+        let (delta_f, rate, saturation) = match &self.actuator {
+            Some(a) => {
+                let d = x[layout::ACTUATOR];
+                (d, Some(a.rate(u, d)), a.saturation(u, d))
+            }
+            None => (u, None, Saturation::default()),
+        };
         Outputs {
-            delta_f: u,
+            delta_f,
+            command: u,
+            rate,
+            saturation,
             gains: Some([
                 k[0] + bw * ye * meas[0],
                 k[1] + bw * ye * meas[1],
@@ -304,7 +360,9 @@ impl CarSystem {
 
 impl System for CarSystem {
     fn n_states(&self) -> usize {
-        if self.controlled() {
+        if self.actuator.is_some() {
+            layout::CLOSED_LOOP_ACTUATED
+        } else if self.controlled() {
             layout::CLOSED_LOOP
         } else {
             layout::OPEN_LOOP
@@ -328,6 +386,9 @@ impl System for CarSystem {
             v.extend(r.iter().map(|s| s.to_string()));
             v.extend(["k_i1".into(), "k_i2".into(), "k_ri".into()]);
         }
+        if self.actuator.is_some() {
+            v.push("delta_f".into());
+        }
         v
     }
     fn param_names(&self) -> Vec<String> {
@@ -336,7 +397,22 @@ impl System for CarSystem {
     fn rhs<S: Scalar>(&self, x: &[S], p: &[S], f: &mut [S]) {
         let (rho, v, mu) = (p[0], p[1], p[2]);
         let mut dk = [S::from(0.0); 3];
-        let ((delta_f, _), dref) = self.control_with_reference(x, rho, v, mu, &mut dk);
+        let ((u, ye), dref) = self.control_with_reference(x, rho, v, mu, &mut dk);
+        let delta_f = match &self.actuator {
+            Some(a) => {
+                let d = x[layout::ACTUATOR];
+                let rate = a.rate(u, d);
+                f[layout::ACTUATOR] = rate;
+                if self.anti_windup == AntiWindup::Conditional {
+                    let keep = S::from(a.integration_factor(u.re(), d.re(), ye.re()));
+                    for k in &mut dk {
+                        *k *= keep;
+                    }
+                }
+                d
+            }
+            None => u,
+        };
         self.plant_rhs(x, delta_f, v, mu, f);
         let (beta, r) = self.beta_r(&x[..2], v, mu);
         let (s, c) = (x[layout::PSI] + beta).sin_cos();

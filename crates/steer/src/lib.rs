@@ -69,6 +69,18 @@ skidpad_core::named_enum! {
     }
 }
 
+skidpad_core::named_enum! {
+    /// How MCS adaptation handles actuator saturation (see [`closed_loop`]).
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+    #[serde(rename_all = "lowercase")]
+    pub enum AntiWindup: "anti-windup" {
+        /// Freeze the integral gains while a limit acts and adaptation pushes into it.
+        Conditional = "conditional",
+        /// Integrate regardless (windup).
+        None = "none",
+    }
+}
+
 /// Default MCS weights: `α = 10⁵`, `β_w = 6·10³`, no leakage. The paper gives none; these
 /// were chosen from a scan of `α ∈ {3·10⁴, 10⁵, 3·10⁵}`, `β_w ∈ {10³ … 10⁴}` on the real plant
 /// at δ = 0.02, 0.03, 0.04 rad: none of these spins; larger `α` tracks better but gives larger
@@ -118,6 +130,8 @@ pub struct McsConfig {
     /// The car the controller is designed on (reference model, measurement map); `None` = the
     /// plant car. Set it to study a fixed controller on perturbed cars.
     pub design_car: Option<Car>,
+    /// Integral anti-windup against actuator saturation.
+    pub anti_windup: AntiWindup,
 }
 
 impl McsConfig {
@@ -131,6 +145,7 @@ impl McsConfig {
             c_e: None,
             ref_car: Car::paper(Road::High),
             design_car: None,
+            anti_windup: AntiWindup::Conditional,
         }
     }
 }
@@ -158,7 +173,16 @@ pub struct SimSpec {
     pub t_end: f64,
     /// Integrator options (`output` sets the sampling).
     pub options: SimOptions,
+    /// Loss of control: `|β|` beyond this \[rad\] ([`DEFAULT_SIDESLIP_LIMIT`]).
+    pub sideslip_limit: f64,
 }
+
+/// The default sideslip limit of loss of control, 10° = 0.1745 rad. Beyond about 10° of body
+/// sideslip on a dry road an ordinary driver no longer controls the car (the figure stability
+/// controls are tuned to keep below: van Zanten, "Bosch ESP systems: 5 years of experience",
+/// SAE 2000-01-1633; on low friction the controllable range is smaller still). It is a
+/// criterion, not a singularity: `spun` keeps meaning `|β| = π/2`, where the model ends.
+pub const DEFAULT_SIDESLIP_LIMIT: f64 = 10.0 * std::f64::consts::PI / 180.0;
 
 impl SimSpec {
     /// The paper's car on `road`, uncontrolled, real plant, 4 s, sampled every 0.01 s.
@@ -169,6 +193,7 @@ impl SimSpec {
             control: Control::Open(OpenPlant::Real),
             t_end: 4.0,
             options: SimOptions::default(),
+            sideslip_limit: DEFAULT_SIDESLIP_LIMIT,
         }
     }
 
@@ -223,6 +248,14 @@ pub enum SteerError {
     /// Invalid car.
     #[error(transparent)]
     Vehicle(#[from] skidpad_vehicle::VehicleError),
+    /// The sideslip limit is not a finite positive angle.
+    #[error("sideslip_limit = {value}: expected {expected}")]
+    SideslipLimit {
+        /// Value given.
+        value: f64,
+        /// What was expected.
+        expected: &'static str,
+    },
     /// Closed-loop steady states were asked for without MCS.
     #[error("closed-loop steady states need the MCS controller")]
     SteadyNeedsMcs,
@@ -253,8 +286,14 @@ pub struct Tracking {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "status", rename_all = "snake_case")]
 pub enum RunStatus {
-    /// Reached `t_end`.
+    /// Reached `t_end` with `|β|` within the sideslip limit throughout.
     Completed,
+    /// Reached `t_end`, but `|β|` passed the sideslip limit (first at `t`): the driver lost
+    /// control, though the model did not spin.
+    LostControl {
+        /// First time `|β|` passed the limit.
+        t: f64,
+    },
     /// `|β|` reached π/2 (the car spun; the model is singular there).
     Spun {
         /// Time of the spin.
@@ -270,10 +309,11 @@ pub enum RunStatus {
 }
 
 impl RunStatus {
-    /// `completed`, `spun` or `failed`.
+    /// `completed`, `lost_control`, `spun` or `failed`.
     pub fn as_str(&self) -> &'static str {
         match self {
             RunStatus::Completed => "completed",
+            RunStatus::LostControl { .. } => "lost_control",
             RunStatus::Spun { .. } => "spun",
             RunStatus::Failed { .. } => "failed",
         }
@@ -322,8 +362,17 @@ pub struct CarRun {
     pub final_state: Vec<(String, f64)>,
     /// Time series.
     pub series: Series,
-    /// Largest `|δ_f|` \[rad\].
+    /// Largest `|δ_f|` \[rad\] (over the samples and the final point).
     pub peak_delta_f: f64,
+    /// Largest `|δ_f'|` [rad/s]: exact at the samples with a limited actuator; with an ideal
+    /// actuator or none, the largest difference quotient between samples (a lower bound; a
+    /// step steer is a jump).
+    pub peak_delta_f_rate: f64,
+    /// Time an actuator limit acted \[s\] (sum of sample intervals starting saturated; 0
+    /// without a limited actuator).
+    pub saturated_time: f64,
+    /// First time `|β|` passed the sideslip limit, if it did.
+    pub lost_control_at: Option<f64>,
     /// RMS of `β − β_m` and `r − r_m` over the run (with MCS).
     pub rms_tracking: Option<Tracking>,
     /// The `C_e` used (with MCS).
@@ -387,6 +436,25 @@ impl Event for Spin<'_> {
     }
 }
 
+struct LostControl<'a> {
+    sys: &'a CarSystem,
+    v: f64,
+    limit: f64,
+}
+
+impl Event for LostControl<'_> {
+    fn name(&self) -> &str {
+        "lost_control"
+    }
+    fn value(&self, _t: f64, y: &[f64]) -> f64 {
+        let (beta, _) = self.sys.beta_r(&y[layout::PLANT], self.v, 1.0);
+        self.limit - beta.abs()
+    }
+    fn terminal(&self) -> bool {
+        false
+    }
+}
+
 /// Builds the MCS design of `mcs` for `car` (reference model, `P`, `C_e`).
 pub fn design_for(car: &Car, mcs: &McsConfig) -> Result<McsDesign, SteerError> {
     let v = car.vehicle.speed;
@@ -426,7 +494,8 @@ pub fn system_for(spec: &SimSpec) -> Result<CarSystem, SteerError> {
                 m.reference,
                 m.ref_car,
                 Some(design_for(&spec.car, m)?),
-            );
+            )
+            .with_anti_windup(m.anti_windup);
             match m.design_car {
                 Some(d) => sys.with_design_car(d),
                 None => sys,
@@ -448,11 +517,38 @@ pub fn run(spec: &SimSpec) -> Result<CarRun, SteerError> {
         steering: &spec.steering,
         v,
     };
+    skidpad_core::validate::finite_positive("sideslip_limit", spec.sideslip_limit).map_err(
+        |e| SteerError::SideslipLimit {
+            value: spec.sideslip_limit,
+            expected: e.expected,
+        },
+    )?;
     let spin = Spin { sys: &sys, v };
+    let lost = LostControl {
+        sys: &sys,
+        v,
+        limit: spec.sideslip_limit,
+    };
     let y0 = initial_state(&sys);
-    let traj = simulate(&sys, &input, &y0, 0.0, spec.t_end, &spec.options, &[&spin])?;
+    let traj = simulate(
+        &sys,
+        &input,
+        &y0,
+        0.0,
+        spec.t_end,
+        &spec.options,
+        &[&spin, &lost],
+    )?;
+    let lost_control_at = traj
+        .crossings
+        .iter()
+        .find(|(n, _)| n == "lost_control")
+        .map(|(_, t)| *t);
     let status = match &traj.status {
-        Status::Completed => RunStatus::Completed,
+        Status::Completed => match lost_control_at {
+            Some(t) => RunStatus::LostControl { t },
+            None => RunStatus::Completed,
+        },
         Status::Event { t, .. } => RunStatus::Spun { t: *t },
         Status::Failed { t, reason } => RunStatus::Failed {
             t: *t,
@@ -461,6 +557,9 @@ pub fn run(spec: &SimSpec) -> Result<CarRun, SteerError> {
     };
     let mut s = Series::default();
     let mut peak: f64 = 0.0;
+    let mut peak_rate: f64 = 0.0;
+    let mut saturated_time = 0.0;
+    let mut last: Option<(f64, f64, bool)> = None;
     let (mut e_b, mut e_r, mut cnt) = (0.0, 0.0, 0usize);
     for (t, y) in traj.t.iter().zip(&traj.y) {
         let rho = spec.steering.value(*t);
@@ -475,6 +574,18 @@ pub fn run(spec: &SimSpec) -> Result<CarRun, SteerError> {
         s.x.push(y[layout::X]);
         s.y.push(y[layout::Y]);
         peak = peak.max(df.abs());
+        match out.rate {
+            Some(rate) => peak_rate = peak_rate.max(rate.abs()),
+            None => {
+                if let Some((t0, d0, _)) = last.filter(|(t0, ..)| t > t0) {
+                    peak_rate = peak_rate.max(((df - d0) / (t - t0)).abs());
+                }
+            }
+        }
+        if let Some((t0, _, true)) = last {
+            saturated_time += t - t0;
+        }
+        last = Some((*t, df, out.saturation.any()));
         if let (Some((bm, rm)), Some(g)) = (sys.reference_beta_r(y, v), out.gains) {
             s.beta_ref.push(bm);
             s.r_ref.push(rm);
@@ -508,6 +619,9 @@ pub fn run(spec: &SimSpec) -> Result<CarRun, SteerError> {
         final_state,
         series: s,
         peak_delta_f: peak,
+        peak_delta_f_rate: peak_rate,
+        saturated_time,
+        lost_control_at,
         rms_tracking,
         c_e: sys.design().map(|d| d.c_e.clone()),
         final_tracking_error,

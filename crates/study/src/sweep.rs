@@ -333,8 +333,10 @@ skidpad_core::named_enum! {
     /// The outcome of one run of a sweep.
     #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
     pub enum RowStatus: "run status" {
-        /// Reached the end time.
+        /// Reached the end time within the sideslip limit.
         Completed = "completed",
+        /// Reached the end time, but `|β|` passed the sideslip limit.
+        LostControl = "lost_control",
         /// The car spun.
         Spun = "spun",
         /// The integration failed.
@@ -355,6 +357,8 @@ pub struct Row {
     pub status: RowStatus,
     /// Time of the spin.
     pub spin_time: Option<f64>,
+    /// First time `|β|` passed the sideslip limit.
+    pub lost_control_at: Option<f64>,
     /// Final time.
     pub t_final: f64,
     /// Final β, r.
@@ -363,6 +367,10 @@ pub struct Row {
     pub r: f64,
     /// Peak |δ_f|.
     pub peak_delta_f: f64,
+    /// Peak |δ_f'| (see [`skidpad_steer::CarRun::peak_delta_f_rate`]).
+    pub peak_delta_f_rate: f64,
+    /// Time an actuator limit acted.
+    pub saturated_time: f64,
     /// RMS tracking errors (β, r) with MCS.
     pub rms: Option<skidpad_steer::Tracking>,
 }
@@ -384,13 +392,16 @@ impl Row {
             s.push_str(&fmt(*v));
         }
         s.push_str(&format!(
-            ",{},{},{},{},{},{},{},{}",
+            ",{},{},{},{},{},{},{},{},{},{},{}",
             self.status,
             self.spin_time.map(fmt).unwrap_or_default(),
+            self.lost_control_at.map(fmt).unwrap_or_default(),
             fmt(self.t_final),
             fmt(self.beta),
             fmt(self.r),
             fmt(self.peak_delta_f),
+            fmt(self.peak_delta_f_rate),
+            fmt(self.saturated_time),
             self.rms.map(|x| fmt(x.beta)).unwrap_or_default(),
             self.rms.map(|x| fmt(x.r)).unwrap_or_default()
         ));
@@ -406,10 +417,13 @@ pub fn header(design: &Design) -> String {
         [
             "status",
             "spin_time",
+            "lost_control_at",
             "t_final",
             "beta",
             "r",
             "peak_delta_f",
+            "peak_delta_f_rate",
+            "saturated_time",
             "rms_beta",
             "rms_r",
         ]
@@ -442,6 +456,7 @@ pub fn run_one(base: &SimSpec, design: &Design, i: u64) -> Row {
         Some(Ok(r)) => {
             let (status, spin_time) = match r.status {
                 RunStatus::Completed => (RowStatus::Completed, None),
+                RunStatus::LostControl { .. } => (RowStatus::LostControl, None),
                 RunStatus::Spun { t } => (RowStatus::Spun, Some(t)),
                 RunStatus::Failed { .. } => (RowStatus::Failed, None),
             };
@@ -450,10 +465,13 @@ pub fn run_one(base: &SimSpec, design: &Design, i: u64) -> Row {
                 values,
                 status,
                 spin_time,
+                lost_control_at: r.lost_control_at,
                 t_final: r.t_final,
                 beta: r.final_beta(),
                 r: r.final_r(),
                 peak_delta_f: r.peak_delta_f,
+                peak_delta_f_rate: r.peak_delta_f_rate,
+                saturated_time: r.saturated_time,
                 rms: r.rms_tracking,
             }
         }
@@ -462,10 +480,13 @@ pub fn run_one(base: &SimSpec, design: &Design, i: u64) -> Row {
             values,
             status: RowStatus::Invalid,
             spin_time: None,
+            lost_control_at: None,
             t_final: f64::NAN,
             beta: f64::NAN,
             r: f64::NAN,
             peak_delta_f: f64::NAN,
+            peak_delta_f_rate: f64::NAN,
+            saturated_time: f64::NAN,
             rms: None,
         },
     }

@@ -20,9 +20,11 @@
 //! assert!(e.to_string().starts_with("car.toml"));
 //! ```
 
+pub mod actuator;
 pub mod models;
 pub mod params;
 
+pub use actuator::{Actuator, ActuatorModel, Saturation};
 pub use models::{Canonical, FrontTyre, ModelKind, Param, SingleTrack, Slip, VehicleModel};
 pub use params::{Car, Vehicle, VehicleError};
 pub use skidpad_tyre::{AxleTyres, MagicFormula, Road};

@@ -1,5 +1,6 @@
 //! Vehicle parameters (Table 1), the car = vehicle + tyres, and loading both from TOML.
 
+use crate::actuator::{Actuator, ActuatorModel};
 use serde::{Deserialize, Serialize};
 use skidpad_tyre::{AxleTyres, MagicFormula, Road, TyreError};
 use std::path::Path;
@@ -140,6 +141,8 @@ pub struct Car {
     pub tyres: AxleTyres,
     /// Friction scale `μ`, multiplies `D` of both axles (1 = the coefficients as given).
     pub mu: f64,
+    /// The front-wheel steering actuator a controller acts through.
+    pub actuator: Actuator,
 }
 
 /// The TOML layout of a car file. Keys explain themselves; see `examples/vehicles/`.
@@ -150,6 +153,17 @@ struct CarFile {
     name: Option<String>,
     vehicle: Vehicle,
     tyres: TyresFile,
+    actuator: Option<ActuatorFile>,
+}
+
+/// `[actuator]`: every key optional, defaults of [`Actuator::DEFAULT`].
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ActuatorFile {
+    model: Option<ActuatorModel>,
+    max_angle: Option<f64>,
+    max_rate: Option<f64>,
+    time_constant: Option<f64>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -180,6 +194,7 @@ impl Car {
             vehicle: Vehicle::PAPER,
             tyres: road.tyres(),
             mu: 1.0,
+            actuator: Actuator::DEFAULT,
         }
     }
 
@@ -187,6 +202,9 @@ impl Car {
     pub fn validate(&self) -> Result<(), VehicleError> {
         self.vehicle.validate()?;
         check_positive("tyres.mu", self.mu, String::new())?;
+        for (name, v) in self.actuator.fields() {
+            check_positive(&format!("actuator.{name}"), v, String::new())?;
+        }
         self.tyres
             .validate()
             .map_err(|e| tyre_err(e, String::new()))
@@ -225,6 +243,15 @@ impl Car {
                 ),
             },
             mu: f.tyres.mu.unwrap_or(1.0),
+            actuator: match &f.actuator {
+                None => Actuator::DEFAULT,
+                Some(a) => Actuator {
+                    model: a.model.unwrap_or(Actuator::DEFAULT.model),
+                    max_angle: a.max_angle.unwrap_or(Actuator::DEFAULT.max_angle),
+                    max_rate: a.max_rate.unwrap_or(Actuator::DEFAULT.max_rate),
+                    time_constant: a.time_constant.unwrap_or(Actuator::DEFAULT.time_constant),
+                },
+            },
         };
         // Validate with file and line in the message.
         let loc = |table: &str, key: &str| match key_line(text, table, key) {
@@ -235,6 +262,9 @@ impl Car {
             check_positive(&format!("vehicle.{name}"), v, loc("vehicle", name))?;
         }
         check_positive("tyres.mu", car.mu, loc("tyres", "mu"))?;
+        for (name, v) in car.actuator.fields() {
+            check_positive(&format!("actuator.{name}"), v, loc("actuator", name))?;
+        }
         for (axle, mf) in [("front", car.tyres.front), ("rear", car.tyres.rear)] {
             mf.validate(&format!("tyres.{axle}")).map_err(|e| {
                 let key = match &e {
@@ -285,8 +315,9 @@ impl Car {
             )
         };
         format!(
-            "name = {name:?}\n\n[vehicle]\nmass = {:?}          # m [kg]\nyaw_inertia = {:?}   # J [kg m^2]\na_f = {:?}             # CoG to front axle [m]\na_r = {:?}             # CoG to rear axle [m]\nspeed = {:?}          # V [m/s]\n\n[tyres]\nmu = {:?}              # friction scale, multiplies D of both axles\n\n[tyres.front]          # Magic Formula F = D sin(C atan(B(1-E)a + E atan(B a)))\n{}\n[tyres.rear]\n{}",
-            v.mass, v.yaw_inertia, v.a_f, v.a_r, v.speed, self.mu, mf(&self.tyres.front), mf(&self.tyres.rear)
+            "name = {name:?}\n\n[vehicle]\nmass = {:?}          # m [kg]\nyaw_inertia = {:?}   # J [kg m^2]\na_f = {:?}             # CoG to front axle [m]\na_r = {:?}             # CoG to rear axle [m]\nspeed = {:?}          # V [m/s]\n\n[tyres]\nmu = {:?}              # friction scale, multiplies D of both axles\n\n[tyres.front]          # Magic Formula F = D sin(C atan(B(1-E)a + E atan(B a)))\n{}\n[tyres.rear]\n{}\n[actuator]             # front-wheel steering actuator (used by controllers)\nmodel = {:?}       # limited or ideal (no limits)\nmax_angle = {:?}        # road-wheel angle limit [rad]\nmax_rate = {:?}         # rate limit [rad/s]\ntime_constant = {:?}   # servo lag [s]\n",
+            v.mass, v.yaw_inertia, v.a_f, v.a_r, v.speed, self.mu, mf(&self.tyres.front), mf(&self.tyres.rear),
+            self.actuator.model.as_str(), self.actuator.max_angle, self.actuator.max_rate, self.actuator.time_constant
         )
     }
 }
