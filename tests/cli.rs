@@ -984,3 +984,89 @@ fn each_kind_of_error_has_one_exit_code_in_every_command() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn mcs_with_the_default_actuator_stays_within_its_limits() {
+    let doc = json(&[
+        "simulate",
+        "--road",
+        "lfr",
+        "--steer",
+        "step:0.06",
+        "--controller",
+        "mcs",
+        "--t-end",
+        "7",
+        "--json",
+    ]);
+    let max = doc["actuator"]["max_angle"].as_f64().unwrap();
+    assert_eq!(doc["actuator"]["model"], "limited");
+    assert!(doc["peak_delta_f"].as_f64().unwrap() <= max * (1.0 + 1e-5));
+    assert!(doc["peak_delta_f_rate"].as_f64().unwrap() <= 0.4 * (1.0 + 1e-9));
+    assert!(doc["saturated_time"].as_f64().unwrap() > 0.0);
+    // The status says whether the car kept control.
+    assert_eq!(doc["status"], "completed");
+    assert!(doc["lost_control_at"].is_null());
+    // Without a controller it loses control first, then spins.
+    let open = json(&[
+        "simulate",
+        "--road",
+        "lfr",
+        "--steer",
+        "step:0.06",
+        "--json",
+    ]);
+    assert_eq!(open["status"], "spun");
+    assert!(open["lost_control_at"].as_f64().unwrap() < open["spin_time"].as_f64().unwrap());
+}
+
+#[test]
+fn actuator_options_act_or_are_rejected() {
+    let base = ["simulate", "--steer", "step:0.03", "--t-end", "1"];
+    for (extra, needle) in [
+        (
+            vec!["--max-steer", "0.3"],
+            "--max-steer sets the steering actuator",
+        ),
+        (vec!["--actuator", "ideal"], "--actuator sets"),
+        (vec!["--anti-windup", "none"], "--anti-windup sets"),
+        (
+            vec![
+                "--controller",
+                "mcs",
+                "--actuator",
+                "ideal",
+                "--max-steer-rate",
+                "1",
+            ],
+            "--max-steer-rate acts on a limited actuator",
+        ),
+        (
+            vec!["--controller", "mcs", "--max-steer", "0"],
+            "--max-steer 0",
+        ),
+        (vec!["--sideslip-limit", "2"], "--sideslip-limit"),
+    ] {
+        let mut a = base.to_vec();
+        a.extend(extra.iter());
+        let out = skidpad(&a);
+        assert_eq!(out.status.code(), Some(2), "{a:?}");
+        let e = String::from_utf8_lossy(&out.stderr);
+        assert!(e.contains(needle), "{a:?}: {e}");
+    }
+    // A tighter angle limit acts.
+    let doc = json(&[
+        "simulate",
+        "--road",
+        "lfr",
+        "--steer",
+        "step:0.04",
+        "--controller",
+        "mcs",
+        "--max-steer",
+        "0.05",
+        "--json",
+    ]);
+    assert!(doc["peak_delta_f"].as_f64().unwrap() <= 0.05 * (1.0 + 1e-5));
+    assert_eq!(doc["actuator"]["max_angle"], 0.05);
+}
