@@ -2,7 +2,8 @@
 
 use skidpad_cont::Branch;
 use skidpad_report::{
-    csv_text, write_atomic, Figure, Legend, LineStyle, Marker, Panel, ReportError, Series, Value,
+    csv_text, write_atomic, Figure, Key, LineStyle, Marker, Panel, ReportError, Series, Value,
+    DOUBLE_COLUMN,
 };
 use std::path::Path;
 
@@ -82,11 +83,7 @@ pub fn branch_series(
     let markers = b
         .special_points
         .iter()
-        .map(|s| Marker {
-            at: (s.param, s.state[state]),
-            text: format!(" {}", s.label),
-            color,
-        })
+        .map(|s| Marker::new((s.param, s.state[state]), s.label.to_string(), color))
         .collect();
     (series, markers)
 }
@@ -99,6 +96,7 @@ pub fn axis_label(name: &str) -> &'static str {
         "r" => "r [rad/s]",
         "alpha_r" => "α_r [rad]",
         "alpha_r_dot" => "α_r' [rad/s]",
+        "delta_f" => "δ_f [rad]",
         "delta" => "δ [rad]",
         "speed" => "V [m/s]",
         "mu" => "μ [-]",
@@ -116,34 +114,26 @@ pub fn diagram_figure(
     let first = branches[0].0;
     let panels = (0..first.state_names.len())
         .map(|k| {
+            let name = |n: &str| axis_label(n).split(' ').next().unwrap_or("").to_string();
             let mut p = Panel {
                 title: format!(
-                    "{} against {} (solid: stable, dashed: unstable)",
-                    axis_label(&first.state_names[k])
-                        .split(' ')
-                        .next()
-                        .unwrap_or(""),
-                    axis_label(&first.param_name)
-                        .split(' ')
-                        .next()
-                        .unwrap_or("")
+                    "{} against {}",
+                    name(&first.state_names[k]),
+                    name(&first.param_name)
                 ),
-                legend: if k == 0 {
-                    Legend::LowerRight
-                } else {
-                    Legend::UpperLeft
-                },
                 x_label: axis_label(&first.param_name).to_string(),
                 y_label: axis_label(&first.state_names[k]).to_string(),
                 x_range,
+                keys: vec![Key::line("unstable (dashed)", LineStyle::dashed(6))],
                 ..Default::default()
             };
+            let many = branches.len() > 1;
             for (i, (b, name)) in branches.iter().enumerate() {
                 let (mut s, m) = branch_series(b, k, i, name);
-                if i == 0 && branches.len() > 2 {
-                    // The first model is drawn widest so that near-identical ones on top of it
-                    // leave it visible.
-                    s.iter_mut().for_each(|s| s.style.width = 5);
+                if many {
+                    // Nested widths: curves that coincide stay visible as stripes.
+                    let w = LineStyle::nested(i, i, branches.len()).width;
+                    s.iter_mut().for_each(|s| s.style.width = w);
                 }
                 p.series.extend(s);
                 p.markers.extend(m);
@@ -155,6 +145,7 @@ pub fn diagram_figure(
         title: title.to_string(),
         panels,
         columns: 2,
-        size: (1400, 560),
+        size: (DOUBLE_COLUMN, 470),
+        key: Vec::new(),
     }
 }

@@ -1,7 +1,9 @@
 //! Stability maps: fold curves in two parameters.
 
 use skidpad_cont::FoldCurve;
-use skidpad_report::{write_csv, Figure, LineStyle, Marker, Panel, ReportError, Series};
+use skidpad_report::{
+    write_csv, Figure, LineStyle, Marker, Panel, ReportError, Series, SINGLE_COLUMN,
+};
 use skidpad_vehicle::Param;
 use std::path::{Path, PathBuf};
 
@@ -13,7 +15,7 @@ pub fn map_figure(title: &str, curves: &[(&[FoldCurve], String)], second: Param)
         Param::Delta => "δ [rad]",
     };
     let mut panel = Panel {
-        title: "fold curves: a stable steady state exists between each ± pair".into(),
+        title: "stable steady state between each ± pair".into(),
         x_label: unit.into(),
         y_label: "δ at the fold [rad]".into(),
         ..Default::default()
@@ -30,11 +32,11 @@ pub fn map_figure(title: &str, curves: &[(&[FoldCurve], String)], second: Param)
                 style: LineStyle::solid(ci),
             });
             for s in &c.special_points {
-                panel.markers.push(Marker {
-                    at: (s.params[1], s.params[0]),
-                    text: format!(" {:?}", s.label).to_uppercase(),
-                    color: ci,
-                });
+                panel.markers.push(Marker::new(
+                    (s.params[1], s.params[0]),
+                    format!("{:?}", s.label).to_uppercase(),
+                    ci,
+                ));
             }
         }
     }
@@ -42,7 +44,8 @@ pub fn map_figure(title: &str, curves: &[(&[FoldCurve], String)], second: Param)
         title: title.into(),
         panels: vec![panel],
         columns: 1,
-        size: (1000, 700),
+        size: (SINGLE_COLUMN, 460),
+        key: Vec::new(),
     }
 }
 

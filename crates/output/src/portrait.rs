@@ -2,7 +2,10 @@
 
 use skidpad_analysis::{EqType, Portrait};
 use skidpad_core::System;
-use skidpad_report::{write_csv, Cell, Figure, LineStyle, Marker, Panel, ReportError, Series};
+use skidpad_report::{
+    write_csv, Cell, Figure, Key, LineStyle, Marker, MarkerShape, Panel, ReportError, Series,
+    SINGLE_COLUMN,
+};
 use std::path::Path;
 
 /// The portrait figure of the car's `(β, r)` plane at steering `delta`: the vector field of
@@ -11,7 +14,10 @@ pub fn portrait_figure<M: System>(pt: &Portrait, system: &M, delta: f64) -> Figu
     let [(b0, b1), (r0, r1)] = pt.window;
     let n = pt.basin.grid;
     let mut panel = Panel {
-        title: format!("δ = {} rad: basin of the stable equilibrium shaded ({:.1} % of the window, area {:.4} rad²/s)", delta, 100.0 * pt.basin.fraction, pt.basin.area),
+        title: format!(
+            "δ = {delta} rad, basin {:.1} % of the window",
+            100.0 * pt.basin.fraction
+        ),
         x_label: "β [rad]".into(),
         y_label: "r [rad/s]".into(),
         x_range: Some((b0, b1)),
@@ -78,13 +84,7 @@ pub fn portrait_figure<M: System>(pt: &Portrait, system: &M, delta: f64) -> Figu
     for s in &pt.separatrices {
         let k = usize::from(s.stable);
         panel.series.push(Series {
-            label: (!labelled[k]).then(|| {
-                if s.stable {
-                    "stable manifold of the saddle".to_string()
-                } else {
-                    "unstable manifold of the saddle".to_string()
-                }
-            }),
+            label: None,
             points: s.points.iter().map(|q| (q[0], q[1])).collect(),
             style: LineStyle {
                 color: if s.stable { 0 } else { 1 },
@@ -94,6 +94,12 @@ pub fn portrait_figure<M: System>(pt: &Portrait, system: &M, delta: f64) -> Figu
         });
         labelled[k] = true;
     }
+    let mut key = vec![
+        Key::line("stable manifold of a saddle", LineStyle::solid(0)),
+        Key::line("unstable manifold", LineStyle::solid(1)),
+        Key::marker("basin of the stable equilibrium", MarkerShape::Square, 5),
+    ];
+    let mut kinds: Vec<&str> = Vec::new();
     for e in &pt.equilibria {
         let name = match e.kind {
             EqType::StableNode => "stable node",
@@ -103,17 +109,25 @@ pub fn portrait_figure<M: System>(pt: &Portrait, system: &M, delta: f64) -> Figu
             EqType::UnstableFocus => "unstable focus",
             EqType::NonHyperbolic => "non-hyperbolic",
         };
-        panel.markers.push(Marker {
-            at: (e.state[0], e.state[1]),
-            text: format!(" {name}"),
-            color: 2,
-        });
+        let (shape, color) = match e.kind {
+            EqType::Saddle => (MarkerShape::Cross, 6),
+            EqType::StableNode | EqType::StableFocus => (MarkerShape::Filled, 2),
+            _ => (MarkerShape::Open, 3),
+        };
+        panel
+            .markers
+            .push(Marker::new((e.state[0], e.state[1]), "", color).shape(shape));
+        if !kinds.contains(&name) {
+            kinds.push(name);
+            key.push(Key::marker(name, shape, color));
+        }
     }
     Figure {
-        title: "Phase portrait of the single-track car (β, r)".into(),
+        title: "Phase portrait of the single-track car".into(),
         panels: vec![panel],
         columns: 1,
-        size: (1100, 900),
+        size: (SINGLE_COLUMN, 560),
+        key,
     }
 }
 

@@ -1,6 +1,8 @@
 //! Manoeuvres: time series and paths.
 
-use skidpad_report::{write_csv, Figure, Legend, LineStyle, Panel, ReportError, Series};
+use skidpad_report::{
+    write_csv, Figure, Key, LineStyle, Panel, ReportError, Series, DOUBLE_COLUMN,
+};
 use skidpad_steer::CarRun;
 use std::path::{Path, PathBuf};
 
@@ -35,79 +37,78 @@ pub fn write_run(dir: &Path, stem: &str, r: &CarRun) -> Result<PathBuf, ReportEr
     Ok(p)
 }
 
-/// β(t), r(t), δ_f(t) and the path of several runs.
+/// β(t), r(t), δ_f(t) and the path of several runs, with one legend for the figure below the
+/// panels; dashed: the reference model (with MCS); in the δ_f panel, dotted black: the
+/// driver's δ. The path is drawn at equal scales.
 pub fn run_figure(title: &str, runs: &[(&CarRun, String)], with_reference: bool) -> Figure {
+    let panel = |title: &str, x: &str, y: &str| Panel {
+        title: title.into(),
+        x_label: x.into(),
+        y_label: y.into(),
+        ..Default::default()
+    };
     let mut panels = vec![
-        Panel {
-            title: "sideslip β(t)".into(),
-            x_label: "time [s]".into(),
-            y_label: "β [rad]".into(),
-            ..Default::default()
-        },
-        Panel {
-            title: "yaw rate r(t)".into(),
-            x_label: "time [s]".into(),
-            y_label: "r [rad/s]".into(),
-            ..Default::default()
-        },
-        Panel {
-            title: "applied steering δ_f(t)".into(),
-            x_label: "time [s]".into(),
-            y_label: "δ_f [rad]".into(),
-            ..Default::default()
-        },
-        Panel {
-            title: "path".into(),
-            x_label: "X [m]".into(),
-            y_label: "Y [m]".into(),
-            ..Default::default()
-        },
+        panel("sideslip", "time t [s]", "β [rad]"),
+        panel("yaw rate", "time t [s]", "r [rad/s]"),
+        panel("front-wheel angle", "time t [s]", "δ_f [rad]"),
+        panel("path", "X [m]", "Y [m]"),
     ];
+    panels[3].equal_aspect = true;
+    let mut key = Vec::new();
+    let n = runs.len();
+    let mut any_ref = false;
     for (i, (r, name)) in runs.iter().enumerate() {
         let s = &r.series;
         let zip =
             |a: &[f64], b: &[f64]| a.iter().copied().zip(b.iter().copied()).collect::<Vec<_>>();
-        let mk = |pts, dashed: bool, label: Option<String>| Series {
-            label,
+        // Nested widths: runs that coincide stay visible as stripes.
+        let width = LineStyle::nested(i, i, n).width;
+        let mk = |pts, dashed: bool| Series {
+            label: None,
             points: pts,
-            style: if dashed {
-                LineStyle::dashed(i)
-            } else {
-                LineStyle::solid(i)
+            style: LineStyle {
+                color: i,
+                dashed,
+                width: if dashed { 2 } else { width },
             },
         };
-        panels[0]
-            .series
-            .push(mk(zip(&s.t, &s.beta), false, Some(name.clone())));
-        panels[1]
-            .series
-            .push(mk(zip(&s.t, &s.r), false, Some(name.clone())));
-        panels[2]
-            .series
-            .push(mk(zip(&s.t, &s.delta_f), false, Some(name.clone())));
-        panels[3]
-            .series
-            .push(mk(zip(&s.x, &s.y), false, Some(name.clone())));
+        panels[0].series.push(mk(zip(&s.t, &s.beta), false));
+        panels[1].series.push(mk(zip(&s.t, &s.r), false));
+        panels[2].series.push(mk(zip(&s.t, &s.delta_f), false));
+        panels[3].series.push(mk(zip(&s.x, &s.y), false));
         if with_reference && !s.beta_ref.is_empty() {
-            panels[0].series.push(mk(
-                zip(&s.t, &s.beta_ref),
-                true,
-                Some(format!("{name}: reference")),
-            ));
-            panels[1].series.push(mk(
-                zip(&s.t, &s.r_ref),
-                true,
-                Some(format!("{name}: reference")),
-            ));
+            any_ref = true;
+            panels[0].series.push(mk(zip(&s.t, &s.beta_ref), true));
+            panels[1].series.push(mk(zip(&s.t, &s.r_ref), true));
         }
+        key.push(Key::line(name.clone(), LineStyle::solid(i)));
     }
-    // β settles negative and r positive after a left step: the opposite corners are free.
-    panels[0].legend = Legend::UpperRight;
-    panels[1].legend = Legend::LowerRight;
+    // The driver's steering, once per distinct program.
+    let mut drawn: Vec<&[f64]> = Vec::new();
+    for (r, _) in runs {
+        let s = &r.series;
+        if drawn.contains(&s.delta.as_slice()) {
+            continue;
+        }
+        drawn.push(&s.delta);
+        panels[2].series.push(Series {
+            label: None,
+            points: s.t.iter().copied().zip(s.delta.iter().copied()).collect(),
+            style: LineStyle::dashed(6),
+        });
+    }
+    if any_ref {
+        key.push(Key::line("reference model (dashed)", LineStyle::dashed(6)));
+    }
+    key.push(Key::line(
+        "driver's δ (dashed, δ_f panel)",
+        LineStyle::dashed(6),
+    ));
     Figure {
         title: title.into(),
         panels,
         columns: 2,
-        size: (1400, 1000),
+        size: (DOUBLE_COLUMN, 820),
+        key,
     }
 }

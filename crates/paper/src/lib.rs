@@ -14,9 +14,11 @@
 //! # Ok::<(), skidpad_paper::PaperError>(())
 //! ```
 
+pub mod claims;
 mod render;
 
-pub use render::{render, render_fig4};
+pub use claims::{claims, Claim, Verdict};
+pub use render::{fig7_figure, fig7_marker_name, render, render_fig4};
 
 use skidpad_analysis::{
     car_portrait, diagram, fold_curves, Basin, DiagramError, DiagramSpec, Portrait, PortraitSpec,
@@ -26,7 +28,7 @@ use skidpad_steer::optimise::{self, TuneError, Tuned};
 use skidpad_steer::steady::{simulated_steady_state, steady_curve, SimulatedSteadyState};
 use skidpad_steer::{run, CarRun, Plant, Reference, SimSpec, SteerError, Steering};
 use skidpad_study::{robustness, spin_map, Robustness, SpinMap, SpinMapError};
-use skidpad_vehicle::{Car, ModelKind, Param, Road, VehicleModel};
+use skidpad_vehicle::{Actuator, Car, ModelKind, Param, Road, VehicleModel};
 
 /// Why the reproduction failed.
 #[derive(Debug, thiserror::Error)]
@@ -109,9 +111,11 @@ pub struct ClosedLoopCurve {
     pub plant: Plant,
     /// The continued steady states (reduced system in `(x, δ_f)`).
     pub curve: Branch,
-    /// Steady states reached from rest in 30 s at `δ = −0.06, −0.05, …, 0.06`, with their
-    /// stability at the converged gains.
+    /// Steady states reached from rest in 30 s at `δ = −0.06, −0.05, …, 0.06` with the paper's
+    /// ideal actuator, with their stability at the converged gains.
     pub simulated: Vec<SimulatedSteadyState>,
+    /// The same with the limited actuator ([`Actuator::DEFAULT`]).
+    pub simulated_limited: Vec<SimulatedSteadyState>,
 }
 
 /// Fig. 7: open-loop and closed-loop steady states against `δ`.
@@ -123,6 +127,8 @@ pub struct Fig7 {
     pub open: Branch,
     /// MCS with the canonical and with the real plant.
     pub closed: Vec<ClosedLoopCurve>,
+    /// The actuator of the limited runs.
+    pub limits: Actuator,
 }
 
 /// A step-steer figure of several runs.
@@ -141,8 +147,27 @@ pub struct Fig11 {
     pub start: Vec<f64>,
     /// The tuning's result.
     pub tuned: Tuned,
-    /// Canonical MCS weights on the real plant, and MCS in `(β, r)` with the tuned `C_e`.
+    /// Canonical MCS weights on the real plant, and MCS in `(β, r)` with the tuned `C_e`
+    /// (ideal actuator), then the latter with the limited actuator.
     pub runs: Vec<Shown>,
+    /// The tuning cost over the direction of `C_e` at the tuned norm.
+    pub landscape: Vec<optimise::LandscapePoint>,
+    /// The claim "still enlarges the stability region", checked: step steers beyond the
+    /// open-loop fold with the tuned `C_e`, ideal and limited actuator.
+    pub region: Vec<RegionRun>,
+}
+
+/// One step steer of the Fig. 11 stability-region check.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RegionRun {
+    /// Step amplitude \[rad\].
+    pub delta: f64,
+    /// With the ideal actuator.
+    pub ideal: CarRun,
+    /// With the limited actuator.
+    pub limited: CarRun,
+    /// Uncontrolled.
+    pub open: CarRun,
 }
 
 /// Fold curves of one road in `(δ, second)`.
@@ -180,17 +205,19 @@ pub struct Paper {
     pub fig5: Vec<ModelBranch>,
     /// Model (d) on the low-friction road (report only).
     pub canonical: Branch,
-    /// Fig. 6: paths at `δ = 0.03` (HFR open loop, LFR open loop, LFR MCS canonical plant,
-    /// LFR MCS real plant).
+    /// Fig. 6: paths at `δ = 0.03` (HFR open loop, LFR open loop, LFR MCS on plant (10) — the
+    /// paper's set-up —, then added: the real plant with the ideal and the limited actuator).
     pub fig6: StepFigure,
     /// Fig. 7.
     pub fig7: Fig7,
-    /// Fig. 8 (`δ = 0.02`) and Fig. 9 (`δ = 0.04`): HFR open loop, MCS linear reference, MCS
-    /// nonlinear reference, real plant.
+    /// Fig. 8 (`δ = 0.02`) and Fig. 9 (`δ = 0.04`): HFR open loop, MCS with the linear and
+    /// the nonlinear reference on plant (10) (the paper's set-up), then added: the same two on
+    /// the real plant. Ideal actuator.
     pub fig8: StepFigure,
     /// Fig. 9.
     pub fig9: StepFigure,
-    /// Fig. 10: MCS designed on (10), on the simplified and on the real plant.
+    /// Fig. 10: MCS designed on (10), on the simplified and on the real plant (ideal actuator),
+    /// then added: the real plant with the limited actuator.
     pub fig10: StepFigure,
     /// Fig. 11.
     pub fig11: Fig11,
@@ -217,15 +244,28 @@ fn open(road: Road, d: f64, t_end: f64) -> Result<CarRun, PaperError> {
     run(&s).map_err(steer_err("open-loop run"))
 }
 
+/// The paper's assumption for its closed-loop figures: the wheels take the commanded angle.
+const IDEAL: Actuator = Actuator::IDEAL;
+/// The added variant: the default limited actuator.
+const LIMITED: Actuator = Actuator::DEFAULT;
+
+/// An MCS spec on the low-friction car.
+fn mcs_spec(plant: Plant, reference: Reference, d: f64, t_end: f64, act: Actuator) -> SimSpec {
+    let mut s = SimSpec::new(Road::Low, step(d)).controlled(plant, reference);
+    s.t_end = t_end;
+    s.car.actuator = act;
+    s
+}
+
 fn mcs(
     plant: Plant,
     reference: Reference,
     d: f64,
     t_end: f64,
     c_e: Option<Vec<f64>>,
+    act: Actuator,
 ) -> Result<CarRun, PaperError> {
-    let mut s = SimSpec::new(Road::Low, step(d)).controlled(plant, reference);
-    s.t_end = t_end;
+    let mut s = mcs_spec(plant, reference, d, t_end, act);
     if let Some(m) = s.mcs_mut() {
         m.c_e = c_e;
     }
@@ -285,66 +325,121 @@ pub fn compute() -> Result<Paper, PaperError> {
             shown("HFR, no control", open(Road::High, 0.03, 6.0))?,
             shown("LFR, no control", open(Road::Low, 0.03, 6.0))?,
             shown(
-                "LFR, MCS (canonical plant (10), linear reference)",
-                mcs(Plant::Canonical, Reference::Linear, 0.03, 6.0, None),
+                "LFR, MCS, plant (10), ideal actuator",
+                mcs(Plant::Canonical, Reference::Linear, 0.03, 6.0, None, IDEAL),
             )?,
             shown(
-                "LFR, MCS (real plant, linear reference)",
-                mcs(Plant::Real, Reference::Linear, 0.03, 6.0, None),
+                "added: LFR, MCS, real plant, ideal actuator",
+                mcs(Plant::Real, Reference::Linear, 0.03, 6.0, None, IDEAL),
+            )?,
+            shown(
+                "added: LFR, MCS, real plant, limited actuator",
+                mcs(Plant::Real, Reference::Linear, 0.03, 6.0, None, LIMITED),
             )?,
         ],
     };
     let fig7 = fig7()?;
     let refs = |d: f64| -> Result<StepFigure, PaperError> {
-        Ok(StepFigure {
-            delta: d,
-            runs: vec![
-                shown("HFR, no control", open(Road::High, d, 4.0))?,
-                shown(
-                    "LFR, MCS, linear reference",
-                    mcs(Plant::Real, Reference::Linear, d, 4.0, None),
-                )?,
-                shown(
-                    "LFR, MCS, nonlinear reference",
-                    mcs(Plant::Real, Reference::Nonlinear, d, 4.0, None),
-                )?,
-            ],
-        })
+        let mut runs = vec![shown("HFR, no control", open(Road::High, d, 4.0))?];
+        for (plant, tag) in [
+            (Plant::Canonical, "plant (10)"),
+            (Plant::Real, "added: real plant"),
+        ] {
+            for (reference, name) in [
+                (Reference::Linear, "linear"),
+                (Reference::Nonlinear, "nonlinear"),
+            ] {
+                runs.push(shown(
+                    &format!("{tag}, MCS, {name} reference"),
+                    mcs(plant, reference, d, 4.0, None, IDEAL),
+                )?);
+            }
+        }
+        Ok(StepFigure { delta: d, runs })
     };
     let (fig8, fig9) = (refs(0.02)?, refs(0.04)?);
     let fig10 = StepFigure {
         delta: 0.03,
         runs: vec![
             shown(
-                "simplified plant (10), MCS",
-                mcs(Plant::Canonical, Reference::Linear, 0.03, 7.0, None),
+                "simplified plant (10), MCS, ideal actuator",
+                mcs(Plant::Canonical, Reference::Linear, 0.03, 7.0, None, IDEAL),
             )?,
             shown(
-                "real plant (1)-(3), MCS",
-                mcs(Plant::Real, Reference::Linear, 0.03, 7.0, None),
+                "real plant (1)-(3), MCS, ideal actuator",
+                mcs(Plant::Real, Reference::Linear, 0.03, 7.0, None, IDEAL),
+            )?,
+            shown(
+                "added: real plant (1)-(3), MCS, limited actuator",
+                mcs(Plant::Real, Reference::Linear, 0.03, 7.0, None, LIMITED),
             )?,
         ],
     };
-    let (start, tuned) = optimise::tune_from_design(&optimise::tuning_spec(), 100)?;
+    let tuning = optimise::tuning_spec();
+    let (start, tuned) = optimise::tune_from_design(&tuning, 100)?;
+    let norm = tuned.c_e[0].hypot(tuned.c_e[1]);
+    let theta_opt = tuned.c_e[1].atan2(tuned.c_e[0]);
+    let thetas: Vec<f64> = (0..120)
+        .map(|k| theta_opt - std::f64::consts::PI + k as f64 * std::f64::consts::PI / 60.0)
+        .collect();
+    let landscape = optimise::cost_landscape(&tuning, norm, &thetas);
+    let c_e = Some(tuned.c_e.clone());
+    let mut region = Vec::new();
+    for d in [0.02, 0.03, 0.04, 0.05, 0.06] {
+        region.push(RegionRun {
+            delta: d,
+            ideal: mcs(
+                Plant::Untransformed,
+                Reference::Linear,
+                d,
+                7.0,
+                c_e.clone(),
+                IDEAL,
+            )?,
+            limited: mcs(
+                Plant::Untransformed,
+                Reference::Linear,
+                d,
+                7.0,
+                c_e.clone(),
+                LIMITED,
+            )?,
+            open: open(Road::Low, d, 7.0)?,
+        });
+    }
     let fig11 = Fig11 {
         runs: vec![
             shown(
-                "canonical MCS weights (real plant)",
-                mcs(Plant::Real, Reference::Linear, 0.02, 7.0, None),
+                "canonical MCS on the real plant, ideal actuator",
+                mcs(Plant::Real, Reference::Linear, 0.02, 7.0, None, IDEAL),
             )?,
             shown(
-                "MCS in (β, r), numerically optimal C_e",
+                "MCS in (β, r), optimal C_e, ideal actuator",
                 mcs(
                     Plant::Untransformed,
                     Reference::Linear,
                     0.02,
                     7.0,
-                    Some(tuned.c_e.clone()),
+                    c_e.clone(),
+                    IDEAL,
+                ),
+            )?,
+            shown(
+                "added: MCS in (β, r), optimal C_e, limited actuator",
+                mcs(
+                    Plant::Untransformed,
+                    Reference::Linear,
+                    0.02,
+                    7.0,
+                    c_e,
+                    LIMITED,
                 ),
             )?,
         ],
         start,
         tuned,
+        landscape,
+        region,
     };
     let mut maps = Vec::new();
     for (second, window) in [(Param::Speed, (5.0, 60.0)), (Param::Mu, (0.2, 1.5))] {
@@ -412,26 +507,33 @@ fn fig7() -> Result<Fig7, PaperError> {
     let open = delta_branch(Road::Low, ModelKind::Full, window)?;
     let mut closed = Vec::new();
     for plant in [Plant::Canonical, Plant::Real] {
-        let spec = SimSpec::new(Road::Low, step(0.0)).controlled(plant, Reference::Linear);
+        let spec = mcs_spec(plant, Reference::Linear, 0.0, 30.0, IDEAL);
+        // The steady states do not depend on the actuator while |δ_f| is within its lock.
         let curve = steady_curve(&spec, window).map_err(steer_err("closed-loop steady states"))?;
-        let mut simulated = Vec::new();
-        for i in -6..=6 {
-            let d = 0.01 * i as f64;
-            if let Some(s) = simulated_steady_state(&spec, d, 30.0, &curve)
-                .map_err(steer_err("simulated closed-loop steady state"))?
-            {
-                simulated.push(s);
+        let sims = |act: Actuator| -> Result<Vec<SimulatedSteadyState>, PaperError> {
+            let mut sp = spec.clone();
+            sp.car.actuator = act;
+            let mut out = Vec::new();
+            for i in -6..=6 {
+                let d = 0.01 * i as f64;
+                out.push(
+                    simulated_steady_state(&sp, d, 30.0, &curve)
+                        .map_err(steer_err("simulated closed-loop steady state"))?,
+                );
             }
-        }
+            Ok(out)
+        };
         closed.push(ClosedLoopCurve {
             plant,
+            simulated: sims(IDEAL)?,
+            simulated_limited: sims(LIMITED)?,
             curve,
-            simulated,
         });
     }
     Ok(Fig7 {
         window,
         open,
         closed,
+        limits: LIMITED,
     })
 }

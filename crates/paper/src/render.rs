@@ -1,5 +1,6 @@
 //! Figures, CSV data and `report.md` from the results of [`crate::compute`].
 
+use crate::claims::{claims, rear_axle_yaw_rate_bound, Verdict};
 use crate::{Fig4, Fig7, Paper, PaperError, Shown};
 use skidpad_cont::{Branch, FoldCurve, Label};
 use skidpad_output::{
@@ -7,12 +8,14 @@ use skidpad_output::{
     write_run,
 };
 use skidpad_report::{
-    render as draw, write_atomic, write_csv, Figure, Legend, LineStyle, Marker, Panel, Series,
+    render as draw, write_atomic, write_csv, write_table, Figure, Key, LineStyle, Marker,
+    MarkerShape, Panel, Series, Value, DOUBLE_COLUMN, SINGLE_COLUMN,
 };
 use skidpad_steer::steady::SimulatedSteadyState;
 use skidpad_steer::{CarRun, Plant, RunStatus, DEFAULT_WEIGHTS};
 use skidpad_study::sweep::{header, Design, Row};
 use skidpad_study::LoopSummary;
+use skidpad_vehicle::Actuator;
 use skidpad_vehicle::{Car, ModelKind, Param, Road, VehicleModel};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -29,7 +32,7 @@ pub fn render(paper: &Paper, out: &Path) -> Result<Vec<PathBuf>, PaperError> {
         files.push(p);
     }
     let fig2 = diagram_figure(
-        "Fig. 2 — open-loop equilibria of the real plant (1)-(3) against the steering angle",
+        "Fig. 2 — paper car, real plant (1)–(3): equilibria against δ, LFR and HFR",
         &[(lfr, "LFR".into()), (hfr, "HFR".into())],
         Some((-0.06, 0.06)),
     );
@@ -47,11 +50,28 @@ pub fn render(paper: &Paper, out: &Path) -> Result<Vec<PathBuf>, PaperError> {
         .iter()
         .map(|m| (&m.branch, m.model.description().to_string()))
         .collect();
-    let fig5 = diagram_figure(
-        "Fig. 5 — equilibria of models (a), (b), (c) on the low-friction road",
+    let mut fig5 = diagram_figure(
+        "Fig. 5 — LFR car: models (a), (b), (c) near their folds",
         &named,
-        Some((-0.06, 0.06)),
+        None,
     );
+    // The paper's zoom: β on δ ∈ [−0.02, 0], r on [0, 0.02], where the folds of the three
+    // models can be told apart; each fold labelled with its model's letter.
+    for (k, range) in [(0, (-0.02, 0.0)), (1, (0.0, 0.02))] {
+        let p = &mut fig5.panels[k];
+        p.x_range = Some(range);
+        p.markers.clear();
+        for (i, m) in paper.fig5.iter().enumerate() {
+            let letter = ["(a)", "(b)", "(c)"][i.min(2)];
+            for sp in m.branch.special(Label::Lp) {
+                p.markers.push(Marker::new(
+                    (sp.param, sp.state[k]),
+                    format!("LP {letter}"),
+                    i,
+                ));
+            }
+        }
+    }
     files.extend(draw(&fig5, &out.join("fig5"))?);
     let report = out.join("report.md");
     let b5 = &paper.fig5;
@@ -62,7 +82,7 @@ pub fn render(paper: &Paper, out: &Path) -> Result<Vec<PathBuf>, PaperError> {
         ("LFR", ModelKind::LinearFront.description(), &b5[2].branch),
         ("LFR", ModelKind::Canonical.description(), &paper.canonical),
     ];
-    let mut text = report_md(&rows);
+    let mut text = report_md(paper, &rows);
     files.extend(closed_loop_figures(paper, out, &mut text)?);
     files.extend(beyond(paper, out, &mut text)?);
     write_atomic(&report, text.as_bytes())?;
@@ -119,10 +139,11 @@ fn fig4(f: &Fig4, out: &Path) -> Result<Vec<PathBuf>, PaperError> {
         &rows,
     )?;
     let fig = Figure {
-        title: "Fig. 4 — Magic Formula lateral force characteristics (Table 2)".into(),
+        title: "Fig. 4 — Magic Formula lateral forces of Table 2".into(),
         panels,
         columns: 2,
-        size: (1400, 560),
+        size: (DOUBLE_COLUMN, 430),
+        key: Vec::new(),
     };
     let mut files = draw(&fig, &out.join("fig4"))?;
     files.push(csv);
@@ -134,7 +155,26 @@ pub fn render_fig4(out: &Path) -> Result<Vec<PathBuf>, PaperError> {
     fig4(&crate::fig4(), out)
 }
 
-fn report_md(rows: &[(&str, &str, &Branch)]) -> String {
+/// Every figure `skidpad paper` writes: number, files, content.
+const FIGURES: &[(&str, &str, &str)] = &[
+    ("Fig. 2", "`fig2.*`, `fig2_lfr.csv`, `fig2_hfr.csv`", "open-loop β(δ), r(δ) of the real plant on both roads; dashed unstable, LPs marked"),
+    ("Fig. 4", "`fig4.*`, `fig4.csv`", "Magic Formula F_f(α), F_r(α), both roads"),
+    ("Fig. 5", "`fig5.*`, `fig5_*.csv`", "models (a), (b), (c) on the low-friction road, zoomed on the folds as in the paper"),
+    ("Fig. 6", "`fig6.*`, `fig6_*.csv`", "paths at δ = 0.03 rad: HFR and LFR uncontrolled, MCS on plant (10); added: real plant, ideal and limited actuator"),
+    ("Fig. 7", "`fig7.*`, `fig7_open.csv`, `fig7_closed_*.csv`, `fig7_simulated.csv`", "steady states against δ: open loop, MCS closed loop (continued), and simulated from rest with their transverse stability, ideal actuator"),
+    ("Fig. 7 (limited)", "`fig7_actuator.*`, `fig7_simulated.csv`", "the same with the limited actuator"),
+    ("Fig. 8", "`fig8.*`, `fig8_*.csv`", "δ = 0.02 rad: linear vs nonlinear reference on plant (10); added: on the real plant"),
+    ("Fig. 9", "`fig9.*`, `fig9_*.csv`", "δ = 0.04 rad: as Fig. 8"),
+    ("Fig. 10", "`fig10.*`, `fig10_*.csv`", "δ = 0.03 rad: MCS designed on (10) on plant (10) and on the real plant; added: limited actuator"),
+    ("Fig. 11", "`fig11.*`, `fig11_*.csv`", "δ = 0.02 rad: canonical MCS vs MCS in (β, r) with the tuned C_e; added: limited actuator"),
+    ("Fig. 11 (cost)", "`fig11_landscape.*`, `fig11_landscape.csv`", "tuning cost and peak front-wheel angle over the direction of C_e"),
+    ("maps", "`map_speed.*`, `map_mu.*`, `map_*_*.csv`", "fold curves in (δ, V) and (δ, μ), both roads"),
+    ("robustness", "`robustness_*.csv`", "400 seeded cars, open loop and MCS designed on the nominal car"),
+    ("spin map", "`spin_map.*`, `spin_map.csv`", "spun or not over (δ, V) against the fold curve"),
+    ("portrait", "`portrait.*`", "phase portrait at δ = 0.01 rad with basin and separatrices"),
+];
+
+fn report_md(paper: &Paper, rows: &[(&str, &str, &Branch)]) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
@@ -146,10 +186,32 @@ fn report_md(rows: &[(&str, &str, &Branch)]) -> String {
         env!("CARGO_PKG_VERSION")
     );
     let _ = writeln!(s, "## Figures\n");
+    let _ = writeln!(s, "Every figure is sized for print (single column 3.5 in, double column 7.16 in; the smallest font 8.2 pt at that size), as SVG and as PNG at 300 px/in. \"Ideal actuator\" marks the paper's assumption that the wheels take any commanded angle at once; \"limited actuator\" the default of skidpad ({} rad lock, {} rad/s, {} s lag).\n", Actuator::DEFAULT.max_angle, Actuator::DEFAULT.max_rate, Actuator::DEFAULT.time_constant);
     let _ = writeln!(s, "| figure | files | content |\n|---|---|---|");
-    let _ = writeln!(s, "| Fig. 2 | `fig2.svg`, `fig2.png`, `fig2_lfr.csv`, `fig2_hfr.csv` | open-loop β(δ), r(δ) of the real plant on both roads; solid stable, dashed unstable, LPs marked |");
-    let _ = writeln!(s, "| Fig. 4 | `fig4.svg`, `fig4.png`, `fig4.csv` | Magic Formula F_f(α), F_r(α), both roads |");
-    let _ = writeln!(s, "| Fig. 5 | `fig5.svg`, `fig5.png`, `fig5_*.csv` | models (a), (b), (c) on the low-friction road |\n");
+    for (fig, files, what) in FIGURES {
+        let _ = writeln!(s, "| {fig} | {files} | {what} |");
+    }
+    let _ = writeln!(s, "\n## The paper's claims against skidpad\n");
+    let _ = writeln!(
+        s,
+        "Each verdict is computed from this run's results (`skidpad_paper::claims`).\n"
+    );
+    let _ = writeln!(
+        s,
+        "| figure | the paper says | skidpad measured | verdict | why |\n|---|---|---|---|---|"
+    );
+    for c in claims(paper) {
+        let v = match c.verdict {
+            Verdict::Agrees => "agrees".to_string(),
+            other => format!("**{}**", other.as_str()),
+        };
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {v} | {} |",
+            c.figure, c.paper, c.measured, c.why
+        );
+    }
+    let _ = writeln!(s);
     let _ = writeln!(s, "## Special points\n");
     let _ = writeln!(s, "Limit points (LP) located by Newton on the minimally augmented fold system; `a` is the fold normal-form coefficient (MATCONT convention, null vector oriented with its largest component positive).\n");
     let _ = writeln!(s, "| road | model | label | δ [rad] | state | eigenvalues | a | paper |\n|---|---|---|---|---|---|---|---|");
@@ -187,8 +249,10 @@ fn report_md(rows: &[(&str, &str, &Branch)]) -> String {
     let _ = writeln!(s, "\n## Comparison with the paper\n");
     if let Some((_, _, lfr)) = rows.first() {
         let lp: Vec<f64> = lfr.special(Label::Lp).map(|s| s.param).collect();
-        let _ = writeln!(s, "- Low-friction road, real plant: saddle-nodes at δ = {} rad; the paper reports δ ≈ ±0.015 rad (read off MATCONT's diagram, two significant digits). The fold pair is mirror-symmetric to {:.1e}.",
+        let m = lp.iter().fold(0.0_f64, |a, b| a.max(b.abs()));
+        let _ = writeln!(s, "- Low-friction road, real plant: saddle-nodes at δ = {} rad. The paper reports δ ≈ ±0.015 rad; our {m:.5} rounds to {m:.3}, so the two differ by {:.5} rad ({:.1} %) — the paper gives its value from a MATCONT diagram without more digits. The fold pair is mirror-symmetric to {:.1e}.",
             lp.iter().map(|p| format!("{p:+.6}")).collect::<Vec<_>>().join(" and "),
+            m - 0.015, 100.0 * (m - 0.015) / 0.015,
             lp.iter().sum::<f64>().abs());
     }
     if let Some((_, _, hfr)) = rows.get(1) {
@@ -197,7 +261,7 @@ fn report_md(rows: &[(&str, &str, &Branch)]) -> String {
             lp.iter().map(|p| format!("{p:+.6}")).collect::<Vec<_>>().join(" and "));
     }
     let _ = writeln!(s, "- The canonical model (d) has exactly the equilibria of model (c) (equilibria do not depend on J or on the cos β factor), so its folds coincide with (c)'s.");
-    let _ = writeln!(s, "- Past each fold no stable equilibrium exists on the branch: the middle branch is a saddle (one positive eigenvalue), so the uncontrolled car cannot hold a steady turn there and spins.\n");
+    let _ = writeln!(s, "- Between the folds the middle branch — the one through straight-ahead driving — is the stable focus; at each fold it meets a saddle branch (one positive eigenvalue) and both end. Past the fold no stable steady state remains, so the uncontrolled car cannot hold a steady turn and spins.\n");
     let _ = writeln!(s, "## Solver statistics\n");
     let _ = writeln!(s, "Work counts of each continuation (engine wall times vary from run to run and are reported by `skidpad continue --json` and `cargo bench`).\n");
     let _ = writeln!(s, "| road | model | points | Newton iterations | Jacobians | 2nd-derivative sweeps | rejected steps | stop |\n|---|---|---|---|---|---|---|---|");
@@ -263,6 +327,14 @@ fn save(
     Ok(())
 }
 
+fn plant_name(p: Plant) -> &'static str {
+    match p {
+        Plant::Canonical => "plant (10)",
+        Plant::Real => "real plant",
+        Plant::Untransformed => "untransformed plant",
+    }
+}
+
 /// Figures 6–11; appends their report section to `report`.
 fn closed_loop_figures(
     paper: &Paper,
@@ -271,11 +343,13 @@ fn closed_loop_figures(
 ) -> Result<Vec<PathBuf>, PaperError> {
     let mut files = Vec::new();
     let w = DEFAULT_WEIGHTS;
+    let act = Actuator::DEFAULT;
     let _ = writeln!(
         report,
         "\n## Closed loop: MCS active steering (Figs. 6–11)\n"
     );
     let _ = writeln!(report, "MCS weights (the paper gives none): α = {:e}, β_w = {:e}, σ = {} (no leakage), Q = I, initial gains 0. Integrator DOP853, rtol 1e-8, atol 1e-10. All runs start at rest on the straight with the step applied at t = 0. RMS tracking errors compare the physical β, r with the reference model's (for the linear canonical reference mapped back with its linear rear tyre).\n", w.alpha, w.beta_w, w.sigma);
+    let _ = writeln!(report, "The paper's figures assume an **ideal actuator**: the wheels take any commanded angle at once, and runs labelled so may command angles no car can steer (their peak |δ_f| is listed). Runs labelled **limited actuator** steer through skidpad's default actuator: |δ_f| ≤ {} rad, |δ_f'| ≤ {} rad/s, servo lag {} s, with conditional anti-windup of the MCS integral gains. \"Lost control\" means |β| passed 10°; \"spun\" means |β| reached π/2, where the model ends.\n", act.max_angle, act.max_rate, act.time_constant);
 
     // Fig. 6: paths at δ = 0.03.
     let rows6 = &paper.fig6.runs;
@@ -283,32 +357,40 @@ fn closed_loop_figures(
         files.push(write_run(out, &format!("fig6_{}", i + 1), &sh.run)?);
     }
     let mut path = Panel {
-        title: "ground-plane paths, step steer δ = 0.03 rad, 6 s".into(),
+        title: String::new(),
         x_label: "X [m]".into(),
         y_label: "Y [m]".into(),
+        equal_aspect: true,
         ..Default::default()
     };
+    let n6 = rows6.len();
+    let mut key = Vec::new();
     for (i, sh) in rows6.iter().enumerate() {
         let s = &sh.run.series;
         path.series.push(Series {
-            label: Some(sh.label.clone()),
+            label: None,
             points: s.x.iter().copied().zip(s.y.iter().copied()).collect(),
-            style: LineStyle::solid(i),
+            style: LineStyle::nested(i, i, n6),
         });
+        key.push(Key::line(sh.label.clone(), LineStyle::solid(i)));
         if let RunStatus::Spun { .. } = sh.run.status {
-            path.markers.push(Marker {
-                at: (*s.x.last().unwrap_or(&0.0), *s.y.last().unwrap_or(&0.0)),
-                text: " spins".into(),
-                color: i,
-            });
+            path.markers.push(
+                Marker::new(
+                    (*s.x.last().unwrap_or(&0.0), *s.y.last().unwrap_or(&0.0)),
+                    "spins",
+                    i,
+                )
+                .shape(MarkerShape::Cross),
+            );
         }
     }
     files.extend(draw(
         &Figure {
-            title: "Fig. 6 — paths of the car at δ = 0.03 rad".into(),
+            title: "Fig. 6 — paper car, step δ = 0.03 rad for 6 s: paths".into(),
             panels: vec![path],
             columns: 1,
-            size: (1000, 800),
+            size: (DOUBLE_COLUMN, 700),
+            key,
         },
         &out.join("fig6"),
     )?);
@@ -319,136 +401,262 @@ fn closed_loop_figures(
     table(report, rows6);
     {
         let car = Car::paper(Road::Low);
-        let amax = (car.tyres.front.d + car.tyres.rear.d) / car.vehicle.mass;
-        let rmax = amax / car.vehicle.speed;
+        let bound = rear_axle_yaw_rate_bound(&car);
+        let loose = (car.tyres.front.d + car.tyres.rear.d) / car.vehicle.mass / car.vehicle.speed;
         let r_hfr = rows6[0].run.final_r();
-        let r_mcs = rows6[3].run.final_r();
-        let _ = writeln!(report, "\nThe uncontrolled low-friction car spins (|β| reaches π/2) at t = {}, so the runs of this figure last 6 s (the paper plots paths without a time axis). With MCS the low-friction car does not spin and holds a steady turn, **but it does not follow the high-friction car's path** as the paper's Fig. 6 suggests: that path needs a yaw rate r = {r_hfr:.4} rad/s, i.e. a lateral acceleration V r = {:.3} m/s², while the low-friction tyres can give at most (D_f + D_r)/m = {amax:.3} m/s² (r ≤ {rmax:.4} rad/s at 20 m/s) — no controller can make up the difference. The controlled car settles at r = {r_mcs:.4} rad/s on a wider circle. This is a physical bound of Table 2's low-friction tyres, not a shortfall of the controller.\n",
-            match rows6[1].run.status { RunStatus::Spun { t } => format!("{t:.3} s"), _ => "— (it did not spin in 6 s)".into() },
-            r_hfr * car.vehicle.speed);
+        let r_mcs = rows6[2].run.final_r();
+        let _ = writeln!(report, "\nThe uncontrolled low-friction car spins (|β| reaches π/2) at t = {}, so the runs of this figure last 6 s (the paper plots paths without a time axis). With MCS the low-friction car does not spin and holds a steady turn, **but it does not follow the high-friction car's path** as the paper's Fig. 6 suggests: that path needs r = {r_hfr:.4} rad/s. In a steady turn the yaw balance a_f F_f = a_r F_r and the lateral balance m V r = F_f + F_r give r = F_r l/(m a_f V) ≤ μ D_r l/(m a_f V) = **{bound:.4} rad/s** for the low-friction car — the rear axle binds, for the real plant and for plant (10) alike (the looser bound (D_f + D_r)/(m V) = {loose:.4} rad/s never binds). The controlled car settles at r = {r_mcs:.4} rad/s, at that bound, on a wider circle. This is a physical limit of Table 2's low-friction tyres, not a shortfall of the controller.\n",
+            match rows6[1].run.status { RunStatus::Spun { t } => format!("{t:.3} s"), _ => "— (it did not spin in 6 s)".into() });
     }
 
     // Fig. 7: closed-loop steady states.
     files.extend(fig7(&paper.fig7, out, report)?);
 
     // Figs. 8, 9: δ = 0.02 / 0.04, linear vs nonlinear reference.
-    let mut cmp: Vec<(&CarRun, &CarRun)> = Vec::new();
     for (fig, f) in [(8, &paper.fig8), (9, &paper.fig9)] {
         let (d, rows) = (f.delta, &f.runs);
         save(
             out,
             &format!("fig{fig}"),
-            &format!(
-                "Fig. {fig} — step steer δ = {d} rad: linear vs nonlinear reference (real plant)"
-            ),
+            &format!("Fig. {fig} — LFR car, step δ = {d} rad: MCS, linear vs nonlinear reference"),
             rows,
             &mut files,
         )?;
-        let _ = writeln!(report, "### Fig. {fig} — δ = {d} rad, linear vs nonlinear reference, real plant (`fig{fig}.*`)\n");
+        let _ = writeln!(report, "### Fig. {fig} — δ = {d} rad, linear vs nonlinear reference on plant (10), ideal actuator; added: the real plant (`fig{fig}.*`)\n");
         table(report, rows);
         let _ = writeln!(report);
-        cmp.push((&rows[1].run, &rows[2].run));
     }
-    {
-        let (l2, n2) = cmp[0];
-        let (l4, n4) = cmp[1];
-        let rms = |r: &CarRun| {
-            r.rms_tracking
-                .map(|t| (t.beta, t.r))
-                .unwrap_or((f64::NAN, f64::NAN))
-        };
-        let verdict = |ok: bool| if ok { "agrees" } else { "**differs**" };
-        let b_ok = rms(n2).0 < rms(l2).0;
-        let r_ok = rms(l2).1 < rms(n2).1;
-        let spike_ok = l4.peak_delta_f < n4.peak_delta_f;
-        let _ = writeln!(report, "Against the paper's statements: (1) at δ = 0.02 the nonlinear reference tracks β better (RMS {:.2e} vs {:.2e} rad) — {}; (2) the linear reference tracks r better ({:.2e} vs {:.2e} rad/s) — {}; (3) at δ = 0.04 the linear reference gives the smaller δ_f spike ({:.4} vs {:.4} rad) — {}. The weights α, β_w and Q are not given in the paper and set both spike and tracking, which is the likely cause of any difference. The nonlinear reference is the high-friction car itself, and MCS makes the plant's rear slip angle α_r follow that car's; the low-friction rear tyre gives less force at the same slip, hence the lower yaw rate. At δ = 0.04 neither reference's yaw rate can be reached (the rear tyre saturates), so r stays below r_m: the yaw rate is bounded by the tyres' peak forces, as the paper notes.\n",
-            rms(n2).0, rms(l2).0, verdict(b_ok), rms(l2).1, rms(n2).1, verdict(r_ok), l4.peak_delta_f, n4.peak_delta_f, verdict(spike_ok));
-    }
+    let _ = writeln!(report, "The verdicts on Figs. 8 and 9 are in the claims table above. The nonlinear reference is the high-friction car itself, and MCS makes the plant's rear slip angle α_r follow that car's; the low-friction rear tyre gives less force at the same slip, hence the lower yaw rate. At δ = 0.04 neither reference's yaw rate can be reached (the rear axle bound of Fig. 6), so r stays below r_m.\n");
 
     // Fig. 10: simplified vs real plant at δ = 0.03.
     let rows10 = &paper.fig10.runs;
     save(
         out,
         "fig10",
-        "Fig. 10 — δ = 0.03 rad: MCS designed on (10), simplified vs real plant",
+        "Fig. 10 — LFR car, step δ = 0.03 rad: MCS designed on (10), simplified vs real plant",
         rows10,
         &mut files,
     )?;
     let _ = writeln!(report, "### Fig. 10 — δ = 0.03 rad, controller designed on (10) on the simplified and on the real plant (`fig10.*`)\n");
     table(report, rows10);
-    let _ = writeln!(report, "\nRemoving the ideal mass distribution (J = 3000 instead of m a_f a_r = 2340 kg m²) and the linear front tyre changes the transient little: MCS absorbs the difference, as the paper states.\n");
+    let _ = writeln!(report, "\nRemoving the ideal mass distribution (J = 3000 instead of m a_f a_r = 2340 kg m²) and the linear front tyre changes the steady turn little (claims table).\n");
 
     // Fig. 11: untransformed plant with tuned C_e.
-    let (start, tuned, rows11) = (&paper.fig11.start, &paper.fig11.tuned, &paper.fig11.runs);
+    let f11 = &paper.fig11;
+    let (start, tuned, rows11) = (&f11.start, &f11.tuned, &f11.runs);
     save(
         out,
         "fig11",
-        "Fig. 11 — δ = 0.02 rad: canonical MCS vs MCS on the untransformed plant",
+        "Fig. 11 — LFR car, step δ = 0.02 rad: MCS on the untransformed plant",
         rows11,
         &mut files,
     )?;
     let _ = writeln!(
         report,
-        "### Fig. 11 — δ = 0.02 rad, MCS directly on the untransformed plant (`fig11.*`)\n"
+        "### Fig. 11 — δ = 0.02 rad, MCS directly on the untransformed plant (`fig11.*`, `fig11_landscape.*`)\n"
     );
-    let _ = writeln!(report, "`C_e` tuned by Nelder–Mead (argmin) over its direction at fixed norm ‖[0 1] P‖ = {:.4} of the (β, r) reference (the linearised single-track model with J = m a_f a_r, the twin of the canonical reference), minimising ∫ ((β − β_m)/β_s)² + ((r − r_m)/r_s)² dt over the 4 s δ = 0.02 step: start C_e = [{:.4}, {:.4}], optimum C_e = [{:.4}, {:.4}], cost {:.4}, {} iterations, {} simulations.\n",
+    let _ = writeln!(report, "`C_e` tuned by Nelder–Mead (argmin) over its direction θ at fixed norm ‖[0 1] P‖ = {:.4} of the (β, r) reference (the linearised single-track model with J = m a_f a_r, the twin of the canonical reference), minimising J = ∫ ((β − β_m)/β_s)² + ((r − r_m)/r_s)² dt over the 4 s δ = 0.02 step, ideal actuator, with the scales β_s = |β_m(4 s)|, r_s = |r_m(4 s)| the reference's final values (so J is dimensionless, in seconds of unit error), and J = 10⁶ for a run that loses control: start C_e = [{:.4}, {:.4}], optimum C_e = [{:.4}, {:.4}], cost {:.4}, {} iterations, {} simulations.\n",
         (start[0].hypot(start[1])), start[0], start[1], tuned.c_e[0], tuned.c_e[1], tuned.cost, tuned.iterations, tuned.evaluations);
     table(report, rows11);
+    files.extend(fig11_landscape(paper, out, report)?);
+    let _ = writeln!(report, "\nStability region, checked (\"still enlarges the stability region\"): steps held for 7 s with the tuned C_e.\n");
+    let _ = writeln!(report, "| δ [rad] | no control | MCS (β, r), ideal actuator | peak \\|δ_f\\| [rad] | MCS (β, r), limited actuator | peak \\|δ_f\\| [rad] | saturated [s] |\n|---|---|---|---|---|---|---|");
+    for g in &f11.region {
+        let _ = writeln!(
+            report,
+            "| {} | {} | {} | {:.4} | {} | {:.4} | {:.2} |",
+            g.delta,
+            status_text(&g.open),
+            status_text(&g.ideal),
+            g.ideal.peak_delta_f,
+            status_text(&g.limited),
+            g.limited.peak_delta_f,
+            g.limited.saturated_time
+        );
+    }
     let _ = writeln!(report);
     Ok(files)
 }
 
-fn fig7(f7: &Fig7, out: &Path, report: &mut String) -> Result<Vec<PathBuf>, PaperError> {
-    let mut files = Vec::new();
-    let w = f7.window;
-    let open = &f7.open;
-    let curves: Vec<(Plant, &Branch, &[SimulatedSteadyState])> = f7
-        .closed
+fn fig11_landscape(
+    paper: &Paper,
+    out: &Path,
+    report: &mut String,
+) -> Result<Vec<PathBuf>, PaperError> {
+    let f11 = &paper.fig11;
+    let theta_opt = f11.tuned.c_e[1].atan2(f11.tuned.c_e[0]);
+    let deg = |t: f64| (t - theta_opt).to_degrees();
+    let rows: Vec<Vec<Value>> = f11
+        .landscape
         .iter()
-        .map(|c| (c.plant, &c.curve, c.simulated.as_slice()))
+        .map(|q| {
+            vec![
+                Value::Num(q.theta),
+                Value::Num(deg(q.theta)),
+                Value::Num(q.c_e[0]),
+                Value::Num(q.c_e[1]),
+                Value::finite_or_missing(q.cost),
+                Value::finite_or_missing(q.peak_delta_f),
+                Value::Text(q.status.as_ref().map_or("invalid", |s| s.as_str()).into()),
+            ]
+        })
         .collect();
-    for (plant, curve, _) in &curves {
-        let p = out.join(format!(
-            "fig7_closed_{}.csv",
-            if *plant == Plant::Canonical {
-                "canonical"
-            } else {
-                "real"
-            }
-        ));
-        write_branch_csv(curve, &p)?;
-        files.push(p);
+    let csv = out.join("fig11_landscape.csv");
+    write_table(
+        &csv,
+        &[
+            "theta",
+            "theta_from_optimum_deg",
+            "c1",
+            "c2",
+            "cost",
+            "peak_delta_f",
+            "status",
+        ],
+        rows,
+    )?;
+    let lock = Actuator::DEFAULT.max_angle;
+    let mut cost = Panel {
+        title: "tuning cost".into(),
+        x_label: "θ − θ* [deg]".into(),
+        y_label: "log_{10} J".into(),
+        ..Default::default()
+    };
+    let mut peak = Panel {
+        title: "peak front-wheel angle".into(),
+        x_label: "θ − θ* [deg]".into(),
+        y_label: "log_{10} peak |δ_f| [rad]".into(),
+        ..Default::default()
+    };
+    let ok: Vec<&skidpad_steer::optimise::LandscapePoint> = f11
+        .landscape
+        .iter()
+        .filter(|q| q.status == Some(RunStatus::Completed))
+        .collect();
+    cost.series.push(Series {
+        label: None,
+        points: ok.iter().map(|q| (deg(q.theta), q.cost.log10())).collect(),
+        style: LineStyle::solid(0),
+    });
+    let ymax = ok
+        .iter()
+        .map(|q| q.cost.log10())
+        .fold(f64::NEG_INFINITY, f64::max);
+    for q in f11
+        .landscape
+        .iter()
+        .filter(|q| q.status != Some(RunStatus::Completed))
+    {
+        cost.markers
+            .push(Marker::new((deg(q.theta), ymax), "", 1).shape(MarkerShape::Cross));
     }
-    let p = out.join("fig7_open.csv");
-    write_branch_csv(open, &p)?;
-    files.push(p);
-    // Physical (β, r) of the canonical curve through the inverse map.
+    cost.markers
+        .push(Marker::new((0.0, f11.tuned.cost.log10()), "optimum", 2));
+    for q in f11
+        .landscape
+        .iter()
+        .filter(|q| q.peak_delta_f.is_finite() && q.peak_delta_f > 0.0)
+    {
+        let shape = if q.status == Some(RunStatus::Completed) {
+            MarkerShape::Filled
+        } else {
+            MarkerShape::Cross
+        };
+        peak.markers.push(
+            Marker::new(
+                (deg(q.theta), q.peak_delta_f.log10()),
+                "",
+                if shape == MarkerShape::Filled { 0 } else { 1 },
+            )
+            .shape(shape),
+        );
+    }
+    peak.series.push(Series {
+        label: None,
+        points: vec![(-180.0, lock.log10()), (180.0, lock.log10())],
+        style: LineStyle::dashed(6),
+    });
+    let key = vec![
+        Key::marker("run held (completed, |β| < 10°)", MarkerShape::Filled, 0),
+        Key::marker(
+            "lost control or spun (J = 10⁶, drawn at the top)",
+            MarkerShape::Cross,
+            1,
+        ),
+        Key::line(format!("actuator lock {lock} rad"), LineStyle::dashed(6)),
+    ];
+    let fig = Figure {
+        title: "Fig. 11 — LFR car, MCS in (β, r): tuning cost over the direction of C_e".into(),
+        panels: vec![cost, peak],
+        columns: 2,
+        size: (DOUBLE_COLUMN, 470),
+        key,
+    };
+    let mut files = draw(&fig, &out.join("fig11_landscape"))?;
+    files.push(csv);
+    let near: Vec<&&skidpad_steer::optimise::LandscapePoint> =
+        ok.iter().filter(|q| q.peak_delta_f > lock).collect();
+    let nearest = near
+        .iter()
+        .map(|q| deg(q.theta).abs())
+        .fold(f64::INFINITY, f64::min);
+    let _ = writeln!(report, "\nCost landscape over θ at the tuned norm, {} directions 3° apart (`fig11_landscape.*`): {} of them hold the car; the nearest direction whose run needs more than the {lock} rad lock lies {} from the optimum θ* = {:.2}°. The optimum is a tracking optimum of the unlimited loop; the claims table and the stability check below say what it does with a real actuator.\n",
+        f11.landscape.len(), ok.len(), if nearest.is_finite() { format!("{nearest:.0}°") } else { "nowhere on the grid".into() }, theta_opt.to_degrees());
+    Ok(files)
+}
+
+/// Which marker Fig. 7 draws for a simulated steady state.
+fn fig7_marker(s: &SimulatedSteadyState, lock: f64) -> MarkerShape {
+    if !s.held() {
+        MarkerShape::Cross
+    } else if s.peak_delta_f > lock {
+        MarkerShape::Open
+    } else {
+        MarkerShape::Filled
+    }
+}
+
+/// The name of a [`fig7_marker`] in `fig7_simulated.csv`.
+pub fn fig7_marker_name(m: MarkerShape) -> &'static str {
+    match m {
+        MarkerShape::Filled => "held",
+        MarkerShape::Open => "held_beyond_lock",
+        MarkerShape::Cross => "not_held",
+        MarkerShape::Square => "square",
+    }
+}
+
+/// The two Fig. 7 figures, as drawn: with the ideal actuator (`limited = false`) and with the
+/// limited one.
+pub fn fig7_figure(f7: &Fig7, limited: bool) -> Figure {
+    let w = f7.window;
+    let lock = f7.limits.max_angle;
     let can = skidpad_vehicle::Canonical {
         car: Car::paper(Road::Low),
     };
     let mut panels = Vec::new();
     for (k, name, unit) in [(0usize, "β", "β [rad]"), (1, "r", "r [rad/s]")] {
         let mut panel = Panel {
-            title: format!("{name} against δ: open loop vs MCS (linear reference)"),
+            title: format!("{name} against δ"),
             x_label: "δ [rad]".into(),
             y_label: unit.into(),
             x_range: Some((-w, w)),
-            legend: if k == 0 {
-                Legend::LowerLeft
-            } else {
-                Legend::UpperLeft
-            },
             ..Default::default()
         };
-        let (s, m) = branch_series(open, k, 0, "open loop (LFR)");
-        panel.series.extend(s);
+        let (s, m) = branch_series(&f7.open, k, 0, "open loop");
+        panel.series.extend(s.into_iter().map(|mut s| {
+            s.label = None;
+            s
+        }));
         panel.markers.extend(m);
-        for (ci, (plant, curve, sims)) in curves.iter().enumerate() {
-            let pts: Vec<(f64, f64)> = curve
+        let n = f7.closed.len();
+        for (ci, c) in f7.closed.iter().enumerate() {
+            let pts: Vec<(f64, f64)> = c
+                .curve
                 .points
                 .iter()
                 .map(|p| {
-                    let (b, r) = if *plant == Plant::Canonical {
+                    let (b, r) = if c.plant == Plant::Canonical {
                         can.to_single_track(p.state[0], p.state[1], 20.0, 1.0)
                     } else {
                         (p.state[0], p.state[1])
@@ -456,100 +664,222 @@ fn fig7(f7: &Fig7, out: &Path, report: &mut String) -> Result<Vec<PathBuf>, Pape
                     (p.param, if k == 0 { b } else { r })
                 })
                 .collect();
-            let label = format!(
-                "closed loop, {} plant",
-                if *plant == Plant::Canonical {
-                    "canonical"
-                } else {
-                    "real"
-                }
-            );
             panel.series.push(Series {
-                label: Some(label),
+                label: None,
                 points: pts,
-                style: LineStyle::solid(ci + 1),
+                style: LineStyle::nested(ci + 1, ci, n),
             });
-            for s in sims.iter().filter(|s| s.stable && s.residual < 1e-5) {
-                panel.markers.push(Marker {
-                    at: (s.delta, if k == 0 { s.beta } else { s.r }),
-                    text: String::new(),
-                    color: ci + 1,
-                });
+            let sims = if limited {
+                &c.simulated_limited
+            } else {
+                &c.simulated
+            };
+            for s in sims.iter().filter(|s| s.residual.is_finite()) {
+                panel.markers.push(
+                    Marker::new((s.delta, if k == 0 { s.beta } else { s.r }), "", ci + 1)
+                        .shape(fig7_marker(s, lock)),
+                );
             }
         }
         panels.push(panel);
     }
-    files.extend(draw(&Figure { title: "Fig. 7 — steady states against δ: open loop and MCS closed loop (markers: simulated, stable)".into(), panels, columns: 2, size: (1400, 560) }, &out.join("fig7"))?);
-    let mut rows = Vec::new();
-    let _ = writeln!(
-        report,
-        "### Fig. 7 — closed-loop steady states (`fig7.*`, `fig7_*.csv`)\n"
-    );
-    let _ = writeln!(report, "Method: the closed-loop equilibria form a manifold (at `y_e = 0` the integral gains stop, and every gain vector with `K_I·x + K_R,I·ρ = δ_f` holds the same plant state), so the steady-state curve is the continuation in δ of the reduced system `F_plant(x; δ_f) = 0`, `C_e (x_m*(δ) − x) = 0` in `(x, δ_f)`, and stability is judged at the gains the loop converges to: a 30 s simulation from rest, then the eigenvalues of the closed-loop Jacobian (plant, reference and gain states) there, of which two are zero along the gain manifold.\n");
-    for (plant, curve, sims) in &curves {
-        let lps = curve.special(Label::Lp).count();
-        let rmax = curve
-            .points
-            .iter()
-            .map(|p| {
-                if *plant == Plant::Canonical {
-                    can.to_single_track(p.state[0], p.state[1], 20.0, 1.0).1
-                } else {
-                    p.state[1]
-                }
-            })
-            .fold(0.0_f64, |a, b| a.max(b.abs()));
-        let _ = writeln!(report, "- {} plant: continuation over |δ| ≤ {w}: {} points, **{} limit points** ({}); largest |r| on the curve {:.4} rad/s (open loop: the folds sit at |r| = {:.4}).",
-            if *plant == Plant::Canonical { "canonical" } else { "real" }, curve.points.len(), lps, curve.stop_summary(), rmax,
-            open.special(Label::Lp).map(|s| s.state[1].abs()).fold(0.0, f64::max));
-        for s in sims.iter() {
-            rows.push((*plant, s.clone()));
-        }
+    let mut key = vec![Key::line(
+        "open loop (dashed: unstable)",
+        LineStyle::solid(0),
+    )];
+    for (ci, c) in f7.closed.iter().enumerate() {
+        key.push(Key::line(
+            format!("MCS, {}", plant_name(c.plant)),
+            LineStyle::solid(ci + 1),
+        ));
     }
-    let _ = writeln!(report, "\n| plant | δ [rad] | β [rad] | r [rad/s] | δ_f [rad] | residual ‖F‖ | zero eigenvalues | max Re λ of the others | stable | distance to curve |\n|---|---|---|---|---|---|---|---|---|---|");
-    for (plant, s) in &rows {
-        let maxre = s
-            .eigenvalues
-            .iter()
-            .filter(|e| e.re.hypot(e.im) >= 1e-6)
-            .map(|e| e.re)
-            .fold(f64::NEG_INFINITY, f64::max);
-        let _ = writeln!(
-            report,
-            "| {} | {:+.2} | {:+.5} | {:+.5} | {:+.5} | {:.1e} | {} | {:.4} | {} | {:.1e} |",
-            if *plant == Plant::Canonical {
+    key.push(Key::marker("simulated, held", MarkerShape::Filled, 6));
+    if !limited {
+        key.push(Key::marker(
+            format!("held, but |δ_f| > {lock} rad on the way"),
+            MarkerShape::Open,
+            6,
+        ));
+    }
+    key.push(Key::marker(
+        "simulated, not held (unstable, unsettled or |β| > 10°)",
+        MarkerShape::Cross,
+        6,
+    ));
+    let title = if limited {
+        format!(
+            "Fig. 7 with the limited actuator ({lock} rad, {} rad/s): LFR car, MCS steady states",
+            f7.limits.max_rate
+        )
+    } else {
+        "Fig. 7 — LFR car, MCS (linear reference), ideal actuator: steady states".to_string()
+    };
+    Figure {
+        title,
+        panels,
+        columns: 2,
+        size: (DOUBLE_COLUMN, 520),
+        key,
+    }
+}
+
+fn fig7(f7: &Fig7, out: &Path, report: &mut String) -> Result<Vec<PathBuf>, PaperError> {
+    let mut files = Vec::new();
+    let w = f7.window;
+    let lock = f7.limits.max_angle;
+    let open = &f7.open;
+    let can = skidpad_vehicle::Canonical {
+        car: Car::paper(Road::Low),
+    };
+    // The continued curves in physical (β, r) with δ_f: the reduced system's own eigenvalues
+    // say nothing about the loop's stability, so none are written here.
+    for c in &f7.closed {
+        let p = out.join(format!(
+            "fig7_closed_{}.csv",
+            if c.plant == Plant::Canonical {
                 "canonical"
             } else {
                 "real"
-            },
-            s.delta,
-            s.beta,
-            s.r,
-            s.delta_f,
-            s.residual,
-            s.zero_eigenvalues,
-            maxre,
-            if s.residual < 1e-5 {
-                if s.stable {
-                    "yes"
+            }
+        ));
+        let rows: Vec<Vec<f64>> = c
+            .curve
+            .points
+            .iter()
+            .map(|q| {
+                let (b, r) = if c.plant == Plant::Canonical {
+                    can.to_single_track(q.state[0], q.state[1], 20.0, 1.0)
                 } else {
-                    "no"
-                }
-            } else {
-                "not settled in 30 s"
-            },
-            s.curve_distance
+                    (q.state[0], q.state[1])
+                };
+                vec![q.param, b, r, q.state[2]]
+            })
+            .collect();
+        write_csv(&p, &["delta", "beta", "r", "delta_f"], &rows)?;
+        files.push(p);
+    }
+    let p = out.join("fig7_open.csv");
+    write_branch_csv(open, &p)?;
+    files.push(p);
+    // The simulated steady states with their transverse stability: what the figures draw.
+    let mut rows = Vec::new();
+    for c in &f7.closed {
+        for (limited, sims) in [(false, &c.simulated), (true, &c.simulated_limited)] {
+            for s in sims.iter() {
+                rows.push((c.plant, limited, s.clone()));
+            }
+        }
+    }
+    let csv: Vec<Vec<Value>> = rows
+        .iter()
+        .map(|(plant, limited, s)| {
+            vec![
+                Value::Text(
+                    if *plant == Plant::Canonical {
+                        "canonical"
+                    } else {
+                        "real"
+                    }
+                    .into(),
+                ),
+                Value::Text(if *limited { "limited" } else { "ideal" }.into()),
+                Value::Num(s.delta),
+                Value::Text(s.status.as_str().into()),
+                Value::finite_or_missing(s.beta),
+                Value::finite_or_missing(s.r),
+                Value::finite_or_missing(s.delta_f),
+                Value::Num(s.peak_delta_f),
+                Value::Num(s.saturated_time),
+                Value::finite_or_missing(s.residual),
+                Value::Int(s.zero_eigenvalues as u64),
+                Value::finite_or_missing(s.max_transverse_re()),
+                Value::Bool(s.stable),
+                Value::Bool(s.held()),
+                Value::Text(fig7_marker_name(fig7_marker(s, lock)).into()),
+                Value::Text(
+                    s.eigenvalues
+                        .iter()
+                        .map(|e| format!("{:.6e}{:+.6e}i", e.re, e.im))
+                        .collect::<Vec<_>>()
+                        .join(" "),
+                ),
+            ]
+        })
+        .collect();
+    let p = out.join("fig7_simulated.csv");
+    write_table(
+        &p,
+        &[
+            "plant",
+            "actuator",
+            "delta",
+            "status",
+            "beta",
+            "r",
+            "delta_f",
+            "peak_delta_f",
+            "saturated_time",
+            "residual",
+            "zero_eigenvalues",
+            "max_re_transverse",
+            "stable",
+            "held",
+            "marker",
+            "eigenvalues",
+        ],
+        csv,
+    )?;
+    files.push(p);
+    files.extend(draw(&fig7_figure(f7, false), &out.join("fig7"))?);
+    files.extend(draw(&fig7_figure(f7, true), &out.join("fig7_actuator"))?);
+    let _ = writeln!(
+        report,
+        "### Fig. 7 — closed-loop steady states (`fig7.*`, `fig7_actuator.*`, `fig7_*.csv`)\n"
+    );
+    let _ = writeln!(report, "Method: the closed-loop equilibria form a manifold (at `y_e = 0` the integral gains stop, and every gain vector with `K_I·x + K_R,I·ρ = δ_f` holds the same plant state), so the steady-state curve is the continuation in δ of the reduced system `F_plant(x; δ_f) = 0`, `C_e (x_m*(δ) − x) = 0` in `(x, δ_f)` — its points carry no stability, since the reduced system's eigenvalues are not the loop's. Stability is judged at the gains the loop converges to: a 30 s simulation from rest, then the eigenvalues of the closed-loop Jacobian (plant, reference, gain and, when limited, actuator states) there, of which two are zero along the gain manifold; the others are *transverse*. A marker is drawn filled (**held**) when the run settled (‖F‖ < 1e-5), every transverse eigenvalue has negative real part and |β| stayed below 10°; open when held but the transient needed |δ_f| beyond the {lock} rad lock; a cross otherwise. `fig7_simulated.csv` holds every number below and the marker drawn.\n");
+    for c in &f7.closed {
+        let lps = c.curve.special(Label::Lp).count();
+        let _ = writeln!(
+            report,
+            "- {}: continuation over |δ| ≤ {w}: {} points, **{} limit points** ({}).",
+            plant_name(c.plant),
+            c.curve.points.len(),
+            lps,
+            c.curve.stop_summary()
         );
     }
-    let unsettled: Vec<String> = rows
-        .iter()
-        .filter(|(_, s)| s.residual >= 1e-5)
-        .map(|(p, s)| format!("{:?} plant at δ = {:+.2}", p, s.delta))
-        .collect();
-    if !unsettled.is_empty() {
-        let _ = writeln!(report, "\nNot settled from rest within 30 s: {}. There the driver asks for a reference yaw rate far beyond what the low-friction tyres can give; the integral gains wind up and δ_f grows without bound — the steady state on the curve exists, but the loop started from rest does not reach it. The paper claims stability for all steer angles; with our weights that holds on the canonical plant over |δ| ≤ 0.06 and on the real plant where listed as stable above. σ-modification (`--sigma`) bounds the gains at the price of a tracking offset.", unsettled.join(", "));
+    let _ = writeln!(report, "\n| plant | actuator | δ [rad] | status | β [rad] | r [rad/s] | δ_f [rad] | peak \\|δ_f\\| [rad] | saturated [s] | residual ‖F‖ | zero eigenvalues | max Re λ transverse | marker |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    for (plant, limited, s) in &rows {
+        let fin = |v: f64, p: usize| {
+            if v.is_finite() {
+                format!("{v:+.p$}")
+            } else {
+                "—".into()
+            }
+        };
+        let _ = writeln!(
+            report,
+            "| {} | {} | {:+.2} | {} | {} | {} | {} | {:.4} | {:.2} | {} | {} | {} | {} |",
+            plant_name(*plant),
+            if *limited { "limited" } else { "ideal" },
+            s.delta,
+            s.status.as_str(),
+            fin(s.beta, 5),
+            fin(s.r, 5),
+            fin(s.delta_f, 5),
+            s.peak_delta_f,
+            s.saturated_time,
+            if s.residual.is_finite() {
+                format!("{:.1e}", s.residual)
+            } else {
+                "—".into()
+            },
+            s.zero_eigenvalues,
+            fin(s.max_transverse_re(), 4),
+            fig7_marker_name(fig7_marker(s, lock)),
+        );
     }
-    let _ = writeln!(report, "\nNo fold is left in the closed loop; the steady yaw rate grows past the open loop's fold value and then levels off, bounded by the tyres' peak forces.\n");
+    let _ = writeln!(report, "\nNo fold is left in the closed loop; the steady yaw rate grows past the open loop's fold value and then levels off at the rear-axle bound of Fig. 6. What MCS gains with a real actuator is the count of held markers in `fig7_actuator.*` (claims table).\n");
     Ok(files)
 }
 /// "Beyond the paper": stability maps (fold curves) in (δ, V) and (δ, μ) for both roads.
@@ -682,11 +1012,12 @@ fn robustness(paper: &Paper, out: &Path, report: &mut String) -> Result<Vec<Path
         report,
         "### Robustness of MCS with fixed weights (`robustness_open.csv`, `robustness_mcs.csv`)\n"
     );
-    let _ = writeln!(report, "{n} seeded Monte Carlo cars (seed 2003): mass and yaw inertia ±20 %, friction scale ±30 %, speed 10–40 m/s, each given the δ = 0.03 rad step for 6 s from rest on the low-friction road; the controller (real plant, linear reference, weights α = {:e}, β_w = {:e}) is designed once on the nominal car at 20 m/s and not retuned.\n", skidpad_steer::DEFAULT_WEIGHTS.alpha, skidpad_steer::DEFAULT_WEIGHTS.beta_w);
-    let _ = writeln!(report, "| loop | runs | spun | share spun | failed | median spin time [s] |\n|---|---|---|---|---|---|");
+    let _ = writeln!(report, "{n} seeded Monte Carlo cars (seed 2003): mass and yaw inertia ±20 %, friction scale ±30 %, speed 10–40 m/s, each given the δ = 0.03 rad step for 6 s from rest on the low-friction road; the controller (real plant, linear reference, weights α = {:e}, β_w = {:e}) is designed once on the nominal car at 20 m/s — reference model, P, C_e and measurement map — and not retuned (`skidpad sweep --design nominal` runs the same study for any car).\n", skidpad_steer::DEFAULT_WEIGHTS.alpha, skidpad_steer::DEFAULT_WEIGHTS.beta_w);
+    let _ = writeln!(report, "| loop | runs | spun | share spun | lost control (not spun) | failed | median spin time [s] |\n|---|---|---|---|---|---|---|");
     for (name, file, rows) in [
         ("open loop", "open", &study.open),
-        ("MCS", "mcs", &study.mcs),
+        ("MCS, ideal actuator", "mcs", &study.mcs),
+        ("MCS, limited actuator", "mcs_limited", &study.mcs_limited),
     ] {
         let p = out.join(format!("robustness_{file}.csv"));
         write_rows(&p, &study.design, rows)?;
@@ -698,9 +1029,10 @@ fn robustness(paper: &Paper, out: &Path, report: &mut String) -> Result<Vec<Path
             .unwrap_or("—".into());
         let _ = writeln!(
             report,
-            "| {name} | {n} | {} | {:.1} % | {} | {median} |",
+            "| {name} | {n} | {} | {:.1} % | {} | {} | {median} |",
             sum.spun,
             100.0 * sum.spun as f64 / n as f64,
+            sum.lost_control,
             sum.failed
         );
     }
@@ -718,7 +1050,7 @@ fn robustness(paper: &Paper, out: &Path, report: &mut String) -> Result<Vec<Path
     let (beyond_spun, beyond_kept, inside_spun, inside_kept) =
         (c.beyond_spun, c.beyond_kept, c.inside_spun, c.inside_kept);
     let mut panel = Panel {
-        title: "step steer from rest, 10 s: spun (orange) or not (blue); line: fold curve".into(),
+        title: String::new(),
         x_label: "V [m/s]".into(),
         y_label: "δ [rad]".into(),
         ..Default::default()
@@ -726,14 +1058,14 @@ fn robustness(paper: &Paper, out: &Path, report: &mut String) -> Result<Vec<Path
     for r in &map.rows {
         let (d, v) = (r.values[0], r.values[1]);
         let spun = r.status == skidpad_study::sweep::RowStatus::Spun;
-        panel.markers.push(Marker {
-            at: (v, d),
-            text: String::new(),
-            color: if spun { 1 } else { 0 },
+        panel.markers.push(if spun {
+            Marker::new((v, d), "", 1).shape(MarkerShape::Cross)
+        } else {
+            Marker::new((v, d), "", 0)
         });
     }
     panel.series.push(Series {
-        label: Some("fold curve (LP)".into()),
+        label: None,
         points: map
             .fold
             .points
@@ -745,13 +1077,17 @@ fn robustness(paper: &Paper, out: &Path, report: &mut String) -> Result<Vec<Path
     });
     panel.x_range = Some((5.0, 41.0));
     panel.y_range = Some((0.0, 0.1));
-    panel.legend = Legend::UpperRight;
     files.extend(draw(
         &Figure {
-            title: "Spin map of the uncontrolled low-friction car against its fold curve".into(),
+            title: "Spin map: LFR car, no control, 10 s".into(),
             panels: vec![panel],
             columns: 1,
-            size: (1000, 700),
+            size: (SINGLE_COLUMN, 500),
+            key: vec![
+                Key::marker("spun", MarkerShape::Cross, 1),
+                Key::marker("did not spin", MarkerShape::Filled, 0),
+                Key::line("fold curve (LP)", LineStyle::solid(6)),
+            ],
         },
         &out.join("spin_map"),
     )?);

@@ -18,7 +18,6 @@
 //! assert!(csv_text(std::path::Path::new("t.csv"), &["t"], [vec![Value::Num(f64::NAN)]]).is_err());
 //! ```
 
-use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -55,9 +54,11 @@ pub enum ReportError {
     },
 }
 
+mod draw;
+
 static FONT: Once = Once::new();
 
-fn ensure_font() {
+pub(crate) fn ensure_font() {
     FONT.call_once(|| {
         let bytes: &'static [u8] = include_bytes!("../assets/DejaVuSans.ttf");
         for style in [
@@ -118,7 +119,7 @@ pub fn clean_stale_temps(dir: &Path) -> usize {
 }
 
 /// A temporary sibling of `path` that keeps its extension (image encoders look at it).
-fn temp_path(path: &Path) -> PathBuf {
+pub(crate) fn temp_path(path: &Path) -> PathBuf {
     let name = path
         .file_name()
         .map(|s| s.to_string_lossy().to_string())
@@ -257,6 +258,15 @@ impl LineStyle {
             width: 2,
         }
     }
+    /// Line `i` of `n` that may coincide: solid, 2 px for the last and 1.5 px wider for each
+    /// one drawn before it (at most 6 px), so that coinciding lines stay visible as stripes.
+    pub fn nested(color: usize, i: usize, n: usize) -> Self {
+        Self {
+            color,
+            dashed: false,
+            width: (2 + (3 * n.saturating_sub(i + 1)) / 2).min(6) as u32,
+        }
+    }
     /// A dashed line of palette colour `color`.
     pub fn dashed(color: usize) -> Self {
         Self {
@@ -283,10 +293,94 @@ pub struct Series {
 pub struct Marker {
     /// Position.
     pub at: (f64, f64),
-    /// Text drawn beside it.
+    /// Text drawn beside it (`_x` or `_{xy}` for a subscript).
     pub text: String,
     /// Palette colour.
     pub color: usize,
+    /// Shape.
+    pub shape: MarkerShape,
+}
+
+impl Marker {
+    /// A filled circle of palette colour `color` with `text` beside it.
+    pub fn new(at: (f64, f64), text: impl Into<String>, color: usize) -> Marker {
+        Marker {
+            at,
+            text: text.into(),
+            color,
+            shape: MarkerShape::Filled,
+        }
+    }
+
+    /// With another shape.
+    pub fn shape(mut self, shape: MarkerShape) -> Marker {
+        self.shape = shape;
+        self
+    }
+}
+
+/// How a marker is drawn.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum MarkerShape {
+    /// Filled circle.
+    #[default]
+    Filled,
+    /// Open circle.
+    Open,
+    /// Diagonal cross.
+    Cross,
+    /// Filled square.
+    Square,
+}
+
+/// A legend entry that is not a series' own label: a kind of marker, or a line style that
+/// several series share.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Key {
+    /// Legend text (`_x` for a subscript).
+    pub label: String,
+    /// What is drawn beside it.
+    pub sample: Sample,
+}
+
+/// The sample drawn beside a legend text.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Sample {
+    /// A line.
+    Line {
+        /// Palette colour.
+        color: usize,
+        /// Dashed.
+        dashed: bool,
+    },
+    /// A marker.
+    Marker {
+        /// Shape.
+        shape: MarkerShape,
+        /// Palette colour.
+        color: usize,
+    },
+}
+
+impl Key {
+    /// A line entry.
+    pub fn line(label: impl Into<String>, style: LineStyle) -> Key {
+        Key {
+            label: label.into(),
+            sample: Sample::Line {
+                color: style.color,
+                dashed: style.dashed,
+            },
+        }
+    }
+
+    /// A marker entry.
+    pub fn marker(label: impl Into<String>, shape: MarkerShape, color: usize) -> Key {
+        Key {
+            label: label.into(),
+            sample: Sample::Marker { shape, color },
+        }
+    }
 }
 
 /// One set of axes.
@@ -306,8 +400,12 @@ pub struct Panel {
     pub x_range: Option<(f64, f64)>,
     /// Fixed y range, else from the data.
     pub y_range: Option<(f64, f64)>,
-    /// Where the legend goes.
+    /// Where the legend goes: a preferred corner, used when it covers no data.
     pub legend: Legend,
+    /// Legend entries after the series' own labels (kinds of markers, shared line styles).
+    pub keys: Vec<Key>,
+    /// Equal scales on both axes (ground-plane paths).
+    pub equal_aspect: bool,
     /// Shaded rectangles drawn below everything else (e.g. a basin of attraction).
     pub cells: Vec<Cell>,
 }
@@ -325,11 +423,15 @@ pub struct Cell {
     pub alpha: f64,
 }
 
-/// Legend position inside the axes.
+/// Legend position inside the axes. The renderer takes the first corner, starting from the
+/// preferred one, where the legend covers no line, marker or marker text; when no corner is
+/// free it raises the top of the y range until the upper corners are (see [`layout`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Legend {
-    /// Upper left corner.
+    /// Upper right first, then the other corners.
     #[default]
+    Auto,
+    /// Upper left corner.
     UpperLeft,
     /// Upper right corner.
     UpperRight,
@@ -348,8 +450,55 @@ pub struct Figure {
     pub panels: Vec<Panel>,
     /// Panels per row.
     pub columns: usize,
-    /// Pixel size of the whole figure.
+    /// A legend for the whole figure, drawn in a strip below the panels (for figures whose
+    /// panels share their series); empty = none.
+    pub key: Vec<Key>,
+    /// Size of the whole figure in pixels at 150 px per inch: [`SINGLE_COLUMN`] or
+    /// [`DOUBLE_COLUMN`] wide, so that fonts keep their printed size ([`FONT_PX`]).
     pub size: (u32, u32),
+}
+
+/// Width of a single-column figure: 3.5 in at 150 px/in.
+pub const SINGLE_COLUMN: u32 = 525;
+/// Width of a double-column figure: 7.16 in at 150 px/in.
+pub const DOUBLE_COLUMN: u32 = 1074;
+/// Pixels per inch of [`Figure::size`].
+pub const PX_PER_INCH: f64 = 150.0;
+/// The smallest font, in pixels at [`PX_PER_INCH`]: 17 px = 8.2 pt printed. Every text of a
+/// figure (ticks, legends, marker labels) is at least this; labels and titles are larger.
+pub const FONT_PX: f64 = 17.0;
+
+impl Figure {
+    /// Printed width \[in\] when the figure fills its column.
+    pub fn print_width_in(&self) -> f64 {
+        self.size.0 as f64 / PX_PER_INCH
+    }
+
+    /// The figure with every panel's legend entries moved into the figure's legend below the
+    /// panels (each distinct entry once, in order).
+    pub fn with_shared_legend(mut self) -> Figure {
+        for p in &mut self.panels {
+            for sr in &mut p.series {
+                if let Some(l) = sr.label.take() {
+                    let k = Key::line(l, sr.style);
+                    if !self.key.contains(&k) {
+                        self.key.push(k);
+                    }
+                }
+            }
+            for k in p.keys.drain(..) {
+                if !self.key.contains(&k) {
+                    self.key.push(k);
+                }
+            }
+        }
+        self
+    }
+
+    /// The smallest font of the figure in points at its printed width.
+    pub fn smallest_font_pt(&self) -> f64 {
+        FONT_PX / PX_PER_INCH * 72.0
+    }
 }
 
 /// Colour-blind-safe palette (Okabe–Ito).
@@ -364,12 +513,12 @@ pub const PALETTE: [RGBColor; 8] = [
     RGBColor(240, 228, 66),
 ];
 
-fn color(i: usize) -> RGBColor {
+pub(crate) fn color(i: usize) -> RGBColor {
     PALETTE[i % PALETTE.len()]
 }
 
 impl Panel {
-    fn ranges(&self) -> ((f64, f64), (f64, f64)) {
+    pub(crate) fn ranges(&self) -> ((f64, f64), (f64, f64)) {
         let mut xr = (f64::INFINITY, f64::NEG_INFINITY);
         let mut yr = xr;
         let pts = self
@@ -400,180 +549,7 @@ impl Panel {
     }
 }
 
-/// A drawing backend's message (plotters' errors are generic over the backend; they end up as
-/// the text of a `ReportError::Render`).
-struct DrawError(String);
-
-impl DrawError {
-    fn of(e: impl std::fmt::Display) -> DrawError {
-        DrawError(e.to_string())
-    }
-}
-
-/// The largest axis value a figure draws: beyond it the tick computation of the plotting
-/// library does not terminate (ranges near ±1e308), and no physical quantity of skidpad's is
-/// that large.
-pub const MAX_AXIS: f64 = 1e100;
-
-fn draw_panel<DB: DrawingBackend>(
-    area: &DrawingArea<DB, Shift>,
-    panel: &Panel,
-) -> Result<(), DrawError> {
-    let ((x0, x1), (y0, y1)) = panel.ranges();
-    for (axis, lo, hi) in [("x", x0, x1), ("y", y0, y1)] {
-        let ok = lo.is_finite() && hi.is_finite() && lo < hi && lo.abs().max(hi.abs()) <= MAX_AXIS;
-        if !ok {
-            return Err(DrawError(format!(
-                "panel `{}`: the {axis} range [{lo:.3e}, {hi:.3e}] cannot be drawn (finite, increasing and within ±{MAX_AXIS:e} expected)",
-                panel.title
-            )));
-        }
-    }
-    let mut chart = ChartBuilder::on(area)
-        .caption(&panel.title, ("sans-serif", 20))
-        .margin(12)
-        .x_label_area_size(45)
-        .y_label_area_size(70)
-        .build_cartesian_2d(x0..x1, y0..y1)
-        .map_err(DrawError::of)?;
-    chart
-        .configure_mesh()
-        .x_desc(&panel.x_label)
-        .y_desc(&panel.y_label)
-        .label_style(("sans-serif", 14))
-        .axis_desc_style(("sans-serif", 16))
-        .light_line_style(RGBColor(235, 235, 235))
-        .draw()
-        .map_err(DrawError::of)?;
-    for c in &panel.cells {
-        let col = color(c.color).mix(c.alpha.clamp(0.0, 1.0));
-        chart
-            .draw_series(std::iter::once(Rectangle::new(
-                [c.from, c.to],
-                col.filled(),
-            )))
-            .map_err(DrawError::of)?;
-    }
-    let inside = |p: &(f64, f64)| p.0 >= x0 && p.0 <= x1 && p.1 >= y0 && p.1 <= y1;
-    let mut any_label = false;
-    for s in &panel.series {
-        let c = color(s.style.color);
-        let style = c.stroke_width(s.style.width);
-        // Split at points outside the window so that nothing is drawn over the axes.
-        let mut runs: Vec<Vec<(f64, f64)>> = vec![Vec::new()];
-        for p in &s.points {
-            if inside(p) {
-                if let Some(r) = runs.last_mut() {
-                    r.push(*p);
-                }
-            } else if !runs.last().map(|r| r.is_empty()).unwrap_or(true) {
-                runs.push(Vec::new());
-            }
-        }
-        let mut labelled = false;
-        for run in runs.into_iter().filter(|r| r.len() >= 2) {
-            let anno = if s.style.dashed {
-                chart
-                    .draw_series(DashedLineSeries::new(run, 8, 6, style))
-                    .map_err(DrawError::of)?
-            } else {
-                chart
-                    .draw_series(LineSeries::new(run, style))
-                    .map_err(DrawError::of)?
-            };
-            if let (Some(l), false) = (&s.label, labelled) {
-                let dashed = s.style.dashed;
-                anno.label(l.clone()).legend(move |(x, y)| {
-                    if dashed {
-                        PathElement::new(vec![(x, y), (x + 8, y)], c.stroke_width(2))
-                    } else {
-                        PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
-                    }
-                });
-                labelled = true;
-                any_label = true;
-            }
-        }
-    }
-    for m in panel.markers.iter().filter(|m| inside(&m.at)) {
-        let c = color(m.color);
-        chart
-            .draw_series(std::iter::once(Circle::new(m.at, 5, c.filled())))
-            .map_err(DrawError::of)?;
-        chart
-            .draw_series(std::iter::once(Text::new(
-                m.text.clone(),
-                m.at,
-                ("sans-serif", 15).into_font().color(&BLACK),
-            )))
-            .map_err(DrawError::of)?;
-    }
-    if any_label {
-        chart
-            .configure_series_labels()
-            .position(match panel.legend {
-                Legend::UpperLeft => SeriesLabelPosition::UpperLeft,
-                Legend::UpperRight => SeriesLabelPosition::UpperRight,
-                Legend::LowerLeft => SeriesLabelPosition::LowerLeft,
-                Legend::LowerRight => SeriesLabelPosition::LowerRight,
-            })
-            .background_style(WHITE.mix(0.85))
-            .border_style(RGBColor(180, 180, 180))
-            .label_font(("sans-serif", 14))
-            .draw()
-            .map_err(DrawError::of)?;
-    }
-    Ok(())
-}
-
-fn draw_figure<DB: DrawingBackend>(
-    root: DrawingArea<DB, Shift>,
-    fig: &Figure,
-) -> Result<(), DrawError> {
-    root.fill(&WHITE).map_err(DrawError::of)?;
-    let root = root
-        .titled(&fig.title, ("sans-serif", 22))
-        .map_err(DrawError::of)?;
-    let cols = fig.columns.max(1);
-    let rows = fig.panels.len().div_ceil(cols).max(1);
-    let areas = root.split_evenly((rows, cols));
-    for (panel, area) in fig.panels.iter().zip(areas.iter()) {
-        draw_panel(area, panel)?;
-    }
-    root.present().map_err(DrawError::of)
-}
-
-/// Renders `fig` to `<stem>.svg` and `<stem>.png`, each written atomically.
-pub fn render(fig: &Figure, stem: &Path) -> Result<Vec<PathBuf>, ReportError> {
-    ensure_font();
-    let svg_path = stem.with_extension("svg");
-    let png_path = stem.with_extension("png");
-    let err = |p: &Path, m: DrawError| ReportError::Render {
-        path: p.display().to_string(),
-        message: m.0,
-    };
-    let mut svg = String::new();
-    {
-        let root = SVGBackend::with_string(&mut svg, fig.size).into_drawing_area();
-        draw_figure(root, fig).map_err(|m| err(&svg_path, m))?;
-    }
-    write_atomic(&svg_path, svg.as_bytes())?;
-    // The bitmap encoder writes through the `image` crate, which picks the format from the
-    // extension: the temporary file keeps `.png`, then is renamed into place.
-    let tmp = temp_path(&png_path);
-    {
-        let root = BitMapBackend::new(&tmp, fig.size).into_drawing_area();
-        if let Err(m) = draw_figure(root, fig) {
-            let _ = std::fs::remove_file(&tmp);
-            return Err(err(&png_path, m));
-        }
-    }
-    std::fs::rename(&tmp, &png_path).map_err(|e| ReportError::Io {
-        path: png_path.display().to_string(),
-        message: e.to_string(),
-    })?;
-    Ok(vec![svg_path, png_path])
-}
+pub use draw::{layout, render, FigureLayout, PanelLayout, Rect, MAX_AXIS};
 
 #[cfg(test)]
 mod tests {
@@ -605,15 +581,12 @@ mod tests {
                         style: LineStyle::dashed(1),
                     },
                 ],
-                markers: vec![Marker {
-                    at: (1.0, 0.5),
-                    text: "LP".into(),
-                    color: 6,
-                }],
+                markers: vec![Marker::new((1.0, 0.5), "LP", 6)],
                 ..Default::default()
             }],
             columns: 1,
             size: (400, 300),
+            key: Vec::new(),
         };
         let files = render(&fig, &dir.join("fig")).unwrap();
         for f in &files {

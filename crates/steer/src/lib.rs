@@ -127,8 +127,9 @@ pub struct McsConfig {
     pub c_e: Option<Vec<f64>>,
     /// Car for the nonlinear reference (the paper's car on the high-friction road).
     pub ref_car: Car,
-    /// The car the controller is designed on (reference model, measurement map); `None` = the
-    /// plant car. Set it to study a fixed controller on perturbed cars.
+    /// The car the controller is designed on (reference model, `P`, `C_e` at its speed, and the
+    /// measurement map); `None` = the plant car. Set it to study a fixed controller on
+    /// perturbed cars.
     pub design_car: Option<Car>,
     /// Integral anti-windup against actuator saturation.
     pub anti_windup: AntiWindup,
@@ -456,7 +457,11 @@ impl Event for LostControl<'_> {
 }
 
 /// Builds the MCS design of `mcs` for `car` (reference model, `P`, `C_e`).
+///
+/// The design uses `mcs.design_car` when set (a controller designed once on a nominal car and
+/// run on others), else the plant car itself.
 pub fn design_for(car: &Car, mcs: &McsConfig) -> Result<McsDesign, SteerError> {
+    let car = mcs.design_car.as_ref().unwrap_or(car);
     let v = car.vehicle.speed;
     let reference = match (mcs.plant, mcs.reference) {
         (Plant::Untransformed, Reference::Linear) => linear_single_track_reference(car, v),

@@ -58,33 +58,82 @@ impl Cost {
     }
 
     fn eval(&self, c: &[f64]) -> f64 {
+        self.eval_run(c).0
+    }
+
+    /// The cost and the run it comes from (`None` when the spec was invalid).
+    fn eval_run(&self, c: &[f64]) -> (f64, Option<crate::CarRun>) {
         self.count.set(self.count.get() + 1);
         let mut spec = self.base.clone();
         if let Some(m) = spec.mcs_mut() {
             m.c_e = Some(c.to_vec());
         }
         let Ok(res) = run(&spec) else {
-            return 1e6;
+            return (1e6, None);
         };
-        if res.status != crate::RunStatus::Completed {
-            return 1e6;
-        }
-        let s = &res.series;
-        let bs = s.beta_ref.last().copied().unwrap_or(1.0).abs().max(1e-6);
-        let rs = s.r_ref.last().copied().unwrap_or(1.0).abs().max(1e-6);
-        let mut j = 0.0;
-        for k in 1..s.t.len() {
-            let dt = s.t[k] - s.t[k - 1];
-            let e =
-                ((s.beta[k] - s.beta_ref[k]) / bs).powi(2) + ((s.r[k] - s.r_ref[k]) / rs).powi(2);
-            j += e * dt;
-        }
-        if j.is_finite() {
-            j
-        } else {
-            1e6
-        }
+        (tracking_cost(&res), Some(res))
     }
+}
+
+/// The tuning cost of a run: `∫ ((β − β_m)/β_s)² + ((r − r_m)/r_s)² dt`, with `β_s`, `r_s` the
+/// reference's final values; 10⁶ for a run that did not complete within the sideslip limit.
+pub fn tracking_cost(res: &crate::CarRun) -> f64 {
+    if res.status != crate::RunStatus::Completed {
+        return 1e6;
+    }
+    let s = &res.series;
+    let bs = s.beta_ref.last().copied().unwrap_or(1.0).abs().max(1e-6);
+    let rs = s.r_ref.last().copied().unwrap_or(1.0).abs().max(1e-6);
+    let mut j = 0.0;
+    for k in 1..s.t.len() {
+        let dt = s.t[k] - s.t[k - 1];
+        let e = ((s.beta[k] - s.beta_ref[k]) / bs).powi(2) + ((s.r[k] - s.r_ref[k]) / rs).powi(2);
+        j += e * dt;
+    }
+    if j.is_finite() {
+        j
+    } else {
+        1e6
+    }
+}
+
+/// One point of the cost landscape over the direction of `C_e` (see [`cost_landscape`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct LandscapePoint {
+    /// Direction `θ` \[rad\]: `C_e = ‖C_e‖ (cos θ, sin θ)`.
+    pub theta: f64,
+    /// The `C_e`.
+    pub c_e: Vec<f64>,
+    /// The tuning cost ([`tracking_cost`]).
+    pub cost: f64,
+    /// The run's largest `|δ_f|` \[rad\] (NaN when the spec was invalid).
+    pub peak_delta_f: f64,
+    /// The run's status (`None` when the spec was invalid).
+    pub status: Option<crate::RunStatus>,
+}
+
+/// The tuning cost of `base` at `C_e = norm (cos θ, sin θ)` for each `θ` in `thetas`: the
+/// landscape Nelder–Mead searches, to be drawn beside its optimum.
+pub fn cost_landscape(base: &SimSpec, norm: f64, thetas: &[f64]) -> Vec<LandscapePoint> {
+    let cost = Cost {
+        base: base.clone(),
+        norm,
+        count: std::cell::Cell::new(0),
+    };
+    thetas
+        .iter()
+        .map(|&theta| {
+            let c_e = cost.c_e(theta);
+            let (j, res) = cost.eval_run(&c_e);
+            LandscapePoint {
+                theta,
+                c_e,
+                cost: j,
+                peak_delta_f: res.as_ref().map_or(f64::NAN, |r| r.peak_delta_f),
+                status: res.map(|r| r.status),
+            }
+        })
+        .collect()
 }
 
 impl CostFunction for Cost {
@@ -95,17 +144,19 @@ impl CostFunction for Cost {
     }
 }
 
-/// The base manoeuvre of the tuning: the paper's low-friction car, MCS on the untransformed
-/// plant with the linear reference, δ = 0.02 rad step, 4 s.
+/// The base manoeuvre of the tuning: the paper's low-friction car with the paper's ideal
+/// actuator, MCS on the untransformed plant with the linear reference, δ = 0.02 rad step, 4 s.
 pub fn tuning_spec() -> SimSpec {
-    SimSpec::new(
+    let mut s = SimSpec::new(
         Road::Low,
         Steering::Step {
             amplitude: 0.02,
             at: 0.0,
         },
     )
-    .controlled(Plant::Untransformed, Reference::Linear)
+    .controlled(Plant::Untransformed, Reference::Linear);
+    s.car.actuator = skidpad_vehicle::Actuator::IDEAL;
+    s
 }
 
 /// Tunes the direction of `C_e` for `base` (whose `c_e` is ignored), keeping the norm of

@@ -87,7 +87,8 @@ pub struct SimulatedSteadyState {
     pub r: f64,
     /// Converged `δ_f`.
     pub delta_f: f64,
-    /// `‖F‖` of the closed loop (without path states) at the end: how converged it is.
+    /// `‖F‖` of the closed loop (without path states) at the end: how converged it is
+    /// (infinite when the run spun or failed).
     pub residual: f64,
     /// Eigenvalues of the closed loop (plant, reference, gains) at the converged gains.
     pub eigenvalues: Vec<Eigenvalue>,
@@ -97,6 +98,29 @@ pub struct SimulatedSteadyState {
     pub stable: bool,
     /// Distance of `(β, r)` from the continued curve (linear interpolation in δ).
     pub curve_distance: f64,
+    /// How the run from rest ended (a run that spun or failed has no steady state).
+    pub status: RunStatus,
+    /// Largest `|δ_f|` on the way from rest \[rad\].
+    pub peak_delta_f: f64,
+    /// Time an actuator limit acted on the way \[s\] (0 with an ideal actuator).
+    pub saturated_time: f64,
+}
+
+impl SimulatedSteadyState {
+    /// Settled (`residual < 1e-5`), stable at the converged gains, and `|β|` within the
+    /// sideslip limit throughout: what a figure may draw as "simulated, stable".
+    pub fn held(&self) -> bool {
+        self.residual < 1e-5 && self.stable && self.status == RunStatus::Completed
+    }
+
+    /// The largest real part of the eigenvalues off the gain manifold (`|λ| ≥ 1e-6`).
+    pub fn max_transverse_re(&self) -> f64 {
+        self.eigenvalues
+            .iter()
+            .filter(|e| e.re.hypot(e.im) >= 1e-6)
+            .map(|e| e.re)
+            .fold(f64::NEG_INFINITY, f64::max)
+    }
 }
 
 /// The closed-loop steady-state curve of `spec` (MCS, linear reference) over `[−w, w]`.
@@ -121,23 +145,42 @@ pub fn steady_curve(spec: &SimSpec, w: f64) -> Result<Branch, SteerError> {
 }
 
 /// Simulates the loop of `spec` at steering `delta` for `t_end` seconds and analyses the
-/// converged steady state against `curve`.
+/// converged steady state against `curve`. A run that spins or fails gives a result with its
+/// status, an infinite residual and no eigenvalues.
 pub fn simulated_steady_state(
     spec: &SimSpec,
     delta: f64,
     t_end: f64,
     curve: &Branch,
-) -> Result<Option<SimulatedSteadyState>, SteerError> {
+) -> Result<SimulatedSteadyState, SteerError> {
     let mut s = spec.clone();
     s.steering = Steering::Step {
         amplitude: delta,
         at: 0.0,
     };
     s.t_end = t_end;
-    s.options.output = skidpad_sim::Output::End;
+    // Sampled, so the peak steering and the time saturated on the way are measured.
+    s.options.output = skidpad_sim::Output::Every(0.01);
     let res = run(&s)?;
-    if res.status != RunStatus::Completed {
-        return Ok(None);
+    if !matches!(
+        res.status,
+        RunStatus::Completed | RunStatus::LostControl { .. }
+    ) {
+        // Spun or failed on the way: no steady state to analyse.
+        return Ok(SimulatedSteadyState {
+            delta,
+            beta: res.final_beta(),
+            r: res.final_r(),
+            delta_f: res.series.delta_f.last().copied().unwrap_or(f64::NAN),
+            residual: f64::INFINITY,
+            eigenvalues: Vec::new(),
+            zero_eigenvalues: 0,
+            stable: false,
+            curve_distance: f64::INFINITY,
+            status: res.status,
+            peak_delta_f: res.peak_delta_f,
+            saturated_time: res.saturated_time,
+        });
     }
     let sys = crate::system_for(&s)?;
     let v = s.car.vehicle.speed;
@@ -165,8 +208,7 @@ pub fn simulated_steady_state(
         .filter(|e| e.re.hypot(e.im) >= 1e-6)
         .all(|e| e.re < 0.0);
     let (beta, r) = sys.beta_r(&y[layout::PLANT], v, 1.0);
-    let mut dk = [0.0; 3];
-    let (delta_f, _) = sys.control(&y, delta, v, 1.0, &mut dk);
+    let delta_f = sys.outputs(&y, delta, v, 1.0).delta_f;
     // distance to the curve: nearest of its points at this δ
     let mut dist = f64::INFINITY;
     for (i, s) in skidpad_core::interp::crossings(&curve.points, |p| p.param, delta) {
@@ -184,7 +226,7 @@ pub fn simulated_steady_state(
         };
         dist = dist.min(((cb - beta).powi(2) + (cr - r).powi(2)).sqrt());
     }
-    Ok(Some(SimulatedSteadyState {
+    Ok(SimulatedSteadyState {
         delta,
         beta,
         r,
@@ -194,7 +236,10 @@ pub fn simulated_steady_state(
         stable,
         eigenvalues: eig,
         curve_distance: dist,
-    }))
+        status: res.status,
+        peak_delta_f: res.peak_delta_f,
+        saturated_time: res.saturated_time,
+    })
 }
 
 /// The closed loop's steady states at one value of a second parameter (see

@@ -120,9 +120,7 @@ fn closed_loop_has_no_fold_and_stable_steady_states() {
                 && curve.points.last().unwrap().param == 0.06
         );
         for d in [0.01, 0.03, 0.05] {
-            let s = simulated_steady_state(&spec, d, 30.0, &curve)
-                .unwrap()
-                .expect("completed");
+            let s = simulated_steady_state(&spec, d, 30.0, &curve).unwrap();
             assert!(
                 s.residual < 1e-5,
                 "{plant:?} δ={d}: residual {}",

@@ -18,8 +18,11 @@ pub struct Robustness {
     pub t_end: f64,
     /// Open-loop runs.
     pub open: Vec<Row>,
-    /// Runs with MCS (real plant, linear reference, default weights).
+    /// Runs with MCS (real plant, linear reference, default weights) and the paper's ideal
+    /// actuator.
     pub mcs: Vec<Row>,
+    /// The same with the nominal car's limited actuator.
+    pub mcs_limited: Vec<Row>,
 }
 
 /// Counts of one loop of the study.
@@ -29,6 +32,8 @@ pub struct LoopSummary {
     pub runs: usize,
     /// Runs that spun.
     pub spun: usize,
+    /// Runs that completed but passed the sideslip limit.
+    pub lost_control: usize,
     /// Runs that failed or were invalid.
     pub failed: usize,
     /// Median spin time of the runs that spun \[s\] (the upper median).
@@ -43,6 +48,10 @@ impl LoopSummary {
         LoopSummary {
             runs: rows.len(),
             spun: spun.len(),
+            lost_control: rows
+                .iter()
+                .filter(|r| r.status == RowStatus::LostControl)
+                .count(),
             failed: rows
                 .iter()
                 .filter(|r| matches!(r.status, RowStatus::Failed | RowStatus::Invalid))
@@ -54,8 +63,9 @@ impl LoopSummary {
 
 /// `samples` seeded Monte Carlo cars around `nominal` (mass and yaw inertia ±20 %, friction
 /// scale 0.7–1.3, speed 10–40 m/s), each given a `δ = 0.03` rad step for 6 s from rest, open
-/// loop and with MCS (real plant, linear reference, default weights, measurement map of the
-/// nominal car), in parallel. Metrics on a 0.05 s grid.
+/// loop and with MCS (real plant, linear reference, default weights, designed once on the
+/// nominal car: reference model, `P`, `C_e` and measurement map at its speed), with the ideal
+/// and with the nominal car's limited actuator, in parallel. Metrics on a 0.05 s grid.
 pub fn robustness(nominal: &Car, samples: u64, seed: u64) -> Robustness {
     let (delta, t_end) = (0.03, 6.0);
     let design = Design::MonteCarlo {
@@ -86,10 +96,12 @@ pub fn robustness(nominal: &Car, samples: u64, seed: u64) -> Robustness {
     open.car = *nominal;
     open.t_end = t_end;
     open.options.output = Output::Every(0.05);
-    let mut mcs = open.clone().controlled(Plant::Real, Reference::Linear);
-    if let Some(m) = mcs.mcs_mut() {
+    let mut mcs_limited = open.clone().controlled(Plant::Real, Reference::Linear);
+    if let Some(m) = mcs_limited.mcs_mut() {
         m.design_car = Some(*nominal);
     }
+    let mut mcs = mcs_limited.clone();
+    mcs.car.actuator = skidpad_vehicle::Actuator::IDEAL;
     let rows = |base: &SimSpec| -> Vec<Row> {
         (0..samples)
             .into_par_iter()
@@ -99,6 +111,7 @@ pub fn robustness(nominal: &Car, samples: u64, seed: u64) -> Robustness {
     Robustness {
         open: rows(&open),
         mcs: rows(&mcs),
+        mcs_limited: rows(&mcs_limited),
         design: design.clone(),
         delta,
         t_end,
