@@ -616,7 +616,7 @@ fn fig7_marker(s: &SimulatedSteadyState, lock: f64) -> MarkerShape {
     }
 }
 
-/// The name of a [`fig7_marker`] in `fig7_simulated.csv`.
+/// The name of a Fig. 7 marker shape in `fig7_simulated.csv` (held, held beyond the lock, not held).
 pub fn fig7_marker_name(m: MarkerShape) -> &'static str {
     match m {
         MarkerShape::Filled => "held",
