@@ -18,7 +18,7 @@ pub mod claims;
 mod render;
 
 pub use claims::{claims, Claim, Verdict};
-pub use render::{fig7_figure, fig7_marker_name, render, render_fig4};
+pub use render::{fig7_figure, fig7_marker_name, render, render_fig4, render_recorded};
 
 use skidpad_analysis::{
     car_portrait, diagram, fold_curves, Basin, DiagramError, DiagramSpec, Portrait, PortraitSpec,

@@ -7,9 +7,10 @@ use skidpad_output::{
     branch_series, diagram_figure, portrait_figure, run_figure, write_branch_csv, write_curves,
     write_run,
 };
+use skidpad_report::ReportError;
 use skidpad_report::{
-    render as draw, write_atomic, write_csv, write_table, Figure, Key, LineStyle, Marker,
-    MarkerShape, Panel, Series, Value, DOUBLE_COLUMN, SINGLE_COLUMN,
+    write_atomic, write_csv, write_table, Figure, Key, LineStyle, Marker, MarkerShape, Panel,
+    Series, Value, DOUBLE_COLUMN, SINGLE_COLUMN,
 };
 use skidpad_steer::steady::SimulatedSteadyState;
 use skidpad_steer::{CarRun, Plant, RunStatus, DEFAULT_WEIGHTS};
@@ -17,12 +18,55 @@ use skidpad_study::sweep::{header, Design, Row};
 use skidpad_study::LoopSummary;
 use skidpad_vehicle::Actuator;
 use skidpad_vehicle::{Car, ModelKind, Param, Road, VehicleModel};
+use std::cell::RefCell;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 /// Writes every figure (SVG, PNG), its data (CSV) and `report.md` into `out` (which must
 /// exist); returns the files written, in order.
 pub fn render(paper: &Paper, out: &Path) -> Result<Vec<PathBuf>, PaperError> {
+    Ok(render_recorded(paper, out)?.0)
+}
+
+/// Where figures go: a folder, and the record of every figure drawn into it.
+struct Out<'a> {
+    dir: &'a Path,
+    figures: RefCell<Vec<(PathBuf, Figure)>>,
+}
+
+impl std::ops::Deref for Out<'_> {
+    type Target = Path;
+    fn deref(&self) -> &Path {
+        self.dir
+    }
+}
+
+impl Out<'_> {
+    fn draw(&self, fig: &Figure, stem: &Path) -> Result<Vec<PathBuf>, ReportError> {
+        let files = skidpad_report::render(fig, stem)?;
+        self.figures
+            .borrow_mut()
+            .push((stem.to_path_buf(), fig.clone()));
+        Ok(files)
+    }
+}
+
+/// [`render`], also returning every figure as drawn with its file stem (to check figures from
+/// their own geometry with [`skidpad_report::layout`]).
+#[allow(clippy::type_complexity)]
+pub fn render_recorded(
+    paper: &Paper,
+    dir: &Path,
+) -> Result<(Vec<PathBuf>, Vec<(PathBuf, Figure)>), PaperError> {
+    let out = &Out {
+        dir,
+        figures: RefCell::new(Vec::new()),
+    };
+    let files = render_into(paper, out)?;
+    Ok((files, out.figures.take()))
+}
+
+fn render_into(paper: &Paper, out: &Out<'_>) -> Result<Vec<PathBuf>, PaperError> {
     let mut files = Vec::new();
     // Fig. 2: open-loop diagrams of the real plant on both roads.
     let (lfr, hfr) = (&paper.fig2.lfr, &paper.fig2.hfr);
@@ -36,7 +80,7 @@ pub fn render(paper: &Paper, out: &Path) -> Result<Vec<PathBuf>, PaperError> {
         &[(lfr, "LFR".into()), (hfr, "HFR".into())],
         Some((-0.06, 0.06)),
     );
-    files.extend(draw(&fig2, &out.join("fig2"))?);
+    files.extend(out.draw(&fig2, &out.join("fig2"))?);
     // Fig. 4.
     files.extend(fig4(&paper.fig4, out)?);
     // Fig. 5: models (a), (b), (c) on the low-friction road.
@@ -72,7 +116,7 @@ pub fn render(paper: &Paper, out: &Path) -> Result<Vec<PathBuf>, PaperError> {
             }
         }
     }
-    files.extend(draw(&fig5, &out.join("fig5"))?);
+    files.extend(out.draw(&fig5, &out.join("fig5"))?);
     let report = out.join("report.md");
     let b5 = &paper.fig5;
     let rows: Vec<(&str, &str, &Branch)> = vec![
@@ -91,7 +135,7 @@ pub fn render(paper: &Paper, out: &Path) -> Result<Vec<PathBuf>, PaperError> {
 }
 
 /// Fig. 4: Magic Formula characteristics, both roads, front and rear.
-fn fig4(f: &Fig4, out: &Path) -> Result<Vec<PathBuf>, PaperError> {
+fn fig4(f: &Fig4, out: &Out<'_>) -> Result<Vec<PathBuf>, PaperError> {
     let mut panels = Vec::new();
     for (k, road) in Road::ALL.into_iter().enumerate() {
         let curve = |axle: usize| -> Vec<(f64, f64)> {
@@ -145,14 +189,18 @@ fn fig4(f: &Fig4, out: &Path) -> Result<Vec<PathBuf>, PaperError> {
         size: (DOUBLE_COLUMN, 430),
         key: Vec::new(),
     };
-    let mut files = draw(&fig, &out.join("fig4"))?;
+    let mut files = out.draw(&fig, &out.join("fig4"))?;
     files.push(csv);
     Ok(files)
 }
 
 /// Writes `fig4` alone (for `skidpad tire`).
-pub fn render_fig4(out: &Path) -> Result<Vec<PathBuf>, PaperError> {
-    fig4(&crate::fig4(), out)
+pub fn render_fig4(dir: &Path) -> Result<Vec<PathBuf>, PaperError> {
+    let out = Out {
+        dir,
+        figures: RefCell::new(Vec::new()),
+    };
+    fig4(&crate::fig4(), &out)
 }
 
 /// Every figure `skidpad paper` writes: number, files, content.
@@ -312,7 +360,7 @@ fn table(s: &mut String, rows: &[Shown]) {
 }
 
 fn save(
-    out: &Path,
+    out: &Out<'_>,
     stem: &str,
     title: &str,
     rows: &[Shown],
@@ -323,7 +371,7 @@ fn save(
     }
     let pairs: Vec<(&CarRun, String)> = rows.iter().map(|s| (&s.run, s.label.clone())).collect();
     let fig = run_figure(title, &pairs, true);
-    files.extend(draw(&fig, &out.join(stem))?);
+    files.extend(out.draw(&fig, &out.join(stem))?);
     Ok(())
 }
 
@@ -338,7 +386,7 @@ fn plant_name(p: Plant) -> &'static str {
 /// Figures 6–11; appends their report section to `report`.
 fn closed_loop_figures(
     paper: &Paper,
-    out: &Path,
+    out: &Out<'_>,
     report: &mut String,
 ) -> Result<Vec<PathBuf>, PaperError> {
     let mut files = Vec::new();
@@ -384,7 +432,7 @@ fn closed_loop_figures(
             );
         }
     }
-    files.extend(draw(
+    files.extend(out.draw(
         &Figure {
             title: "Fig. 6 — paper car, step δ = 0.03 rad for 6 s: paths".into(),
             panels: vec![path],
@@ -480,7 +528,7 @@ fn closed_loop_figures(
 
 fn fig11_landscape(
     paper: &Paper,
-    out: &Path,
+    out: &Out<'_>,
     report: &mut String,
 ) -> Result<Vec<PathBuf>, PaperError> {
     let f11 = &paper.fig11;
@@ -592,7 +640,7 @@ fn fig11_landscape(
         size: (DOUBLE_COLUMN, 470),
         key,
     };
-    let mut files = draw(&fig, &out.join("fig11_landscape"))?;
+    let mut files = out.draw(&fig, &out.join("fig11_landscape"))?;
     files.push(csv);
     let near: Vec<&&skidpad_steer::optimise::LandscapePoint> =
         ok.iter().filter(|q| q.peak_delta_f > lock).collect();
@@ -723,7 +771,7 @@ pub fn fig7_figure(f7: &Fig7, limited: bool) -> Figure {
     }
 }
 
-fn fig7(f7: &Fig7, out: &Path, report: &mut String) -> Result<Vec<PathBuf>, PaperError> {
+fn fig7(f7: &Fig7, out: &Out<'_>, report: &mut String) -> Result<Vec<PathBuf>, PaperError> {
     let mut files = Vec::new();
     let w = f7.window;
     let lock = f7.limits.max_angle;
@@ -830,8 +878,8 @@ fn fig7(f7: &Fig7, out: &Path, report: &mut String) -> Result<Vec<PathBuf>, Pape
         csv,
     )?;
     files.push(p);
-    files.extend(draw(&fig7_figure(f7, false), &out.join("fig7"))?);
-    files.extend(draw(&fig7_figure(f7, true), &out.join("fig7_actuator"))?);
+    files.extend(out.draw(&fig7_figure(f7, false), &out.join("fig7"))?);
+    files.extend(out.draw(&fig7_figure(f7, true), &out.join("fig7_actuator"))?);
     let _ = writeln!(
         report,
         "### Fig. 7 — closed-loop steady states (`fig7.*`, `fig7_actuator.*`, `fig7_*.csv`)\n"
@@ -883,7 +931,7 @@ fn fig7(f7: &Fig7, out: &Path, report: &mut String) -> Result<Vec<PathBuf>, Pape
     Ok(files)
 }
 /// "Beyond the paper": stability maps (fold curves) in (δ, V) and (δ, μ) for both roads.
-fn beyond(paper: &Paper, out: &Path, report: &mut String) -> Result<Vec<PathBuf>, PaperError> {
+fn beyond(paper: &Paper, out: &Out<'_>, report: &mut String) -> Result<Vec<PathBuf>, PaperError> {
     let mut files = Vec::new();
     let _ = writeln!(report, "\n## Beyond the paper\n");
     let _ = writeln!(
@@ -950,7 +998,7 @@ fn beyond(paper: &Paper, out: &Path, report: &mut String) -> Result<Vec<PathBuf>
             &named,
             second,
         );
-        files.extend(draw(&fig, &out.join(format!("map_{}", second.as_str())))?);
+        files.extend(out.draw(&fig, &out.join(format!("map_{}", second.as_str())))?);
     }
     let _ = writeln!(
         report,
@@ -960,7 +1008,7 @@ fn beyond(paper: &Paper, out: &Path, report: &mut String) -> Result<Vec<PathBuf>
     // Phase portrait.
     let car = Car::paper(Road::Low);
     let (pt, delta) = (&paper.portrait.portrait, paper.portrait.delta);
-    files.extend(draw(
+    files.extend(out.draw(
         &portrait_figure(pt, &VehicleModel::new(car, ModelKind::Full), delta),
         &out.join("portrait"),
     )?);
@@ -1004,7 +1052,11 @@ fn write_rows(path: &Path, design: &Design, rows: &[Row]) -> Result<(), PaperErr
 }
 
 /// The robustness study and the brute-force spin map.
-fn robustness(paper: &Paper, out: &Path, report: &mut String) -> Result<Vec<PathBuf>, PaperError> {
+fn robustness(
+    paper: &Paper,
+    out: &Out<'_>,
+    report: &mut String,
+) -> Result<Vec<PathBuf>, PaperError> {
     let mut files = Vec::new();
     let study = &paper.robustness;
     let n = study.design.len();
@@ -1077,7 +1129,7 @@ fn robustness(paper: &Paper, out: &Path, report: &mut String) -> Result<Vec<Path
     });
     panel.x_range = Some((5.0, 41.0));
     panel.y_range = Some((0.0, 0.1));
-    files.extend(draw(
+    files.extend(out.draw(
         &Figure {
             title: "Spin map: LFR car, no control, 10 s".into(),
             panels: vec![panel],

@@ -101,6 +101,8 @@ pub struct PanelLayout {
     pub covered: usize,
     /// The panel title and the legend fit inside the panel.
     pub fits: bool,
+    /// The data ranges drawn, `(x0, x1, y0, y1)`.
+    pub ranges: (f64, f64, f64, f64),
 }
 
 /// Where a figure's parts ended up (see [`layout`]).
@@ -639,6 +641,7 @@ fn draw_panel<DB: DrawingBackend>(
         legend: legend.map(unscale),
         covered: cov,
         fits: title_fits && legend_fits,
+        ranges: (x0, x1, y0, y1),
     })
 }
 
@@ -936,5 +939,56 @@ mod tests {
         assert!(!r.hits_segment((-1.0, 2.0), (2.0, 2.0)));
         assert!(r.hits_segment((0.5, 0.5), (0.6, 0.6)));
         assert!(!r.hits_segment((1.5, -1.0), (3.0, 0.5)));
+    }
+}
+
+#[cfg(test)]
+mod placement {
+    use crate::*;
+
+    fn fig(points: Vec<(f64, f64)>) -> Figure {
+        Figure {
+            title: String::new(),
+            panels: vec![Panel {
+                series: vec![Series {
+                    label: Some("a legend entry".into()),
+                    points,
+                    style: LineStyle::solid(0),
+                }],
+                ..Default::default()
+            }],
+            columns: 1,
+            size: (SINGLE_COLUMN, 400),
+            key: Vec::new(),
+        }
+    }
+
+    #[test]
+    fn the_legend_avoids_a_line_along_the_top() {
+        // y = 1 along the whole top edge, falling to 0 at the right: the upper corners are
+        // taken, the lower left is free.
+        let pts: Vec<(f64, f64)> = (0..=100)
+            .map(|i| {
+                let x = i as f64 / 100.0;
+                (x, if x < 0.9 { 1.0 } else { 10.0 * (1.0 - x) })
+            })
+            .collect();
+        let l = layout(&fig(pts)).unwrap();
+        let p = &l.panels[0];
+        let lg = p.legend.unwrap();
+        assert_eq!(p.covered, 0);
+        assert!(lg.y0 > (p.plot.y0 + p.plot.y1) / 2.0, "{lg:?} in {:?}", p.plot);
+    }
+
+    #[test]
+    fn with_no_free_corner_the_y_range_is_raised() {
+        // A zig-zag over the whole window.
+        let pts: Vec<(f64, f64)> = (0..=200)
+            .map(|i| (i as f64 / 200.0, (i % 2) as f64))
+            .collect();
+        let l = layout(&fig(pts)).unwrap();
+        let p = &l.panels[0];
+        assert_eq!(p.covered, 0);
+        assert!(p.ranges.3 > 1.1, "{:?}", p.ranges);
     }
 }
