@@ -1070,3 +1070,98 @@ fn actuator_options_act_or_are_rejected() {
     assert!(doc["peak_delta_f"].as_f64().unwrap() <= 0.05 * (1.0 + 1e-5));
     assert_eq!(doc["actuator"]["max_angle"], 0.05);
 }
+
+#[test]
+fn map_with_mcs_writes_its_csv_and_figure() {
+    let dir = tmpdir("map-mcs");
+    let d = dir.to_str().unwrap();
+    let out = skidpad(&["map", "--controller", "mcs", "--max", "0.05,30", "--out", d]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let csv = std::fs::read_to_string(dir.join("map_speed_mcs.csv")).unwrap();
+    let mut lines = csv.lines();
+    assert_eq!(
+        lines.next().unwrap(),
+        "speed,delta_min,delta_max,points,limit_points,limit_point_deltas"
+    );
+    assert_eq!(lines.count(), 12, "12 values of the speed");
+    for ext in ["svg", "png"] {
+        assert!(dir.join(format!("map_speed_mcs.{ext}")).exists());
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_map_curve_leaving_the_delta_window_says_so() {
+    let out = skidpad(&["map", "--road", "hfr"]);
+    assert!(out.status.success());
+    let e = String::from_utf8_lossy(&out.stderr);
+    assert!(e.contains("delta left its window at delta = -0.5"), "{e}");
+}
+
+#[test]
+fn sweep_summarises_draws_and_designs_on_the_nominal_car() {
+    let dir = tmpdir("sweep-summary");
+    std::fs::create_dir_all(&dir).unwrap();
+    let csv = dir.join("s.csv");
+    let (c, d) = (csv.to_str().unwrap(), dir.to_str().unwrap());
+    let base = ["sweep", "--steer", "step:0.03", "--t-end", "6", "--csv", c];
+    let mut a = base.to_vec();
+    a.extend([
+        "--vary",
+        "delta=0.004:0.096:4,speed=6:40:3",
+        "--json",
+        "--out",
+        d,
+    ]);
+    let doc = json(&a);
+    let counts = &doc["counts"];
+    let total: u64 = ["completed", "lost_control", "spun", "failed", "invalid"]
+        .iter()
+        .map(|k| counts[k].as_u64().unwrap())
+        .sum();
+    assert_eq!((total, doc["runs_in_file"].as_u64()), (12, Some(12)));
+    assert!(counts["spun"].as_u64().unwrap() > 0);
+    assert!(dir.join("sweep.svg").exists() && dir.join("sweep.png").exists());
+    // --design acts only with MCS.
+    let mut bad = base.to_vec();
+    bad.extend(["--vary", "mass=1200:1800:2", "--design", "nominal"]);
+    let out = skidpad(&bad);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--design"));
+    // The paper's robustness study, from the command line: the same rows, byte for byte.
+    let nominal = skidpad_vehicle::Car::paper(skidpad_vehicle::Road::Low);
+    let study = skidpad_study::robustness(&nominal, 40, 2003);
+    let mut cli = base.to_vec();
+    cli.extend([
+        "--vary",
+        "mass=1200:1800,yaw_inertia=2400:3600,mu=0.7:1.3,speed=10:40",
+        "--samples",
+        "40",
+        "--seed",
+        "2003",
+        "--controller",
+        "mcs",
+        "--actuator",
+        "ideal",
+        "--design",
+        "nominal",
+    ]);
+    let out = skidpad(&cli);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let mut want = skidpad_study::sweep::header(&study.design);
+    want.push('\n');
+    for r in &study.mcs {
+        want.push_str(&r.csv());
+        want.push('\n');
+    }
+    assert_eq!(std::fs::read_to_string(&csv).unwrap(), want);
+    let _ = std::fs::remove_dir_all(&dir);
+}

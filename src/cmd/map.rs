@@ -6,7 +6,9 @@ use clap::Args;
 use serde_json::json;
 use skidpad_analysis::fold_curves;
 use skidpad_cont::FoldCurve;
-use skidpad_output::{json, map_figure, text, write_curves};
+use skidpad_output::{
+    closed_loop_map_figure, json, map_figure, text, write_closed_loop_scan, write_curves,
+};
 use skidpad_report::render;
 use skidpad_steer::steady::closed_loop_fold_scan;
 use skidpad_steer::{Controller, Plant, Reference, SimSpec, Steering};
@@ -143,11 +145,29 @@ fn run_closed_loop_map(a: &MapArgs, second: Param) -> Result<(), CliError> {
     )
     .controlled(Plant::Real, Reference::Linear);
     base.car = car;
+    if let Some(dir) = &a.out {
+        prepare_out_dir(dir)?;
+    }
     let rows =
         closed_loop_fold_scan(&base, second, (lo.1, hi.1), w, 12).map_err(CliError::runtime)?;
     if a.json {
-        print_json(&json::closed_loop_scan(&rows, second))
+        print_json(&json::closed_loop_scan(&rows, second))?;
     } else {
-        out(&text::closed_loop_scan(&rows, second, w))
+        out(&text::closed_loop_scan(&rows, second, w))?;
     }
+    if let Some(dir) = &a.out {
+        let stem = format!("map_{}_mcs", second.as_str());
+        write_closed_loop_scan(&dir.join(format!("{stem}.csv")), &rows, second)
+            .map_err(CliError::runtime)?;
+        // The open loop's fold curves on the same window, for comparison.
+        let open = compute(&car, ModelKind::Full, second, (lo.0, hi.0), (lo.1, hi.1))?;
+        let fig = closed_loop_map_figure(
+            &format!("MCS closed loop vs open loop in (δ, {})", second.as_str()),
+            &rows,
+            &open,
+            second,
+        );
+        render(&fig, &dir.join(stem)).map_err(CliError::runtime)?;
+    }
+    Ok(())
 }

@@ -1,17 +1,30 @@
 //! `skidpad sweep`.
 
-use crate::cli::{note, spec_from, CliError, SimulateArgs};
+use crate::cli::{note, out, print_json, spec_from, CliError, SimulateArgs};
 use crate::usage;
 use clap::Args;
-use skidpad_study::sweep::{check_design, sweep_to_file, Design, Shard, SweepError};
+use skidpad_analysis::fold_curves;
+use skidpad_report::{
+    render, Figure, Key, LineStyle, Marker, MarkerShape, Panel, Series, SINGLE_COLUMN,
+};
+use skidpad_study::sweep::{
+    check_design, summary, sweep_to_file, Design, RowStatus, Shard, SweepError, SweepParam,
+};
+use skidpad_vehicle::{ModelKind, Param};
 use std::path::PathBuf;
 
 /// Arguments of `skidpad sweep`.
 #[derive(Debug, Args)]
 pub struct SweepArgs {
-    /// The manoeuvre (as for `simulate`; its --json and --out are not used here).
+    /// The manoeuvre (as for `simulate`); --json prints a summary (counts by status) as JSON,
+    /// --out writes the status over the first two varied parameters as a figure (with the
+    /// open-loop fold curve when they are delta and speed or mu).
     #[command(flatten)]
     pub sim: SimulateArgs,
+    /// With MCS: design the controller once on the base car (nominal) or on each run's car
+    /// (per-car, the default).
+    #[arg(long)]
+    pub design: Option<DesignMode>,
     /// Grid `name=lo:hi:n,...` or, with --samples, ranges `name=lo:hi,...`; names: delta, speed,
     /// mu, mass, yaw_inertia, a_f, a_r, alpha, beta_w.
     #[arg(long)]
@@ -39,10 +52,33 @@ pub struct SweepArgs {
     pub threads: Option<usize>,
 }
 
+skidpad_core::named_enum! {
+    /// Where a sweep's MCS controller is designed.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+    pub enum DesignMode: "design" {
+        /// Once, on the base car: a fixed controller on perturbed cars.
+        Nominal = "nominal",
+        /// On each run's own car.
+        PerCar = "per-car",
+    }
+}
+
 /// `skidpad sweep`.
 pub fn run_sweep(a: &SweepArgs) -> Result<(), CliError> {
-    let base = spec_from(&a.sim)?;
-    let mut base = base;
+    let mut base = spec_from(&a.sim)?;
+    let car = base.car;
+    match (a.design, base.mcs_mut()) {
+        (Some(_), None) => {
+            return Err(usage!(
+                "--design chooses where the MCS controller is designed: it needs --controller mcs"
+            ))
+        }
+        (Some(DesignMode::Nominal), Some(m)) => m.design_car = Some(car),
+        _ => {}
+    }
+    if let Some(dir) = &a.sim.out {
+        crate::cli::prepare_out_dir(dir)?;
+    }
     // Each run keeps its metric samples in memory: at most 10^5 of them.
     if !(a.metrics_dt.is_finite() && a.metrics_dt > 0.0) || base.t_end / a.metrics_dt > 1e5 {
         return Err(usage!(
@@ -100,11 +136,146 @@ pub fn run_sweep(a: &SweepArgs) -> Result<(), CliError> {
             _ => CliError::runtime(e),
         })?;
     bar.finish_and_clear();
+    let elapsed = t0.elapsed().as_secs_f64();
     note(&format!(
-        "skidpad sweep: {n} runs written to {} in {:.3} s on {} threads",
+        "skidpad sweep: {n} runs written to {} in {elapsed:.3} s on {} threads",
         a.csv.display(),
-        t0.elapsed().as_secs_f64(),
         pool.current_num_threads()
     ));
+    let sum = summary(&a.csv, &design).map_err(CliError::runtime)?;
+    if a.sim.json {
+        let counts: serde_json::Map<String, serde_json::Value> = sum
+            .counts
+            .iter()
+            .map(|(s, k)| (s.as_str().to_string(), serde_json::json!(k)))
+            .collect();
+        print_json(&serde_json::json!({
+            "csv": a.csv.display().to_string(),
+            "runs_in_file": sum.runs,
+            "runs_this_call": n,
+            "counts": counts,
+            "wall_time_s": elapsed,
+            "threads": pool.current_num_threads(),
+        }))?;
+    } else {
+        let mut t = format!("{} runs in {}:\n", sum.runs, a.csv.display());
+        for (s, k) in &sum.counts {
+            t += &format!("  {:<13} {k}\n", s.as_str());
+        }
+        out(&t)?;
+    }
+    if let Some(dir) = &a.sim.out {
+        let fig = sweep_figure(&base, &design, &sum)?;
+        render(&fig, &dir.join("sweep")).map_err(CliError::runtime)?;
+    }
     Ok(())
+}
+
+/// The status of each run over the first two varied parameters (the second on x), with the
+/// open-loop fold curve of the base car when they are δ and speed or μ.
+fn sweep_figure(
+    base: &skidpad_steer::SimSpec,
+    design: &Design,
+    sum: &skidpad_study::sweep::Summary,
+) -> Result<Figure, CliError> {
+    let params = design.params();
+    let (ix, iy) = if params.len() >= 2 { (1, 0) } else { (0, 0) };
+    let name = |i: usize| match params[i] {
+        SweepParam::Delta => "δ [rad]",
+        SweepParam::Speed => "V [m/s]",
+        SweepParam::Mu => "friction scale μ [-]",
+        SweepParam::Mass => "m [kg]",
+        SweepParam::YawInertia => "J [kg m²]",
+        SweepParam::AF => "a_f [m]",
+        SweepParam::AR => "a_r [m]",
+        SweepParam::Alpha => "MCS α [-]",
+        SweepParam::BetaW => "MCS β_w [-]",
+    };
+    let mut panel = Panel {
+        x_label: name(ix).into(),
+        y_label: if params.len() >= 2 {
+            name(iy).into()
+        } else {
+            "run".into()
+        },
+        ..Default::default()
+    };
+    let style = |s: RowStatus| match s {
+        RowStatus::Completed => (MarkerShape::Filled, 0),
+        RowStatus::LostControl => (MarkerShape::Open, 4),
+        RowStatus::Spun => (MarkerShape::Cross, 1),
+        RowStatus::Failed => (MarkerShape::Square, 6),
+        RowStatus::Invalid => (MarkerShape::Square, 3),
+    };
+    for (k, (v, s)) in sum.points.iter().enumerate() {
+        let at = if params.len() >= 2 {
+            (v[ix], v[iy])
+        } else {
+            (v[0], k as f64)
+        };
+        let (shape, color) = style(*s);
+        panel.markers.push(Marker::new(at, "", color).shape(shape));
+    }
+    let mut key: Vec<Key> = sum
+        .counts
+        .iter()
+        .filter(|(_, k)| *k > 0)
+        .map(|(s, k)| {
+            let (shape, color) = style(*s);
+            Key::marker(format!("{} ({k})", s.as_str()), shape, color)
+        })
+        .collect();
+    let second = match (params.first(), params.get(1)) {
+        (Some(SweepParam::Delta), Some(SweepParam::Speed)) => Some(Param::Speed),
+        (Some(SweepParam::Delta), Some(SweepParam::Mu)) => Some(Param::Mu),
+        _ => None,
+    };
+    if let Some(second) = second {
+        let xs: Vec<f64> = sum.points.iter().map(|(v, _)| v[1]).collect();
+        let ys: Vec<f64> = sum.points.iter().map(|(v, _)| v[0]).collect();
+        let lo = |v: &[f64]| v.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = |v: &[f64]| v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let (x0, x1) = (lo(&xs), hi(&xs));
+        let d = ys.iter().fold(0.0_f64, |a, b| a.max(b.abs())).max(1e-3);
+        if x1 > x0 {
+            let curves = fold_curves(
+                &base.car,
+                ModelKind::Full,
+                second,
+                (x0, x1),
+                (-1.2 * d, 1.2 * d),
+            )
+            .map_err(CliError::from_diagram)?;
+            for c in &curves {
+                panel.series.push(Series {
+                    label: None,
+                    points: c
+                        .points
+                        .iter()
+                        .map(|p| (p.params[1], p.params[0]))
+                        .collect(),
+                    style: LineStyle::solid(6),
+                });
+            }
+            if !curves.is_empty() {
+                key.push(Key::line("open-loop fold curve (LP)", LineStyle::solid(6)));
+            }
+            panel.x_range = Some((x0 - 0.03 * (x1 - x0), x1 + 0.03 * (x1 - x0)));
+            panel.y_range = Some((lo(&ys) - 0.05 * d, hi(&ys) + 0.05 * d));
+        }
+    }
+    Ok(Figure {
+        title: format!(
+            "Sweep: {} runs, {}",
+            sum.runs,
+            match base.controller() {
+                skidpad_steer::Controller::None => "no controller",
+                skidpad_steer::Controller::Mcs => "MCS",
+            }
+        ),
+        panels: vec![panel],
+        columns: 1,
+        size: (SINGLE_COLUMN, 500),
+        key,
+    })
 }

@@ -140,6 +140,16 @@ pub enum StopReason {
         /// Parameter value at the last accepted point.
         param: f64,
     },
+    /// The other parameter of a two-parameter curve (carried as a state) left its window; the
+    /// curve ends at its last point inside.
+    CarriedWindow {
+        /// The carried parameter's name.
+        name: String,
+        /// The bound of its window it crossed.
+        bound: f64,
+        /// The free parameter's value there.
+        param: f64,
+    },
 }
 
 impl StopReason {
@@ -172,6 +182,15 @@ impl StopReason {
             StopReason::Observer { param: p } => {
                 format!("stopped by the observer at {param} = {}", short(*p))
             }
+            StopReason::CarriedWindow {
+                name,
+                bound,
+                param: p,
+            } => format!(
+                "{name} left its window at {name} = {} ({param} = {})",
+                short(*bound),
+                short(*p)
+            ),
         }
     }
 
@@ -179,7 +198,9 @@ impl StopReason {
     pub fn is_normal(&self) -> bool {
         matches!(
             self,
-            StopReason::ParameterWindow { .. } | StopReason::ClosedLoop
+            StopReason::ParameterWindow { .. }
+                | StopReason::ClosedLoop
+                | StopReason::CarriedWindow { .. }
         )
     }
 }

@@ -20,9 +20,9 @@
 //! Both are located by bisection on the chord between the bracketing points, each trial
 //! projected back onto the curve by Newton at fixed `p_b`.
 
-use crate::branch::{Branch, Kernel, Label, Point, SpecialPoint};
+use crate::branch::{Branch, Kernel, Label, Point, SpecialPoint, StopReason};
 use crate::fold::fold_test;
-use crate::palc::{continuation, project_on_curve, ContError, ContinuationPar, Problem};
+use crate::palc::{project_on_curve, ContError, ContinuationPar, Problem};
 use num_dual::Dual;
 use serde::{Deserialize, Serialize};
 use skidpad_core::linalg::{dot, eigenvalues, norm, state_block, transpose, Eigenvalue, Lu};
@@ -308,7 +308,51 @@ pub fn fold_curve_from<M: System + Clone>(
         detect_bp: false,
         ..par.clone()
     };
-    let branch = continuation(&prob, &y0, &inner)?;
+    // Stop a direction as soon as the carried parameter leaves its window, and say so.
+    struct Window {
+        index: usize,
+        window: (f64, f64),
+        crossed: Vec<(f64, f64)>,
+    }
+    impl crate::Observer for Window {
+        fn observe(&mut self, event: crate::Event<'_>) -> crate::Flow {
+            if let crate::Event::Point(pt) = event {
+                let v = pt.state[self.index];
+                if v < self.window.0 || v > self.window.1 {
+                    let bound = if v < self.window.0 {
+                        self.window.0
+                    } else {
+                        self.window.1
+                    };
+                    self.crossed.push((pt.param, bound));
+                    return crate::Flow::Stop;
+                }
+            }
+            crate::Flow::Continue
+        }
+    }
+    let mut obs = Window {
+        index: 2 * n,
+        window: pa_window,
+        crossed: Vec::new(),
+    };
+    let mut branch = crate::continuation_with_observer(&prob, &y0, &inner, &mut obs)?;
+    let name = system
+        .param_names()
+        .get(pa)
+        .cloned()
+        .unwrap_or_else(|| format!("p{}", pa + 1));
+    for stop in [&mut branch.stop_forward, &mut branch.stop_backward] {
+        if let Some(StopReason::Observer { param }) = stop {
+            if let Some(&(_, bound)) = obs.crossed.iter().find(|(p, _)| p == param) {
+                *stop = Some(StopReason::CarriedWindow {
+                    name: name.clone(),
+                    bound,
+                    param: *param,
+                });
+            }
+        }
+    }
     let mut points = Vec::with_capacity(branch.points.len());
     let mut q_prev = c.clone();
     let mut w_prev: Option<Vec<f64>> = None;

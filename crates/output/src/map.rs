@@ -88,3 +88,107 @@ pub fn write_curves(
     }
     Ok(files)
 }
+
+/// Writes the closed-loop scan of `skidpad map --controller mcs` as CSV: the second
+/// parameter's value, the δ range the steady-state curve covers, its number of points and the
+/// limit points found (count and their δ, space-separated).
+pub fn write_closed_loop_scan(
+    path: &Path,
+    rows: &[skidpad_steer::steady::ClosedLoopSlice],
+    second: Param,
+) -> Result<(), ReportError> {
+    use skidpad_report::Value;
+    let table = rows.iter().map(|s| {
+        let (lo, hi) = s.delta_range();
+        let lps = s.limit_points();
+        vec![
+            Value::Num(s.value),
+            Value::finite_or_missing(lo),
+            Value::finite_or_missing(hi),
+            Value::Int(s.curve.points.len() as u64),
+            Value::Int(lps.len() as u64),
+            Value::Text(
+                lps.iter()
+                    .map(|d| format!("{d:e}"))
+                    .collect::<Vec<_>>()
+                    .join(" "),
+            ),
+        ]
+    });
+    skidpad_report::write_table(
+        path,
+        &[
+            second.as_str(),
+            "delta_min",
+            "delta_max",
+            "points",
+            "limit_points",
+            "limit_point_deltas",
+        ],
+        table,
+    )
+}
+
+/// The closed-loop map: at each value of the second parameter, the δ range over which the MCS
+/// loop's steady states were continued (a vertical bar), its limit points (crosses; none means
+/// no closed-loop fold there), and the open-loop fold curves for comparison.
+pub fn closed_loop_map_figure(
+    title: &str,
+    rows: &[skidpad_steer::steady::ClosedLoopSlice],
+    open: &[FoldCurve],
+    second: Param,
+) -> Figure {
+    use skidpad_report::{Key, MarkerShape};
+    let unit = match second {
+        Param::Speed => "V [m/s]",
+        Param::Mu => "friction scale μ [-]",
+        Param::Delta => "δ [rad]",
+    };
+    let mut panel = Panel {
+        x_label: unit.into(),
+        y_label: "δ [rad]".into(),
+        ..Default::default()
+    };
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for s in rows {
+        let (a, b) = s.delta_range();
+        lo = lo.min(a);
+        hi = hi.max(b);
+        panel.series.push(Series {
+            label: None,
+            points: vec![(s.value, a), (s.value, b)],
+            style: LineStyle::solid(2),
+        });
+        for d in s.limit_points() {
+            panel
+                .markers
+                .push(Marker::new((s.value, d), "", 1).shape(MarkerShape::Cross));
+        }
+    }
+    for c in open {
+        panel.series.push(Series {
+            label: None,
+            points: c
+                .points
+                .iter()
+                .map(|p| (p.params[1], p.params[0]))
+                .collect(),
+            style: LineStyle::solid(0),
+        });
+    }
+    if lo.is_finite() && hi > lo {
+        let pad = 0.05 * (hi - lo);
+        panel.y_range = Some((lo - pad, hi + pad));
+    }
+    Figure {
+        title: title.into(),
+        panels: vec![panel],
+        columns: 1,
+        size: (SINGLE_COLUMN, 480),
+        key: vec![
+            Key::line("MCS: steady states continued", LineStyle::solid(2)),
+            Key::marker("MCS: closed-loop fold", MarkerShape::Cross, 1),
+            Key::line("open loop: fold curve", LineStyle::solid(0)),
+        ],
+    }
+}

@@ -279,9 +279,15 @@ fn runs(text: &str) -> Vec<(String, bool)> {
     let mut out: Vec<(String, bool)> = vec![(String::new(), false)];
     let mut it = text.chars().peekable();
     while let Some(c) = it.next() {
-        if c == '_' && it.peek().is_some_and(|n| !n.is_whitespace()) {
+        // `_{…}`, or `_x` with a single character x not followed by a letter or digit (so
+        // identifiers such as `lost_control` stay as they are).
+        let mut ahead = it.clone();
+        let next = ahead.next();
+        let single = next.is_some_and(|n| !n.is_whitespace() && n != '{')
+            && !ahead.next().is_some_and(|m| m.is_alphanumeric());
+        if c == '_' && (next == Some('{') || single) {
             let mut sub = String::new();
-            if it.peek() == Some(&'{') {
+            if next == Some('{') {
                 it.next();
                 for n in it.by_ref() {
                     if n == '}' {
@@ -918,6 +924,11 @@ mod tests {
                 ("'".to_string(), false)
             ]
         );
+        assert_eq!(
+            runs("lost_control"),
+            vec![("lost_control".to_string(), false)]
+        );
+        assert_eq!(runs("a_f [m]")[1], ("f".to_string(), true));
         let (keys, d, sci) = tick_labels(-0.06, 0.06, 6);
         assert!(!sci && d == 2, "{keys:?} {d}");
         assert_eq!(fmt_tick(-1e-17, 2, false, 0.12), "0.00");
@@ -977,7 +988,11 @@ mod placement {
         let p = &l.panels[0];
         let lg = p.legend.unwrap();
         assert_eq!(p.covered, 0);
-        assert!(lg.y0 > (p.plot.y0 + p.plot.y1) / 2.0, "{lg:?} in {:?}", p.plot);
+        assert!(
+            lg.y0 > (p.plot.y0 + p.plot.y1) / 2.0,
+            "{lg:?} in {:?}",
+            p.plot
+        );
     }
 
     #[test]

@@ -694,3 +694,57 @@ pub fn sweep_to_file(
     }
     run_sweep(base, design, shard, &done, &mut f, progress).map_err(write_err)
 }
+
+/// What a sweep file holds: counts by status, and the parameter values and status of its
+/// first [`SUMMARY_POINTS`] rows (for a figure).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Summary {
+    /// Rows in the file.
+    pub runs: u64,
+    /// Rows per status, in the order of [`RowStatus::ALL`].
+    pub counts: Vec<(RowStatus, u64)>,
+    /// Parameter values and status of the first rows.
+    pub points: Vec<(Vec<f64>, RowStatus)>,
+}
+
+/// The most rows a [`Summary`] keeps for drawing (the counts cover every row).
+pub const SUMMARY_POINTS: usize = 100_000;
+
+/// Reads the sweep file `path` of `design` (as [`sweep_to_file`] wrote it) into a [`Summary`].
+pub fn summary(path: &Path, design: &Design) -> Result<Summary, SweepError> {
+    let text = std::fs::read_to_string(path).map_err(|source| SweepError::ResumeRead {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let np = design.params().len();
+    let mut counts: Vec<(RowStatus, u64)> = RowStatus::ALL.iter().map(|s| (*s, 0)).collect();
+    let mut points = Vec::new();
+    let mut runs = 0;
+    for (k, line) in text.lines().enumerate().skip(1) {
+        let cells: Vec<&str> = line.split(',').collect();
+        let status = cells
+            .get(1 + np)
+            .and_then(|s| s.parse::<RowStatus>().ok())
+            .ok_or_else(|| SweepError::ResumeRow {
+                path: path.to_path_buf(),
+                line: k + 1,
+                problem: "no status column".into(),
+            })?;
+        runs += 1;
+        if let Some(c) = counts.iter_mut().find(|(s, _)| *s == status) {
+            c.1 += 1;
+        }
+        if points.len() < SUMMARY_POINTS {
+            let values: Vec<f64> = cells[1..=np]
+                .iter()
+                .map(|c| c.parse().unwrap_or(f64::NAN))
+                .collect();
+            points.push((values, status));
+        }
+    }
+    Ok(Summary {
+        runs,
+        counts,
+        points,
+    })
+}
