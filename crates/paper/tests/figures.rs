@@ -24,9 +24,9 @@ fn rendered() -> &'static (PathBuf, Vec<(PathBuf, Figure)>) {
 fn every_figure_is_print_sized_and_no_legend_covers_data() {
     let (_, figs) = rendered();
     assert!(figs.len() >= 15, "{} figures", figs.len());
-    // 17 px at 150 px/in is 8.2 pt when the figure fills its column.
-    assert!(FONT_PX / PX_PER_INCH * 72.0 >= 8.0);
     for (stem, fig) in figs {
+        // 17 px at 150 px/in is 8.2 pt when the figure fills its column.
+        assert!(fig.smallest_font_pt() >= 8.0, "{stem:?}");
         assert!(
             [SINGLE_COLUMN, DOUBLE_COLUMN].contains(&fig.size.0),
             "{stem:?}: width {} px is neither column",

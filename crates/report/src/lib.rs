@@ -467,6 +467,10 @@ pub const PX_PER_INCH: f64 = 150.0;
 /// The smallest font, in pixels at [`PX_PER_INCH`]: 17 px = 8.2 pt printed. Every text of a
 /// figure (ticks, legends, marker labels) is at least this; labels and titles are larger.
 pub const FONT_PX: f64 = 17.0;
+const _: () = assert!(
+    FONT_PX / PX_PER_INCH * 72.0 >= 8.0,
+    "fonts of at least 8 pt"
+);
 
 impl Figure {
     /// Printed width \[in\] when the figure fills its column.
