@@ -2,9 +2,7 @@
 //! drew), and Fig. 7's three views of one result — CSV, figure, report — against each other.
 
 use skidpad_paper::{compute, fig7_marker_name, render_recorded};
-use skidpad_report::{
-    layout, Figure, MarkerShape, DOUBLE_COLUMN, FONT_PX, PX_PER_INCH, SINGLE_COLUMN,
-};
+use skidpad_report::{layout, Figure, MarkerShape, DOUBLE_COLUMN, SINGLE_COLUMN};
 use std::path::PathBuf;
 use std::sync::OnceLock;
 
