@@ -40,9 +40,28 @@ pub fn run_simulate(a: &SimulateArgs) -> Result<(), CliError> {
     }
     if let Some(dir) = &a.out {
         write_run(dir, "simulation", &r).map_err(CliError::runtime)?;
+        let (_, car) = a.car.load()?;
+        let car = if a.car.vehicle.is_some() {
+            format!("car {car}")
+        } else {
+            format!("{} car", car.to_uppercase())
+        };
+        let label = match spec.mcs() {
+            None => format!("no controller, {} plant", spec.plant().as_str()),
+            Some(m) => format!(
+                "MCS, {} plant, {} reference, {} actuator",
+                m.plant.as_str(),
+                m.reference.as_str(),
+                spec.car.actuator.model.as_str()
+            ),
+        };
         let fig = run_figure(
-            "skidpad simulate",
-            &[(&r, "run".to_string())],
+            &format!(
+                "{car}, steering {}, V = {} m/s",
+                a.steer,
+                short(spec.car.vehicle.speed)
+            ),
+            &[(&r, label)],
             spec.mcs().is_some(),
         );
         render(&fig, &dir.join("simulation")).map_err(CliError::runtime)?;
