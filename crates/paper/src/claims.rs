@@ -268,7 +268,12 @@ pub fn claims(p: &Paper) -> Vec<Claim> {
             limited_ok
         ),
         verdict: Verdict::of(!beyond.is_empty() && ideal_in_lock == beyond.len()),
-        why: "checked by simulation beyond the open-loop fold, peak front-wheel angle and actuator limits included.".into(),
+        why: format!(
+            "with unlimited steering it holds {ideal_ok} of {n} steps, but {} of those need front-wheel angles beyond the lock, up to {:.1} rad; with the limited actuator {limited_ok} of {n} hold, so the region grows, but less than an unlimited loop suggests.",
+            ideal_ok - ideal_in_lock,
+            beyond.iter().map(|g| g.ideal.peak_delta_f).fold(0.0, f64::max),
+            n = beyond.len()
+        ),
     });
     out.push(Claim {
         figure: "Fig. 11",

@@ -339,7 +339,7 @@ fn status_text(r: &CarRun) -> String {
 }
 
 fn table(s: &mut String, rows: &[Shown]) {
-    let _ = writeln!(s, "| run | spun | t_final [s] | final β [rad] | final r [rad/s] | peak δ_f [rad] | RMS β − β_m [rad] | RMS r − r_m [rad/s] | RHS evals |\n|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(s, "| run | spun / lost control | t_final [s] | final β [rad] | final r [rad/s] | peak δ_f [rad] | RMS β − β_m [rad] | RMS r − r_m [rad/s] | RHS evals |\n|---|---|---|---|---|---|---|---|---|");
     for sh in rows {
         let r = &sh.run;
         let (b, rr) = (r.final_beta(), r.final_r());
@@ -503,7 +503,7 @@ fn closed_loop_figures(
         report,
         "### Fig. 11 — δ = 0.02 rad, MCS directly on the untransformed plant (`fig11.*`, `fig11_landscape.*`)\n"
     );
-    let _ = writeln!(report, "`C_e` tuned by Nelder–Mead (argmin) over its direction θ at fixed norm ‖[0 1] P‖ = {:.4} of the (β, r) reference (the linearised single-track model with J = m a_f a_r, the twin of the canonical reference), minimising J = ∫ ((β − β_m)/β_s)² + ((r − r_m)/r_s)² dt over the 4 s δ = 0.02 step, ideal actuator, with the scales β_s = |β_m(4 s)|, r_s = |r_m(4 s)| the reference's final values (so J is dimensionless, in seconds of unit error), and J = 10⁶ for a run that loses control: start C_e = [{:.4}, {:.4}], optimum C_e = [{:.4}, {:.4}], cost {:.4}, {} iterations, {} simulations.\n",
+    let _ = writeln!(report, "`C_e` tuned by Nelder–Mead (argmin) over its direction θ at fixed norm ‖[0 1] P‖ = {:.4} of the (β, r) reference (the linearised single-track model with J = m a_f a_r, the twin of the canonical reference), minimising J = ∫ ((β − β_m)/β_s)² + ((r − r_m)/r_s)² dt over the 4 s δ = 0.02 step, ideal actuator, with the scales β_s = |β_m(4 s)|, r_s = |r_m(4 s)| the reference's final values (so J has the unit of time: seconds of unit relative error), and J = 10⁶ for a run that loses control: start C_e = [{:.4}, {:.4}], optimum C_e = [{:.4}, {:.4}], cost {:.4}, {} iterations, {} simulations.\n",
         (start[0].hypot(start[1])), start[0], start[1], tuned.c_e[0], tuned.c_e[1], tuned.cost, tuned.iterations, tuned.evaluations);
     table(report, rows11);
     files.extend(fig11_landscape(paper, out, report)?);
@@ -1062,7 +1062,7 @@ fn robustness(
     let n = study.design.len();
     let _ = writeln!(
         report,
-        "### Robustness of MCS with fixed weights (`robustness_open.csv`, `robustness_mcs.csv`)\n"
+        "### Robustness of MCS with fixed weights (`robustness_open.csv`, `robustness_mcs.csv`, `robustness_mcs_limited.csv`)\n"
     );
     let _ = writeln!(report, "{n} seeded Monte Carlo cars (seed 2003): mass and yaw inertia ±20 %, friction scale ±30 %, speed 10–40 m/s, each given the δ = 0.03 rad step for 6 s from rest on the low-friction road; the controller (real plant, linear reference, weights α = {:e}, β_w = {:e}) is designed once on the nominal car at 20 m/s — reference model, P, C_e and measurement map — and not retuned (`skidpad sweep --design nominal` runs the same study for any car).\n", skidpad_steer::DEFAULT_WEIGHTS.alpha, skidpad_steer::DEFAULT_WEIGHTS.beta_w);
     let _ = writeln!(report, "| loop | runs | spun | share spun | lost control (not spun) | failed | median spin time [s] |\n|---|---|---|---|---|---|---|");

@@ -39,9 +39,10 @@ fn fig2_low_friction_folds_at_plus_minus_0_015_and_high_friction_further_out() {
 }
 
 #[test]
-fn past_the_fold_the_middle_branch_is_a_saddle() {
-    // Between the two folds the branch from δ = 0 continues as a saddle: exactly one positive
-    // eigenvalue (so no stable steady turn is connected to straight-ahead driving beyond them).
+fn the_middle_branch_is_the_stable_focus_and_past_each_fold_a_saddle() {
+    // The middle branch, through straight-ahead driving at δ = 0, is stable between the folds;
+    // past each fold the branch continues as a saddle with exactly one positive eigenvalue (so
+    // no stable steady turn is connected to straight-ahead driving beyond them).
     let b = &paper().fig2.lfr;
     let lp: Vec<usize> = b.special(Label::Lp).map(|s| s.index).collect();
     let outer: Vec<_> = b
@@ -105,18 +106,69 @@ fn fig6_the_uncontrolled_car_spins_and_mcs_holds_a_turn_bounded_by_the_tyres() {
     for r in &runs[2..] {
         assert_eq!(r.run.status, RunStatus::Completed, "{}", r.label);
     }
-    // It cannot follow the high-friction car: the low-friction tyres bound the steady lateral
-    // acceleration, V r ≤ (D_f + D_r)/m.
+    // It cannot follow the high-friction car: in a steady turn the rear axle bounds the yaw
+    // rate, r ≤ μ D_r l/(m a_f V).
     let car = skidpad_vehicle::Car::paper(skidpad_vehicle::Road::Low);
-    let r_max = (car.tyres.front.d + car.tyres.rear.d) / car.vehicle.mass / car.vehicle.speed;
+    let r_max = skidpad_paper::claims::rear_axle_yaw_rate_bound(&car);
     let r_hfr = runs[0].run.final_r();
+    assert!(r_max < r_hfr);
     for r in &runs[2..] {
-        assert!(
-            r.run.final_r() < r_max && r.run.final_r() < r_hfr,
-            "{}",
-            r.label
-        );
+        assert!(r.run.final_r() < r_max, "{}", r.label);
     }
+}
+
+#[test]
+fn the_rear_axle_bound_is_the_plateau_of_the_closed_loop_steady_states() {
+    // The closed form against the continued steady states of both closed loops: their largest
+    // yaw rate reaches the bound to 0.1 % and never exceeds it.
+    let p = paper();
+    let car = skidpad_vehicle::Car::paper(skidpad_vehicle::Road::Low);
+    let bound = skidpad_paper::claims::rear_axle_yaw_rate_bound(&car);
+    let can = skidpad_vehicle::Canonical { car };
+    for c in &p.fig7.closed {
+        let r_max = c
+            .curve
+            .points
+            .iter()
+            .map(|q| {
+                if c.plant == Plant::Canonical {
+                    can.to_single_track(q.state[0], q.state[1], 20.0, 1.0)
+                        .1
+                        .abs()
+                } else {
+                    q.state[1].abs()
+                }
+            })
+            .fold(0.0, f64::max);
+        assert!(
+            r_max <= bound * (1.0 + 1e-9),
+            "{:?}: {r_max} > {bound}",
+            c.plant
+        );
+        assert!(r_max > 0.999 * bound, "{:?}: {r_max} vs {bound}", c.plant);
+    }
+}
+
+#[test]
+fn every_figure_of_the_paper_has_a_claim_with_a_computed_verdict() {
+    let claims = skidpad_paper::claims(paper());
+    for fig in [
+        "Fig. 2", "Fig. 4", "Fig. 5", "Fig. 6", "Fig. 7", "Fig. 8", "Fig. 9", "Fig. 10", "Fig. 11",
+    ] {
+        assert!(claims.iter().any(|c| c.figure == fig), "{fig}");
+    }
+    // The verdicts follow the measurements: the HFR path cannot be followed (rear-axle bound),
+    // and the LFR fold is not at 0.015.
+    let v = |fig: &str, needle: &str| {
+        claims
+            .iter()
+            .find(|c| c.figure == fig && c.paper.contains(needle))
+            .unwrap()
+            .verdict
+    };
+    assert_eq!(v("Fig. 6", "follows"), skidpad_paper::Verdict::Differs);
+    assert_eq!(v("Fig. 2", "low-friction"), skidpad_paper::Verdict::Differs);
+    assert_eq!(v("Fig. 7", "no fold"), skidpad_paper::Verdict::Agrees);
 }
 
 #[test]
