@@ -178,11 +178,11 @@ pub struct SimSpec {
     pub sideslip_limit: f64,
 }
 
-/// The default sideslip limit of loss of control, 10° = 0.1745 rad. Beyond about 10° of body
-/// sideslip on a dry road an ordinary driver no longer controls the car (the figure stability
-/// controls are tuned to keep below: van Zanten, "Bosch ESP systems: 5 years of experience",
-/// SAE 2000-01-1633; on low friction the controllable range is smaller still). It is a
-/// criterion, not a singularity: `spun` keeps meaning `|β| = π/2`, where the model ends.
+/// The default sideslip limit of loss of control, 10° = 0.1745 rad: the order of body sideslip
+/// at which an ordinary driver stops controlling a car on a dry road, the range electronic
+/// stability controls keep the car within (on low friction the controllable range is smaller,
+/// so 10° is generous there). It is a criterion, not a singularity: `spun` keeps meaning
+/// `|β| = π/2`, where the model ends.
 pub const DEFAULT_SIDESLIP_LIMIT: f64 = 10.0 * std::f64::consts::PI / 180.0;
 
 impl SimSpec {
