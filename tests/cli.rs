@@ -1165,3 +1165,32 @@ fn sweep_summarises_draws_and_designs_on_the_nominal_car() {
     assert_eq!(std::fs::read_to_string(&csv).unwrap(), want);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn messages_cut_long_input_lines() {
+    let dir = tmpdir("long-lines");
+    std::fs::create_dir_all(&dir).unwrap();
+    let toml = dir.join("long.toml");
+    std::fs::write(
+        &toml,
+        format!("[vehicle]\nmass = {}x\n", "1".repeat(60_000)),
+    )
+    .unwrap();
+    let csv = dir.join("long.csv");
+    std::fs::write(&csv, format!("0,0\n1,{}x\n", "9".repeat(100_000))).unwrap();
+    let steer = format!("file:{}", csv.display());
+    for args in [
+        vec!["continue", "--vehicle", toml.to_str().unwrap()],
+        vec!["simulate", "--steer", steer.as_str()],
+    ] {
+        let out = skidpad(&args);
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        let e = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            e.len() < 2000 && e.contains("more characters"),
+            "{args:?}: {} bytes",
+            e.len()
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -39,6 +39,24 @@ pub fn short(x: f64) -> String {
     }
 }
 
+/// `text` with every line longer than `max` characters cut to its first `max` and a note of
+/// how many were left out: input echoed in a message (a TOML line, a CSV row) stays readable
+/// whatever the input.
+pub fn cut_lines(text: &str, max: usize) -> String {
+    text.split('\n')
+        .map(|line| {
+            let n = line.chars().count();
+            if n <= max {
+                line.to_string()
+            } else {
+                let head: String = line.chars().take(max).collect();
+                format!("{head}… ({} more characters)", n - max)
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
 /// `value` must be finite and `> 0`.
 pub fn finite_positive(field: &str, value: f64) -> Result<f64, InvalidValue> {
     if value.is_finite() && value > 0.0 {
@@ -84,6 +102,14 @@ pub fn window(field: &str, (lo, hi): (f64, f64)) -> Result<(f64, f64), InvalidVa
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn long_lines_are_cut() {
+        let long = "x".repeat(1000);
+        let cut = cut_lines(&format!("a\n{long}\nb"), 10);
+        assert_eq!(cut, "a\nxxxxxxxxxx… (990 more characters)\nb");
+        assert_eq!(cut_lines("short", 10), "short");
+    }
 
     #[test]
     fn short_numbers_for_messages() {

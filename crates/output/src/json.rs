@@ -16,8 +16,30 @@ use skidpad_vehicle::{ModelKind, Param};
 #[error("refusing to print JSON: a non-finite value at {0}")]
 pub struct NonFinite(pub String);
 
-/// Checks that no array element of `doc` is `null` (where serde_json puts NaN and infinity);
-/// optional fields that are absent are objects' `null`s and allowed.
+/// The object fields of skidpad's JSON documents that are optional: `null` there means "does
+/// not exist for this result" (no spin, no controller, no normal form, ...). A `null` anywhere
+/// else is a NaN or an infinity that serde_json turned into `null`.
+pub const OPTIONAL_FIELDS: &[&str] = &[
+    "spin_time",
+    "lost_control_at",
+    "failure",
+    "rms_tracking",
+    "weights",
+    "c_e",
+    "c_e_tuning",
+    "actuator",
+    "anti_windup",
+    "label",
+    "normal_form",
+    "frequency",
+    "forward",
+    "backward",
+    "rhs_evals",
+    "bare_rhs_s",
+    "overhead_ratio",
+];
+
+/// Checks that `doc` holds no `null` but in an [`OPTIONAL_FIELDS`] field.
 pub fn check_finite(doc: &Value) -> Result<(), NonFinite> {
     fn walk(v: &Value, path: &str) -> Result<(), NonFinite> {
         match v {
@@ -28,13 +50,34 @@ pub fn check_finite(doc: &Value) -> Result<(), NonFinite> {
                     walk(x, &format!("{path}[{i}]"))
                 }
             }),
-            Value::Object(m) => m
-                .iter()
-                .try_for_each(|(k, x)| walk(x, &format!("{path}.{k}"))),
+            Value::Object(m) => m.iter().try_for_each(|(k, x)| {
+                if x.is_null() && !OPTIONAL_FIELDS.contains(&k.as_str()) {
+                    Err(NonFinite(format!("{path}.{k}")))
+                } else {
+                    walk(x, &format!("{path}.{k}"))
+                }
+            }),
             _ => Ok(()),
         }
     }
     walk(doc, "$")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_nan_in_an_object_field_is_refused_an_absent_option_is_not() {
+        let ok = json!({"spin_time": null, "peak_delta_f": 0.5});
+        assert!(check_finite(&ok).is_ok());
+        let nan = json!({"spin_time": null, "peak_delta_f": f64::NAN});
+        assert_eq!(
+            check_finite(&nan).unwrap_err().to_string(),
+            "refusing to print JSON: a non-finite value at $.peak_delta_f"
+        );
+        assert!(check_finite(&json!({"series": {"t": [0.0, f64::INFINITY]}})).is_err());
+    }
 }
 
 /// The JSON document of `skidpad continue --json`.

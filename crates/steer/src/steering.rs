@@ -202,7 +202,7 @@ impl Steering {
         let ferr = |line: usize, message: String| SteeringError::File {
             path: path.into(),
             line,
-            message,
+            message: skidpad_core::validate::cut_lines(&message, 160),
         };
         for (i, raw) in text.lines().enumerate() {
             let line = raw.trim();

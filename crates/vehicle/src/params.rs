@@ -224,7 +224,8 @@ impl Car {
     pub fn from_toml_str(text: &str, path: &str) -> Result<Car, VehicleError> {
         let f: CarFile = toml::from_str(text).map_err(|e| VehicleError::Parse {
             path: path.into(),
-            message: e.to_string().trim_end().to_string(),
+            // The parser echoes the offending line: cut, so a huge line stays a short message.
+            message: skidpad_core::validate::cut_lines(e.to_string().trim_end(), 160),
         })?;
         let car = Car {
             vehicle: f.vehicle,
