@@ -3,7 +3,7 @@
 use crate::cli::{out, parse_pair, prepare_out_dir, print_json, CarArgs, CliError};
 use crate::usage;
 use clap::Args;
-use skidpad_analysis::{car_portrait, PortraitSpec};
+use skidpad_analysis::{car_portrait_with_progress, PortraitSpec};
 use skidpad_output::{json, portrait_figure, text, write_separatrices};
 use skidpad_report::render;
 use skidpad_steer::Controller;
@@ -85,7 +85,16 @@ pub fn run_portrait(a: &PortraitArgs) -> Result<(), CliError> {
         grid: a.grid,
         t_end: a.t_end,
     };
-    let pt = car_portrait(&car, a.delta, &spec);
+    // The basin is grid² simulations: a progress bar on stderr (drawn only on a terminal).
+    let bar = indicatif::ProgressBar::new((a.grid * a.grid) as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{elapsed_precise} [{bar:40}] {pos}/{len} basin cells (eta {eta})",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    let pt = car_portrait_with_progress(&car, a.delta, &spec, &|k| bar.inc(k));
+    bar.finish_and_clear();
     if a.json {
         print_json(&json::portrait(&pt, a.delta))?;
     } else {

@@ -26,4 +26,6 @@ pub mod diagram;
 pub mod portrait;
 
 pub use diagram::{diagram, fold_curves, step_defaults, DiagramError, DiagramSpec};
-pub use portrait::{car_portrait, Basin, EqType, Equilibrium, Portrait, PortraitSpec};
+pub use portrait::{
+    car_portrait, car_portrait_with_progress, Basin, EqType, Equilibrium, Portrait, PortraitSpec,
+};

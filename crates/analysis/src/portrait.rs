@@ -242,9 +242,27 @@ pub struct PortraitSpec {
 /// straight-ahead driving, separatrices, and the basin, where a trajectory that spins
 /// (`|β| = π/2`) does not count as converging.
 pub fn car_portrait(car: &Car, delta: f64, spec: &PortraitSpec) -> Portrait {
+    car_portrait_with_progress(car, delta, spec, &|_| {})
+}
+
+/// [`car_portrait`], telling `progress` how many basin cells were finished (for a progress
+/// bar: the basin is `grid²` simulations).
+pub fn car_portrait_with_progress(
+    car: &Car,
+    delta: f64,
+    spec: &PortraitSpec,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Portrait {
     let model = VehicleModel::new(*car, ModelKind::Full);
     let eqs = car_equilibria(&model, delta, spec.window);
-    portrait(&model, &model.default_params(delta), eqs, spec, &SpinEv)
+    portrait_with_progress(
+        &model,
+        &model.default_params(delta),
+        eqs,
+        spec,
+        &SpinEv,
+        progress,
+    )
 }
 
 /// The portrait of a planar `system` at `params` from its equilibria `eqs` (see
@@ -256,6 +274,18 @@ pub fn portrait<M: System + Sync, E: Event + Sync>(
     eqs: Vec<Equilibrium>,
     spec: &PortraitSpec,
     stop: &E,
+) -> Portrait {
+    portrait_with_progress(system, params, eqs, spec, stop, &|_| {})
+}
+
+/// [`portrait`], telling `progress` how many basin cells were finished.
+pub fn portrait_with_progress<M: System + Sync, E: Event + Sync>(
+    system: &M,
+    params: &[f64],
+    eqs: Vec<Equilibrium>,
+    spec: &PortraitSpec,
+    stop: &E,
+    progress: &(dyn Fn(u64) + Sync),
 ) -> Portrait {
     let (window, t_end) = (spec.window, spec.t_end);
     let p = params.to_vec();
@@ -307,7 +337,7 @@ pub fn portrait<M: System + Sync, E: Event + Sync>(
     let stable_index = eqs
         .iter()
         .position(|e| matches!(e.kind, EqType::StableNode | EqType::StableFocus));
-    let basin = basin_grid(
+    let basin = basin_grid_with_progress(
         system,
         &p,
         window,
@@ -315,6 +345,7 @@ pub fn portrait<M: System + Sync, E: Event + Sync>(
         t_end,
         stable_index.map(|i| eqs[i].state),
         stop,
+        progress,
     );
     Portrait {
         params: p,
@@ -338,6 +369,21 @@ pub fn basin_grid<M: System + Sync, E: Event + Sync>(
     target: Option<[f64; 2]>,
     stop: &E,
 ) -> Basin {
+    basin_grid_with_progress(system, p, window, n, t_end, target, stop, &|_| {})
+}
+
+/// [`basin_grid`], telling `progress` of every finished row of cells (`n` cells at a time).
+#[allow(clippy::too_many_arguments)]
+pub fn basin_grid_with_progress<M: System + Sync, E: Event + Sync>(
+    system: &M,
+    p: &[f64],
+    window: [(f64, f64); 2],
+    n: usize,
+    t_end: f64,
+    target: Option<[f64; 2]>,
+    stop: &E,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Basin {
     let Some(target) = target else {
         return Basin {
             cells: vec![false; n * n],
@@ -352,31 +398,35 @@ pub fn basin_grid<M: System + Sync, E: Event + Sync>(
         max_steps: 20_000,
         ..Default::default()
     };
-    let cells: Vec<bool> = (0..n * n)
-        .into_par_iter()
-        .map(|k| {
-            let (i, jr) = (k % n, k / n);
-            let y0 = [
-                b0 + (i as f64 + 0.5) * (b1 - b0) / n as f64,
-                r0 + (jr as f64 + 0.5) * (r1 - r0) / n as f64,
-            ];
-            match simulate(
-                system,
-                &Constant(p.to_vec()),
-                &y0,
-                0.0,
-                t_end,
-                &opts,
-                &[stop],
-            ) {
-                Ok(tr) if tr.status == Status::Completed => {
-                    let y = tr.final_state();
-                    (y[0] - target[0]).abs() < 1e-3 && (y[1] - target[1]).abs() < 1e-3
-                }
-                _ => false,
+    let cell = |k: usize| {
+        let (i, jr) = (k % n, k / n);
+        let y0 = [
+            b0 + (i as f64 + 0.5) * (b1 - b0) / n as f64,
+            r0 + (jr as f64 + 0.5) * (r1 - r0) / n as f64,
+        ];
+        match simulate(
+            system,
+            &Constant(p.to_vec()),
+            &y0,
+            0.0,
+            t_end,
+            &opts,
+            &[stop],
+        ) {
+            Ok(tr) if tr.status == Status::Completed => {
+                let y = tr.final_state();
+                (y[0] - target[0]).abs() < 1e-3 && (y[1] - target[1]).abs() < 1e-3
             }
-        })
-        .collect();
+            _ => false,
+        }
+    };
+    // Row by row, each row in parallel, so progress is reported as rows finish.
+    let mut cells = Vec::with_capacity(n * n);
+    for row in 0..n {
+        let r: Vec<bool> = (row * n..(row + 1) * n).into_par_iter().map(cell).collect();
+        cells.extend(r);
+        progress(n as u64);
+    }
     let fraction = cells.iter().filter(|c| **c).count() as f64 / (n * n) as f64;
     Basin {
         cells,
