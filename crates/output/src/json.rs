@@ -63,22 +63,6 @@ pub fn check_finite(doc: &Value) -> Result<(), NonFinite> {
     walk(doc, "$")
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn a_nan_in_an_object_field_is_refused_an_absent_option_is_not() {
-        let ok = json!({"spin_time": null, "peak_delta_f": 0.5});
-        assert!(check_finite(&ok).is_ok());
-        let nan = json!({"spin_time": null, "peak_delta_f": f64::NAN});
-        assert_eq!(
-            check_finite(&nan).unwrap_err().to_string(),
-            "refusing to print JSON: a non-finite value at $.peak_delta_f"
-        );
-        assert!(check_finite(&json!({"series": {"t": [0.0, f64::INFINITY]}})).is_err());
-    }
-}
 
 /// The JSON document of `skidpad continue --json`.
 pub fn branch(b: &Branch, car: &str, model: ModelKind) -> Value {
@@ -249,4 +233,21 @@ pub fn closed_loop_scan(rows: &[ClosedLoopSlice], second: Param) -> Value {
             "stop_reason": s.curve.stop_summary(),
         })).collect::<Vec<_>>(),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_nan_in_an_object_field_is_refused_an_absent_option_is_not() {
+        let ok = json!({"spin_time": null, "peak_delta_f": 0.5});
+        assert!(check_finite(&ok).is_ok());
+        let nan = json!({"spin_time": null, "peak_delta_f": f64::NAN});
+        assert_eq!(
+            check_finite(&nan).unwrap_err().to_string(),
+            "refusing to print JSON: a non-finite value at $.peak_delta_f"
+        );
+        assert!(check_finite(&json!({"series": {"t": [0.0, f64::INFINITY]}})).is_err());
+    }
 }

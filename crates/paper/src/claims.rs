@@ -129,7 +129,7 @@ pub fn claims(p: &Paper) -> Vec<Claim> {
                 .join(", ")
         ),
         verdict: Verdict::of(close && f5.len() == 3),
-        why: "within 20 % of model (a); the figure zooms on the folds as the paper does.".into(),
+        why: "a qualitative claim, judged as: every fold within 20 % of model (a)'s (the paper gives no values); the figure zooms on the folds as the paper does.".into(),
     });
     let r6 = &p.fig6.runs;
     out.push(Claim {
@@ -235,9 +235,10 @@ pub fn claims(p: &Paper) -> Vec<Claim> {
         figure: "Fig. 10",
         paper: "removing the ideal mass distribution and the linear front tyre changes the closed loop little".into(),
         measured: format!(
-            "final r differs by {:.2} %, final β by {:.1e} rad; peak |δ_f| {:.4} vs {:.4} rad",
+            "final r differs by {:.2} %, final β by {:.1e} rad; the transient's peak |δ_f| grows {:+.0} % ({:.4} vs {:.4} rad)",
             100.0 * dr,
             (a.final_beta() - b.final_beta()).abs(),
+            100.0 * (b.peak_delta_f / a.peak_delta_f - 1.0),
             a.peak_delta_f,
             b.peak_delta_f
         ),

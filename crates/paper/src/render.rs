@@ -253,10 +253,14 @@ fn report_md(paper: &Paper, rows: &[(&str, &str, &Branch)]) -> String {
             Verdict::Agrees => "agrees".to_string(),
             other => format!("**{}**", other.as_str()),
         };
+        let cell = |t: &str| t.replace('|', "\\|");
         let _ = writeln!(
             s,
             "| {} | {} | {} | {v} | {} |",
-            c.figure, c.paper, c.measured, c.why
+            c.figure,
+            cell(&c.paper),
+            cell(&c.measured),
+            cell(&c.why)
         );
     }
     let _ = writeln!(s);
@@ -298,10 +302,10 @@ fn report_md(paper: &Paper, rows: &[(&str, &str, &Branch)]) -> String {
     if let Some((_, _, lfr)) = rows.first() {
         let lp: Vec<f64> = lfr.special(Label::Lp).map(|s| s.param).collect();
         let m = lp.iter().fold(0.0_f64, |a, b| a.max(b.abs()));
-        let _ = writeln!(s, "- Low-friction road, real plant: saddle-nodes at δ = {} rad. The paper reports δ ≈ ±0.015 rad; our {m:.5} rounds to {m:.3}, so the two differ by {:.5} rad ({:.1} %) — the paper gives its value from a MATCONT diagram without more digits. The fold pair is mirror-symmetric to {:.1e}.",
+        let _ = writeln!(s, "- Low-friction road, real plant: saddle-nodes at δ = {} rad. The paper reports δ ≈ ±0.015 rad; our {m:.5} rounds to {m:.3}, so the two differ by {:.5} rad ({:.1} %) — the paper gives its value from a MATCONT diagram without more digits. The fold pair is mirror-symmetric ({}).",
             lp.iter().map(|p| format!("{p:+.6}")).collect::<Vec<_>>().join(" and "),
             m - 0.015, 100.0 * (m - 0.015) / 0.015,
-            lp.iter().sum::<f64>().abs());
+            match lp.iter().sum::<f64>().abs() { 0.0 => "exactly".to_string(), e => format!("to {e:.1e}") });
     }
     if let Some((_, _, hfr)) = rows.get(1) {
         let lp: Vec<f64> = hfr.special(Label::Lp).map(|s| s.param).collect();
@@ -453,8 +457,9 @@ fn closed_loop_figures(
         let loose = (car.tyres.front.d + car.tyres.rear.d) / car.vehicle.mass / car.vehicle.speed;
         let r_hfr = rows6[0].run.final_r();
         let r_mcs = rows6[2].run.final_r();
-        let _ = writeln!(report, "\nThe uncontrolled low-friction car spins (|β| reaches π/2) at t = {}, so the runs of this figure last 6 s (the paper plots paths without a time axis). With MCS the low-friction car does not spin and holds a steady turn, **but it does not follow the high-friction car's path** as the paper's Fig. 6 suggests: that path needs r = {r_hfr:.4} rad/s. In a steady turn the yaw balance a_f F_f = a_r F_r and the lateral balance m V r = F_f + F_r give r = F_r l/(m a_f V) ≤ μ D_r l/(m a_f V) = **{bound:.4} rad/s** for the low-friction car — the rear axle binds, for the real plant and for plant (10) alike (the looser bound (D_f + D_r)/(m V) = {loose:.4} rad/s never binds). The controlled car settles at r = {r_mcs:.4} rad/s, at that bound, on a wider circle. This is a physical limit of Table 2's low-friction tyres, not a shortfall of the controller.\n",
-            match rows6[1].run.status { RunStatus::Spun { t } => format!("{t:.3} s"), _ => "— (it did not spin in 6 s)".into() });
+        let _ = writeln!(report, "\nThe uncontrolled low-friction car spins (|β| reaches π/2) at t = {}, so the runs of this figure last 6 s (the paper plots paths without a time axis). With MCS the low-friction car does not spin and holds a steady turn, **but it does not follow the high-friction car's path** as the paper's Fig. 6 suggests: that path needs r = {r_hfr:.4} rad/s. In a steady turn the yaw balance a_f F_f = a_r F_r and the lateral balance m V r = F_f + F_r give r = F_r l/(m a_f V) ≤ μ D_r l/(m a_f V) = **{bound:.4} rad/s** for the low-friction car — the rear axle binds, for the real plant and for plant (10) alike (the looser bound (D_f + D_r)/(m V) = {loose:.4} rad/s never binds). The controlled car settles at r = {r_mcs:.4} rad/s, {:.1} % below that bound, on a wider circle. This is a physical limit of Table 2's low-friction tyres, not a shortfall of the controller.\n",
+            match rows6[1].run.status { RunStatus::Spun { t } => format!("{t:.3} s"), _ => "— (it did not spin in 6 s)".into() },
+            100.0 * (1.0 - r_mcs / bound));
     }
 
     // Fig. 7: closed-loop steady states.
@@ -487,7 +492,12 @@ fn closed_loop_figures(
     )?;
     let _ = writeln!(report, "### Fig. 10 — δ = 0.03 rad, controller designed on (10) on the simplified and on the real plant (`fig10.*`)\n");
     table(report, rows10);
-    let _ = writeln!(report, "\nRemoving the ideal mass distribution (J = 3000 instead of m a_f a_r = 2340 kg m²) and the linear front tyre changes the steady turn little (claims table).\n");
+    {
+        let (a, b) = (&rows10[0].run, &rows10[1].run);
+        let _ = writeln!(report, "\nRemoving the ideal mass distribution (J = 3000 instead of m a_f a_r = 2340 kg m²) and the linear front tyre changes the steady turn little — final r {:.4} vs {:.4} rad/s ({:.2} %) — but the transient asks more of the steering: peak |δ_f| {:.4} vs {:.4} rad ({:+.0} %).\n",
+            a.final_r(), b.final_r(), 100.0 * (a.final_r() - b.final_r()).abs() / a.final_r().abs(),
+            a.peak_delta_f, b.peak_delta_f, 100.0 * (b.peak_delta_f / a.peak_delta_f - 1.0));
+    }
 
     // Fig. 11: untransformed plant with tuned C_e.
     let f11 = &paper.fig11;
@@ -503,12 +513,12 @@ fn closed_loop_figures(
         report,
         "### Fig. 11 — δ = 0.02 rad, MCS directly on the untransformed plant (`fig11.*`, `fig11_landscape.*`)\n"
     );
-    let _ = writeln!(report, "`C_e` tuned by Nelder–Mead (argmin) over its direction θ at fixed norm ‖[0 1] P‖ = {:.4} of the (β, r) reference (the linearised single-track model with J = m a_f a_r, the twin of the canonical reference), minimising J = ∫ ((β − β_m)/β_s)² + ((r − r_m)/r_s)² dt over the 4 s δ = 0.02 step, ideal actuator, with the scales β_s = |β_m(4 s)|, r_s = |r_m(4 s)| the reference's final values (so J has the unit of time: seconds of unit relative error), and J = 10⁶ for a run that loses control: start C_e = [{:.4}, {:.4}], optimum C_e = [{:.4}, {:.4}], cost {:.4}, {} iterations, {} simulations.\n",
+    let _ = writeln!(report, "`C_e` tuned by Nelder–Mead (argmin) over its direction θ at fixed norm ‖[0 1] P‖ = {:.4} of the (β, r) reference (the linearised single-track model with J = m a_f a_r, the twin of the canonical reference), minimising the tracking cost Φ = ∫ ((β − β_m)/β_s)² + ((r − r_m)/r_s)² dt over the 4 s δ = 0.02 step, ideal actuator, with the scales β_s = |β_m(4 s)|, r_s = |r_m(4 s)| the reference's final values (so Φ has the unit of time: seconds of unit relative error), and Φ = 10⁶ s for a run that loses control: start C_e = [{:.4}, {:.4}], optimum C_e = [{:.4}, {:.4}], cost {:.4}, {} iterations, {} simulations.\n",
         (start[0].hypot(start[1])), start[0], start[1], tuned.c_e[0], tuned.c_e[1], tuned.cost, tuned.iterations, tuned.evaluations);
     table(report, rows11);
     files.extend(fig11_landscape(paper, out, report)?);
     let _ = writeln!(report, "\nStability region, checked (\"still enlarges the stability region\"): steps held for 7 s with the tuned C_e.\n");
-    let _ = writeln!(report, "| δ [rad] | no control | MCS (β, r), ideal actuator | peak \\|δ_f\\| [rad] | MCS (β, r), limited actuator | peak \\|δ_f\\| [rad] | saturated [s] |\n|---|---|---|---|---|---|---|");
+    let _ = writeln!(report, "| δ [rad] | no control: spun? | MCS (β, r), ideal actuator: spun? | peak \\|δ_f\\| [rad] | MCS (β, r), limited actuator: spun? | peak \\|δ_f\\| [rad] | saturated [s] |\n|---|---|---|---|---|---|---|");
     for g in &f11.region {
         let _ = writeln!(
             report,
@@ -927,7 +937,14 @@ fn fig7(f7: &Fig7, out: &Out<'_>, report: &mut String) -> Result<Vec<PathBuf>, P
             fig7_marker_name(fig7_marker(s, lock)),
         );
     }
-    let _ = writeln!(report, "\nNo fold is left in the closed loop; the steady yaw rate grows past the open loop's fold value and then levels off at the rear-axle bound of Fig. 6. What MCS gains with a real actuator is the count of held markers in `fig7_actuator.*` (claims table).\n");
+    let peak = f7.closed[1]
+        .curve
+        .points
+        .iter()
+        .max_by(|a, b| a.state[1].abs().total_cmp(&b.state[1].abs()));
+    if let Some(q) = peak {
+        let _ = writeln!(report, "\nNo fold is left in the closed loop; the steady yaw rate grows past the open loop's fold value, peaks at |r| = {:.4} rad/s at |δ| = {:.4} rad on the real plant — the rear-axle bound of Fig. 6 — and falls slightly beyond. What MCS gains with a real actuator is the count of held markers in `fig7_actuator.*` (claims table).\n", q.state[1].abs(), q.param.abs());
+    }
     Ok(files)
 }
 /// "Beyond the paper": stability maps (fold curves) in (δ, V) and (δ, μ) for both roads.

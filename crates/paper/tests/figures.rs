@@ -135,3 +135,22 @@ fn fig7_csv_figure_and_report_agree() {
         }
     }
 }
+
+#[test]
+fn every_table_of_the_report_is_well_formed() {
+    // A `|` inside a cell must be escaped, or the row gets more cells than its header.
+    let (dir, _) = rendered();
+    let report = std::fs::read_to_string(dir.join("report.md")).unwrap();
+    let cells = |l: &str| l.replace("\\|", "").matches('|').count();
+    let mut header: Option<usize> = None;
+    for (k, line) in report.lines().enumerate() {
+        if line.starts_with('|') {
+            match header {
+                None => header = Some(cells(line)),
+                Some(h) => assert_eq!(cells(line), h, "report.md:{}: {line}", k + 1),
+            }
+        } else {
+            header = None;
+        }
+    }
+}
