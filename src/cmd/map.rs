@@ -72,6 +72,15 @@ fn windows(a: &MapArgs, second: Param, delta_half: f64) -> Result<(Window2, Wind
     Ok((lo, hi))
 }
 
+/// The symbol of a second map parameter, for titles.
+fn symbol(p: Param) -> &'static str {
+    match p {
+        Param::Speed => "V",
+        Param::Mu => "μ",
+        Param::Delta => "δ",
+    }
+}
+
 /// Parses `--params`.
 fn second_param(s: &str) -> Result<Param, CliError> {
     match s {
@@ -119,7 +128,11 @@ pub fn run_map(a: &MapArgs) -> Result<(), CliError> {
         let stem = format!("map_{}", second.as_str());
         write_curves(dir, &stem, &curves).map_err(CliError::runtime)?;
         let fig = map_figure(
-            &format!("Stability boundary in (δ, {})", second.as_str()),
+            &format!(
+                "Stability boundary in (δ, {}), {}",
+                symbol(second),
+                a.car.load()?.1
+            ),
             &[(&curves, "open loop".into())],
             second,
         );
@@ -162,7 +175,11 @@ fn run_closed_loop_map(a: &MapArgs, second: Param) -> Result<(), CliError> {
         // The open loop's fold curves on the same window, for comparison.
         let open = compute(&car, ModelKind::Full, second, (lo.0, hi.0), (lo.1, hi.1))?;
         let fig = closed_loop_map_figure(
-            &format!("MCS closed loop vs open loop in (δ, {})", second.as_str()),
+            &format!(
+                "MCS closed loop vs open loop in (δ, {}), {}",
+                symbol(second),
+                a.car.load()?.1
+            ),
             &rows,
             &open,
             second,

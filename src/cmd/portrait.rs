@@ -56,7 +56,12 @@ pub fn run_portrait(a: &PortraitArgs) -> Result<(), CliError> {
     if a.controller == Controller::Mcs {
         return Err(usage!("--controller mcs: the MCS closed loop has 7 dynamic states (plant, reference, gains), so it has no (β, r) phase plane; closed-loop portraits are not built"));
     }
-    let (car, _) = a.car.load()?;
+    let (car, name) = a.car.load()?;
+    let name = if a.car.vehicle.is_some() {
+        format!("car {name}")
+    } else {
+        format!("{} car", name.to_uppercase())
+    };
     let w = [window(&a.beta, "beta")?, window(&a.r, "r")?];
     if !a.delta.is_finite() {
         return Err(usage!("--delta {}: expected a finite angle", a.delta));
@@ -105,7 +110,7 @@ pub fn run_portrait(a: &PortraitArgs) -> Result<(), CliError> {
             .map_err(CliError::runtime)?;
         let model = VehicleModel::new(car, ModelKind::Full);
         render(
-            &portrait_figure(&pt, &model, a.delta),
+            &portrait_figure(&pt, &model, a.delta, &name),
             &dir.join("portrait"),
         )
         .map_err(CliError::runtime)?;

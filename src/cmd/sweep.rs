@@ -222,7 +222,11 @@ fn sweep_figure(
         .filter(|(_, k)| *k > 0)
         .map(|(s, k)| {
             let (shape, color) = style(*s);
-            Key::marker(format!("{} ({k})", s.as_str()), shape, color)
+            Key::marker(
+                format!("{} ({k})", s.as_str().replace('_', " ")),
+                shape,
+                color,
+            )
         })
         .collect();
     let second = match (params.first(), params.get(1)) {
@@ -266,8 +270,9 @@ fn sweep_figure(
     }
     Ok(Figure {
         title: format!(
-            "Sweep: {} runs, {}",
+            "Sweep: {} runs of {} s, {}",
             sum.runs,
+            skidpad_core::validate::short(base.t_end),
             match base.controller() {
                 skidpad_steer::Controller::None => "no controller",
                 skidpad_steer::Controller::Mcs => "MCS",

@@ -147,7 +147,7 @@ pub enum StopReason {
         name: String,
         /// The bound of its window it crossed.
         bound: f64,
-        /// The free parameter's value there.
+        /// The free parameter's value at the curve's last point inside the window.
         param: f64,
     },
 }
@@ -187,7 +187,7 @@ impl StopReason {
                 bound,
                 param: p,
             } => format!(
-                "{name} left its window at {name} = {} ({param} = {})",
+                "{name} left its window at {name} = {} after {param} = {}",
                 short(*bound),
                 short(*p)
             ),

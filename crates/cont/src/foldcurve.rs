@@ -312,21 +312,30 @@ pub fn fold_curve_from<M: System + Clone>(
     struct Window {
         index: usize,
         window: (f64, f64),
-        crossed: Vec<(f64, f64)>,
+        /// `(param of the first point outside, bound crossed, param of the last point inside)`.
+        crossed: Vec<(f64, f64, f64)>,
+        last_inside: f64,
+        start: f64,
     }
     impl crate::Observer for Window {
         fn observe(&mut self, event: crate::Event<'_>) -> crate::Flow {
-            if let crate::Event::Point(pt) = event {
-                let v = pt.state[self.index];
-                if v < self.window.0 || v > self.window.1 {
-                    let bound = if v < self.window.0 {
-                        self.window.0
-                    } else {
-                        self.window.1
-                    };
-                    self.crossed.push((pt.param, bound));
-                    return crate::Flow::Stop;
+            match event {
+                crate::Event::Point(pt) => {
+                    let v = pt.state[self.index];
+                    if v < self.window.0 || v > self.window.1 {
+                        let bound = if v < self.window.0 {
+                            self.window.0
+                        } else {
+                            self.window.1
+                        };
+                        self.crossed.push((pt.param, bound, self.last_inside));
+                        return crate::Flow::Stop;
+                    }
+                    self.last_inside = pt.param;
                 }
+                // The other direction starts again from the start point.
+                crate::Event::Stopped(_) => self.last_inside = self.start,
+                _ => {}
             }
             crate::Flow::Continue
         }
@@ -335,6 +344,8 @@ pub fn fold_curve_from<M: System + Clone>(
         index: 2 * n,
         window: pa_window,
         crossed: Vec::new(),
+        last_inside: params[pb],
+        start: params[pb],
     };
     let mut branch = crate::continuation_with_observer(&prob, &y0, &inner, &mut obs)?;
     let name = system
@@ -344,11 +355,11 @@ pub fn fold_curve_from<M: System + Clone>(
         .unwrap_or_else(|| format!("p{}", pa + 1));
     for stop in [&mut branch.stop_forward, &mut branch.stop_backward] {
         if let Some(StopReason::Observer { param }) = stop {
-            if let Some(&(_, bound)) = obs.crossed.iter().find(|(p, _)| p == param) {
+            if let Some(&(_, bound, inside)) = obs.crossed.iter().find(|(p, ..)| p == param) {
                 *stop = Some(StopReason::CarriedWindow {
                     name: name.clone(),
                     bound,
-                    param: *param,
+                    param: inside,
                 });
             }
         }

@@ -63,7 +63,6 @@ pub fn check_finite(doc: &Value) -> Result<(), NonFinite> {
     walk(doc, "$")
 }
 
-
 /// The JSON document of `skidpad continue --json`.
 pub fn branch(b: &Branch, car: &str, model: ModelKind) -> Value {
     let pts: Vec<Value> = b

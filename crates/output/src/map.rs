@@ -150,6 +150,7 @@ pub fn closed_loop_map_figure(
         ..Default::default()
     };
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    let mut any_lp = false;
     for s in rows {
         let (a, b) = s.delta_range();
         lo = lo.min(a);
@@ -160,6 +161,7 @@ pub fn closed_loop_map_figure(
             style: LineStyle::solid(2),
         });
         for d in s.limit_points() {
+            any_lp = true;
             panel
                 .markers
                 .push(Marker::new((s.value, d), "", 1).shape(MarkerShape::Cross));
@@ -185,10 +187,16 @@ pub fn closed_loop_map_figure(
         panels: vec![panel],
         columns: 1,
         size: (SINGLE_COLUMN, 480),
-        key: vec![
-            Key::line("MCS: steady states continued", LineStyle::solid(2)),
-            Key::marker("MCS: closed-loop fold", MarkerShape::Cross, 1),
-            Key::line("open loop: fold curve", LineStyle::solid(0)),
-        ],
+        key: {
+            let mut k = vec![Key::line(
+                "MCS: δ range of the continued steady states (no stability judged)",
+                LineStyle::solid(2),
+            )];
+            if any_lp {
+                k.push(Key::marker("MCS: closed-loop fold", MarkerShape::Cross, 1));
+            }
+            k.push(Key::line("open loop: fold curve", LineStyle::solid(0)));
+            k
+        },
     }
 }

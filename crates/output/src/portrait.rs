@@ -9,8 +9,9 @@ use skidpad_report::{
 use std::path::Path;
 
 /// The portrait figure of the car's `(β, r)` plane at steering `delta`: the vector field of
-/// `system` at the portrait's parameters, the basin shaded, separatrices and equilibria.
-pub fn portrait_figure<M: System>(pt: &Portrait, system: &M, delta: f64) -> Figure {
+/// `system` at the portrait's parameters, the basin shaded, separatrices and equilibria;
+/// `name` names the car in the title.
+pub fn portrait_figure<M: System>(pt: &Portrait, system: &M, delta: f64, name: &str) -> Figure {
     let [(b0, b1), (r0, r1)] = pt.window;
     let n = pt.basin.grid;
     let mut panel = Panel {
@@ -123,7 +124,7 @@ pub fn portrait_figure<M: System>(pt: &Portrait, system: &M, delta: f64) -> Figu
         }
     }
     Figure {
-        title: "Phase portrait of the single-track car".into(),
+        title: format!("Phase portrait, {name}, real plant"),
         panels: vec![panel],
         columns: 1,
         size: (SINGLE_COLUMN, 560),

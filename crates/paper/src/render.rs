@@ -107,12 +107,12 @@ fn render_into(paper: &Paper, out: &Out<'_>) -> Result<Vec<PathBuf>, PaperError>
         p.markers.clear();
         for (i, m) in paper.fig5.iter().enumerate() {
             let letter = ["(a)", "(b)", "(c)"][i.min(2)];
+            // Nested sizes: folds that coincide stay visible as rings.
+            let size = [1.7, 1.25, 0.85][i.min(2)];
             for sp in m.branch.special(Label::Lp) {
-                p.markers.push(Marker::new(
-                    (sp.param, sp.state[k]),
-                    format!("LP {letter}"),
-                    i,
-                ));
+                p.markers.push(
+                    Marker::new((sp.param, sp.state[k]), format!("LP {letter}"), i).sized(size),
+                );
             }
         }
     }
@@ -575,91 +575,116 @@ fn fig11_landscape(
     )?;
     let lock = Actuator::DEFAULT.max_angle;
     let mut cost = Panel {
-        title: "tuning cost".into(),
+        title: "tracking cost".into(),
         x_label: "θ − θ* [deg]".into(),
-        y_label: "log_{10} J".into(),
+        y_label: "log_{10}(Φ / 1 s)".into(),
         ..Default::default()
     };
     let mut peak = Panel {
         title: "peak front-wheel angle".into(),
         x_label: "θ − θ* [deg]".into(),
-        y_label: "log_{10} peak |δ_f| [rad]".into(),
+        y_label: "log_{10}(peak |δ_f| / 1 rad)".into(),
         ..Default::default()
+    };
+    // Three kinds of run: held within the lock, held only beyond it, not held.
+    let kind = |q: &skidpad_steer::optimise::LandscapePoint| {
+        if q.status != Some(RunStatus::Completed) {
+            (MarkerShape::Cross, 1)
+        } else if q.peak_delta_f > lock {
+            (MarkerShape::Open, 4)
+        } else {
+            (MarkerShape::Filled, 0)
+        }
     };
     let ok: Vec<&skidpad_steer::optimise::LandscapePoint> = f11
         .landscape
         .iter()
         .filter(|q| q.status == Some(RunStatus::Completed))
         .collect();
-    cost.series.push(Series {
-        label: None,
-        points: ok.iter().map(|q| (deg(q.theta), q.cost.log10())).collect(),
-        style: LineStyle::solid(0),
-    });
     let ymax = ok
         .iter()
         .map(|q| q.cost.log10())
         .fold(f64::NEG_INFINITY, f64::max);
-    for q in f11
-        .landscape
-        .iter()
-        .filter(|q| q.status != Some(RunStatus::Completed))
-    {
-        cost.markers
-            .push(Marker::new((deg(q.theta), ymax), "", 1).shape(MarkerShape::Cross));
+    // The cost line runs through consecutive held directions only, never across a failure.
+    let mut run: Vec<(f64, f64)> = Vec::new();
+    for q in &f11.landscape {
+        if q.status == Some(RunStatus::Completed) {
+            run.push((deg(q.theta), q.cost.log10()));
+        } else if !run.is_empty() {
+            cost.series.push(Series {
+                label: None,
+                points: std::mem::take(&mut run),
+                style: LineStyle::solid(0),
+            });
+        }
     }
-    cost.markers
-        .push(Marker::new((0.0, f11.tuned.cost.log10()), "optimum", 2));
-    for q in f11
-        .landscape
-        .iter()
-        .filter(|q| q.peak_delta_f.is_finite() && q.peak_delta_f > 0.0)
-    {
-        let shape = if q.status == Some(RunStatus::Completed) {
-            MarkerShape::Filled
+    if !run.is_empty() {
+        cost.series.push(Series {
+            label: None,
+            points: run,
+            style: LineStyle::solid(0),
+        });
+    }
+    for q in &f11.landscape {
+        let (shape, color) = kind(q);
+        let y = if shape == MarkerShape::Cross {
+            ymax
         } else {
-            MarkerShape::Cross
+            q.cost.log10()
         };
-        peak.markers.push(
-            Marker::new(
-                (deg(q.theta), q.peak_delta_f.log10()),
-                "",
-                if shape == MarkerShape::Filled { 0 } else { 1 },
-            )
-            .shape(shape),
-        );
+        if shape != MarkerShape::Filled {
+            cost.markers
+                .push(Marker::new((deg(q.theta), y), "", color).shape(shape));
+        }
+        if q.peak_delta_f.is_finite() && q.peak_delta_f > 0.0 {
+            peak.markers
+                .push(Marker::new((deg(q.theta), q.peak_delta_f.log10()), "", color).shape(shape));
+        }
     }
+    cost.markers.push(
+        Marker::new((0.0, f11.tuned.cost.log10()), "", 2)
+            .shape(MarkerShape::Square)
+            .sized(1.3),
+    );
     peak.series.push(Series {
         label: None,
         points: vec![(-180.0, lock.log10()), (180.0, lock.log10())],
         style: LineStyle::dashed(6),
     });
     let key = vec![
-        Key::marker("run held (completed, |β| < 10°)", MarkerShape::Filled, 0),
+        Key::line("Φ of consecutive held directions", LineStyle::solid(0)),
+        Key::marker("held, within the lock", MarkerShape::Filled, 0),
         Key::marker(
-            "lost control or spun (J = 10⁶, drawn at the top)",
+            format!("held, beyond the {lock} rad lock"),
+            MarkerShape::Open,
+            4,
+        ),
+        Key::marker(
+            "lost control or spun (Φ = 10⁶ s, drawn at the top)",
             MarkerShape::Cross,
             1,
         ),
+        Key::marker("optimum θ*", MarkerShape::Square, 2),
         Key::line(format!("actuator lock {lock} rad"), LineStyle::dashed(6)),
     ];
     let fig = Figure {
         title: "Fig. 11 — LFR car, MCS in (β, r): tuning cost over the direction of C_e".into(),
         panels: vec![cost, peak],
         columns: 2,
-        size: (DOUBLE_COLUMN, 470),
+        size: (DOUBLE_COLUMN, 500),
         key,
     };
     let mut files = out.draw(&fig, &out.join("fig11_landscape"))?;
     files.push(csv);
-    let near: Vec<&&skidpad_steer::optimise::LandscapePoint> =
-        ok.iter().filter(|q| q.peak_delta_f > lock).collect();
-    let nearest = near
+    let count = |want: MarkerShape| f11.landscape.iter().filter(|q| kind(q).0 == want).count();
+    let nearest = ok
         .iter()
+        .filter(|q| q.peak_delta_f > lock)
         .map(|q| deg(q.theta).abs())
         .fold(f64::INFINITY, f64::min);
-    let _ = writeln!(report, "\nCost landscape over θ at the tuned norm, {} directions 3° apart (`fig11_landscape.*`): {} of them hold the car; the nearest direction whose run needs more than the {lock} rad lock lies {} from the optimum θ* = {:.2}°. The optimum is a tracking optimum of the unlimited loop; the claims table and the stability check below say what it does with a real actuator.\n",
-        f11.landscape.len(), ok.len(), if nearest.is_finite() { format!("{nearest:.0}°") } else { "nowhere on the grid".into() }, theta_opt.to_degrees());
+    let _ = writeln!(report, "\nCost landscape over θ at the tuned norm, {} directions 3° apart (`fig11_landscape.*`): {} hold the car within the {lock} rad lock, {} hold it only with front-wheel angles beyond the lock, {} lose control or spin; the nearest direction that needs more than the lock lies {} from the optimum θ* = {:.2}°. The optimum is a tracking optimum of the unlimited loop; the claims table and the stability check below say what it does with a real actuator.\n",
+        f11.landscape.len(), count(MarkerShape::Filled), count(MarkerShape::Open), count(MarkerShape::Cross),
+        if nearest.is_finite() { format!("{nearest:.0}°") } else { "nowhere on the grid".into() }, theta_opt.to_degrees());
     Ok(files)
 }
 
@@ -733,9 +758,18 @@ pub fn fig7_figure(f7: &Fig7, limited: bool) -> Figure {
                 &c.simulated
             };
             for s in sims.iter().filter(|s| s.residual.is_finite()) {
+                // Plant (10) drawn larger, the real plant on top of it smaller: both visible;
+                // a run held only beyond the lock as a wide ring around both.
+                let shape = fig7_marker(s, lock);
+                let size = match (shape, ci) {
+                    (MarkerShape::Open, _) => 2.4,
+                    (_, 0) => 1.6,
+                    _ => 0.9,
+                };
                 panel.markers.push(
                     Marker::new((s.delta, if k == 0 { s.beta } else { s.r }), "", ci + 1)
-                        .shape(fig7_marker(s, lock)),
+                        .shape(shape)
+                        .sized(size),
                 );
             }
         }
@@ -1009,8 +1043,8 @@ fn beyond(paper: &Paper, out: &Out<'_>, report: &mut String) -> Result<Vec<PathB
             .collect();
         let fig = skidpad_output::map_figure(
             &format!(
-                "Stability boundary in (δ, {}), real plant (1)-(3)",
-                second.as_str()
+                "Stability boundary in (δ, {}), paper car, real plant",
+                if second == Param::Speed { "V" } else { "μ" }
             ),
             &named,
             second,
@@ -1026,7 +1060,12 @@ fn beyond(paper: &Paper, out: &Out<'_>, report: &mut String) -> Result<Vec<PathB
     let car = Car::paper(Road::Low);
     let (pt, delta) = (&paper.portrait.portrait, paper.portrait.delta);
     files.extend(out.draw(
-        &portrait_figure(pt, &VehicleModel::new(car, ModelKind::Full), delta),
+        &portrait_figure(
+            pt,
+            &VehicleModel::new(car, ModelKind::Full),
+            delta,
+            "LFR car",
+        ),
         &out.join("portrait"),
     )?);
     let coarse = &paper.portrait.coarse;

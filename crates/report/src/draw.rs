@@ -26,8 +26,10 @@ const SVG_SCALE: f64 = 4.0;
 const PNG_SCALE: f64 = 2.0;
 /// Plotters' font "size" is 1.24 times the pixel height it draws.
 const PLOTTERS_EM: f64 = 1.24;
-const TITLE_PX: f64 = 19.0;
-const LABEL_PX: f64 = 18.0;
+const TITLE_PX: f64 = 20.0;
+const LABEL_PX: f64 = 19.0;
+/// Legends and marker texts: 19 px, so that their subscripts (80 %, at least 17 px) keep 8 pt.
+const LEGEND_PX: f64 = 19.0;
 
 /// A pixel rectangle (unscaled pixels at 150 px/in, from the figure's top-left corner).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -121,7 +123,7 @@ pub fn layout(fig: &Figure) -> Result<FigureLayout, ReportError> {
     let (w, h) = scaled(fig.size, SVG_SCALE);
     let mut svg = String::new();
     let root = SVGBackend::with_string(&mut svg, (w, h)).into_drawing_area();
-    draw_figure(root, fig, SVG_SCALE).map_err(|m| ReportError::Render {
+    draw_figure_as(root, &settled(fig), SVG_SCALE, true).map_err(|m| ReportError::Render {
         path: "(layout)".into(),
         message: m.0,
     })
@@ -144,6 +146,7 @@ impl DrawError {
 /// Renders `fig` to `<stem>.svg` and `<stem>.png`, each written atomically.
 pub fn render(fig: &Figure, stem: &Path) -> Result<Vec<PathBuf>, ReportError> {
     ensure_font();
+    let fig = &settled(fig);
     let svg_path = stem.with_extension("svg");
     let png_path = stem.with_extension("png");
     let err = |p: &Path, m: DrawError| ReportError::Render {
@@ -154,7 +157,7 @@ pub fn render(fig: &Figure, stem: &Path) -> Result<Vec<PathBuf>, ReportError> {
     let (sw, sh) = scaled(fig.size, SVG_SCALE);
     {
         let root = SVGBackend::with_string(&mut svg, (sw, sh)).into_drawing_area();
-        let _ = draw_figure(root, fig, SVG_SCALE).map_err(|m| err(&svg_path, m))?;
+        let _ = draw_figure_as(root, fig, SVG_SCALE, true).map_err(|m| err(&svg_path, m))?;
     }
     // Display size = the figure's size; user units = the scaled drawing (a quarter pixel).
     let head = format!(r#"<svg width="{sw}" height="{sh}" "#);
@@ -169,7 +172,7 @@ pub fn render(fig: &Figure, stem: &Path) -> Result<Vec<PathBuf>, ReportError> {
     let tmp = temp_path(&png_path);
     {
         let root = BitMapBackend::new(&tmp, scaled(fig.size, PNG_SCALE)).into_drawing_area();
-        if let Err(m) = draw_figure(root, fig, PNG_SCALE).map(|_| ()) {
+        if let Err(m) = draw_figure_as(root, fig, PNG_SCALE, true).map(|_| ()) {
             let _ = std::fs::remove_file(&tmp);
             return Err(err(&png_path, m));
         }
@@ -181,30 +184,42 @@ pub fn render(fig: &Figure, stem: &Path) -> Result<Vec<PathBuf>, ReportError> {
     Ok(vec![svg_path, png_path])
 }
 
-fn draw_figure<DB: DrawingBackend>(
+/// The figure as it will be drawn: every panel legend moves into one legend for the figure
+/// below the panels when one of them is wider than 80 % of its panel, or when some panel has no
+/// corner where its legend would cover no data (found by a dry run on a discarded SVG).
+fn settled(fig: &Figure) -> Figure {
+    let (w, h) = scaled(fig.size, 1.0);
+    let mut svg = String::new();
+    let root = SVGBackend::with_string(&mut svg, (w, h)).into_drawing_area();
+    let panel_w = w as f64 / fig.columns.max(1) as f64;
+    let too_wide = fig.panels.iter().any(|p| {
+        legend_entries(p).iter().any(|e| {
+            (SAMPLE_W + 18.0) + text_width(&root, &e.label, LEGEND_PX, 1.0) > 0.8 * panel_w
+        })
+    });
+    let crowded = || {
+        draw_figure_as(root.clone(), fig, 1.0, false)
+            .map(|l| l.panels.iter().any(|p| p.covered > 0))
+            .unwrap_or(false)
+    };
+    if too_wide || crowded() {
+        fig.clone().with_shared_legend()
+    } else {
+        fig.clone()
+    }
+}
+
+/// Draws `fig` (settled) at scale `s`; `raise` lets a panel raise its y range to free a corner
+/// for its legend (the dry run of [`settled`] does not).
+fn draw_figure_as<DB: DrawingBackend>(
     root: DrawingArea<DB, Shift>,
     fig: &Figure,
     s: f64,
+    raise: bool,
 ) -> Result<FigureLayout, DrawError> {
-    // A panel legend wider than 80 % of its panel moves, with every other panel's, into one
-    // legend for the figure below the panels.
-    let cols = fig.columns.max(1) as f64;
-    let panel_w = root.dim_in_pixel().0 as f64 / cols;
-    let too_wide = fig.panels.iter().any(|p| {
-        legend_entries(p).iter().any(|e| {
-            (SAMPLE_W + 18.0) * s + text_width(&root, &e.label, FONT_PX * s) > 0.8 * panel_w
-        })
-    });
-    let shared;
-    let fig = if too_wide {
-        shared = fig.clone().with_shared_legend();
-        &shared
-    } else {
-        fig
-    };
     root.fill(&WHITE).map_err(DrawError::of)?;
     let (w, _) = root.dim_in_pixel();
-    let mut fits = text_width(&root, &fig.title, TITLE_PX * s) <= w as f64 - 8.0 * s;
+    let mut fits = text_width(&root, &fig.title, TITLE_PX * s, s) <= w as f64 - 8.0 * s;
     let title_h = if fig.title.is_empty() {
         0.0
     } else {
@@ -215,16 +230,17 @@ fn draw_figure<DB: DrawingBackend>(
             TITLE_PX * s,
             Align::Center,
             false,
+            s,
         )?;
         (TITLE_PX * 1.5 + 8.0) * s
     };
     // The figure's own legend: entries flowing in rows in a strip at the bottom.
-    let line_h = FONT_PX * 1.45 * s;
+    let line_h = LEGEND_PX * 1.45 * s;
     let gap = 18.0 * s;
     let widths: Vec<f64> = fig
         .key
         .iter()
-        .map(|k| (SAMPLE_W + 6.0) * s + text_width(&root, &k.label, FONT_PX * s))
+        .map(|k| (SAMPLE_W + 6.0) * s + text_width(&root, &k.label, LEGEND_PX * s, s))
         .collect();
     let mut rows_of_key: Vec<Vec<usize>> = Vec::new();
     let mut used = f64::INFINITY;
@@ -262,7 +278,7 @@ fn draw_figure<DB: DrawingBackend>(
     let areas = body.split_evenly((rows, cols));
     let mut out = Vec::new();
     for (panel, area) in fig.panels.iter().zip(areas.iter()) {
-        out.push(draw_panel(area, panel, s)?);
+        out.push(draw_panel(area, panel, s, raise)?);
     }
     root.present().map_err(DrawError::of)?;
     Ok(FigureLayout { panels: out, fits })
@@ -312,11 +328,22 @@ fn font(px: f64) -> TextStyle<'static> {
     ("sans-serif", px * PLOTTERS_EM).into_font().color(&BLACK)
 }
 
-fn text_width<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, text: &str, px: f64) -> f64 {
+/// The size of a subscript of text at `px`: 80 % of it, but never below the smallest font
+/// ([`FONT_PX`] at scale `s`).
+fn sub_px(px: f64, s: f64) -> f64 {
+    (0.8 * px).max(FONT_PX * s)
+}
+
+fn text_width<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    text: &str,
+    px: f64,
+    s: f64,
+) -> f64 {
     runs(text)
         .iter()
         .map(|(t, sub)| {
-            let f = font(if *sub { 0.72 * px } else { px });
+            let f = font(if *sub { sub_px(px, s) } else { px });
             area.estimate_text_size(t, &f)
                 .map(|(w, _)| w as f64)
                 .unwrap_or(0.6 * px * t.chars().count() as f64)
@@ -334,15 +361,16 @@ fn rich<DB: DrawingBackend>(
     px: f64,
     align: Align,
     vertical: bool,
+    s: f64,
 ) -> Result<f64, DrawError> {
-    let total = text_width(area, text, px);
+    let total = text_width(area, text, px, s);
     let mut pos = if align == Align::Center {
         -total / 2.0
     } else {
         0.0
     };
     for (t, sub) in runs(text) {
-        let size = if sub { 0.72 * px } else { px };
+        let size = if sub { sub_px(px, s) } else { px };
         let drop = if sub { 0.42 * px } else { 0.0 };
         let mut f = font(size).pos(Pos::new(HPos::Left, VPos::Top));
         let p = if vertical {
@@ -400,6 +428,7 @@ fn draw_panel<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     panel: &Panel,
     s: f64,
+    raise: bool,
 ) -> Result<PanelLayout, DrawError> {
     let ((mut x0, mut x1), (mut y0, mut y1)) = panel.ranges();
     for (axis, lo, hi) in [("x", x0, x1), ("y", y0, y1)] {
@@ -426,7 +455,7 @@ fn draw_panel<DB: DrawingBackend>(
     let y_ticks_w = {
         let (keys, d, sci) = tick_labels(y0, y1, 6);
         keys.iter()
-            .map(|k| text_width(area, &fmt_tick(*k, d, sci, y1 - y0), FONT_PX * s))
+            .map(|k| text_width(area, &fmt_tick(*k, d, sci, y1 - y0), FONT_PX * s, s))
             .fold(0.0, f64::max)
     };
     let y_area = y_ticks_w + (LABEL_PX * 1.4 + 14.0) * s;
@@ -451,14 +480,14 @@ fn draw_panel<DB: DrawingBackend>(
     }
     // Legend size.
     let entries = legend_entries(panel);
-    let line_h = FONT_PX * 1.45 * s;
+    let line_h = LEGEND_PX * 1.45 * s;
     let sample_w = SAMPLE_W * s;
     let pad = 6.0 * s;
     let inset = 6.0 * s;
     let legend_size = (!entries.is_empty()).then(|| {
         let tw = entries
             .iter()
-            .map(|e| text_width(area, &e.label, FONT_PX * s))
+            .map(|e| text_width(area, &e.label, LEGEND_PX * s, s))
             .fold(0.0, f64::max);
         (
             2.0 * pad + sample_w + 6.0 * s + tw,
@@ -487,7 +516,7 @@ fn draw_panel<DB: DrawingBackend>(
                 }
             }
             let (n, r) = best.expect("four corners");
-            if n == 0 || attempt == 1 || lh + 2.0 * inset >= 0.6 * ph {
+            if n == 0 || attempt == 1 || !raise || lh + 2.0 * inset >= 0.6 * ph {
                 chosen = Some(r);
                 break;
             }
@@ -533,6 +562,7 @@ fn draw_panel<DB: DrawingBackend>(
             LABEL_PX * s,
             Align::Center,
             false,
+            s,
         )?;
     }
     rich(
@@ -545,6 +575,7 @@ fn draw_panel<DB: DrawingBackend>(
         LABEL_PX * s,
         Align::Center,
         false,
+        s,
     )?;
     rich(
         area,
@@ -556,6 +587,7 @@ fn draw_panel<DB: DrawingBackend>(
         LABEL_PX * s,
         Align::Center,
         true,
+        s,
     )?;
     for c in &panel.cells {
         let col = color(c.color).mix(c.alpha.clamp(0.0, 1.0));
@@ -570,7 +602,7 @@ fn draw_panel<DB: DrawingBackend>(
     for sr in &panel.series {
         let c = color(sr.style.color);
         let style = c.stroke_width((sr.style.width as f64 * s).round().max(1.0) as u32);
-        for run in visible_runs(&sr.points, &inside) {
+        for run in visible_runs(&sr.points, (x0, x1, y0, y1)) {
             if sr.style.dashed {
                 chart
                     .draw_series(DashedLineSeries::new(
@@ -597,9 +629,17 @@ fn draw_panel<DB: DrawingBackend>(
         if !inside(&m.at) {
             continue;
         }
-        draw_marker(area, m.shape, color(m.color), map(m.at), s)?;
+        draw_marker(area, m.shape, color(m.color), map(m.at), s * m.size)?;
         if let Some(t) = label {
-            rich(area, &m.text, (t.x0, t.y0), FONT_PX * s, Align::Left, false)?;
+            rich(
+                area,
+                &m.text,
+                (t.x0, t.y0),
+                LEGEND_PX * s,
+                Align::Left,
+                false,
+                s,
+            )?;
         }
     }
     let _ = plot_area;
@@ -640,7 +680,7 @@ fn draw_panel<DB: DrawingBackend>(
         x1: (r.x1 + ax) / s,
         y1: (r.y1 + ay) / s,
     };
-    let title_fits = text_width(area, &panel.title, LABEL_PX * s) <= aw as f64;
+    let title_fits = text_width(area, &panel.title, LABEL_PX * s, s) <= aw as f64;
     let legend_fits = legend.is_none_or(|r| r.x0 >= plot_abs.x0 - 1.0 && r.y1 <= plot_abs.y1 + 1.0);
     Ok(PanelLayout {
         plot: unscale(plot_abs),
@@ -694,10 +734,11 @@ fn draw_key<DB: DrawingBackend>(
     let w = rich(
         area,
         &e.label,
-        (lx1 + 6.0 * s, cy - 0.55 * FONT_PX * s),
-        FONT_PX * s,
+        (lx1 + 6.0 * s, cy - 0.55 * LEGEND_PX * s),
+        LEGEND_PX * s,
         Align::Left,
         false,
+        s,
     )?;
     Ok(SAMPLE_W * s + 6.0 * s + w)
 }
@@ -722,19 +763,71 @@ fn build_chart<'a, DB: DrawingBackend>(
         .map_err(DrawError::of)
 }
 
-/// The parts of a polyline inside the window (nothing is drawn over the axes).
+/// The parts of a polyline inside the window `(x0, x1, y0, y1)`, each segment clipped at the
+/// window's edge (so a line leaving the window runs up to the frame, and nothing is drawn over
+/// the axes); non-finite points break the line.
 fn visible_runs(
     points: &[(f64, f64)],
-    inside: &impl Fn(&(f64, f64)) -> bool,
+    (x0, x1, y0, y1): (f64, f64, f64, f64),
 ) -> Vec<Vec<(f64, f64)>> {
-    let mut runs: Vec<Vec<(f64, f64)>> = vec![Vec::new()];
-    for p in points {
-        if inside(p) && p.0.is_finite() && p.1.is_finite() {
-            if let Some(r) = runs.last_mut() {
-                r.push(*p);
+    let clip = |p: (f64, f64), q: (f64, f64)| -> Option<((f64, f64), (f64, f64))> {
+        let (dx, dy) = (q.0 - p.0, q.1 - p.1);
+        let (mut t0, mut t1) = (0.0_f64, 1.0_f64);
+        for (pk, qk) in [
+            (-dx, p.0 - x0),
+            (dx, x1 - p.0),
+            (-dy, p.1 - y0),
+            (dy, y1 - p.1),
+        ] {
+            if pk == 0.0 {
+                if qk < 0.0 {
+                    return None;
+                }
+            } else {
+                let t = qk / pk;
+                if pk < 0.0 {
+                    t0 = t0.max(t);
+                } else {
+                    t1 = t1.min(t);
+                }
+                if t0 > t1 {
+                    return None;
+                }
             }
-        } else if !runs.last().map(|r| r.is_empty()).unwrap_or(true) {
-            runs.push(Vec::new());
+        }
+        Some((
+            (p.0 + t0 * dx, p.1 + t0 * dy),
+            (p.0 + t1 * dx, p.1 + t1 * dy),
+        ))
+    };
+    let mut runs: Vec<Vec<(f64, f64)>> = vec![Vec::new()];
+    let finite = |p: &(f64, f64)| p.0.is_finite() && p.1.is_finite();
+    for w in points.windows(2) {
+        let (p, q) = (w[0], w[1]);
+        let seg = if finite(&p) && finite(&q) {
+            clip(p, q)
+        } else {
+            None
+        };
+        match seg {
+            Some((a, b)) => {
+                let run = runs.last_mut().expect("one run");
+                if run.last() != Some(&a) {
+                    if !run.is_empty() {
+                        runs.push(Vec::new());
+                    }
+                    runs.last_mut().expect("one run").push(a);
+                }
+                runs.last_mut().expect("one run").push(b);
+                if b != q {
+                    runs.push(Vec::new());
+                }
+            }
+            None => {
+                if !runs.last().is_none_or(|r| r.is_empty()) {
+                    runs.push(Vec::new());
+                }
+            }
         }
     }
     runs.retain(|r| r.len() >= 2);
@@ -828,7 +921,7 @@ fn covered<DB: DrawingBackend>(
         }
     }
     for m in &panel.markers {
-        if r.grown(6.0 * s).contains(to_px(m.at)) {
+        if r.grown(6.0 * s * m.size).contains(to_px(m.at)) {
             n += 1;
         }
     }
@@ -857,11 +950,11 @@ fn marker_labels<DB: DrawingBackend>(
                 return None;
             }
             let p = to_px(m.at);
-            let tw = text_width(area, &m.text, FONT_PX * s);
-            let h = FONT_PX * 1.15 * s;
+            let tw = text_width(area, &m.text, LEGEND_PX * s, s);
+            let h = LEGEND_PX * 1.15 * s;
             let at = |k: f64| Rect {
                 x0: p.0 + 7.0 * s,
-                y0: p.1 - FONT_PX * s - 2.0 * s + k * h,
+                y0: p.1 - LEGEND_PX * s - 2.0 * s + k * h,
                 x1: p.0 + 7.0 * s + tw,
                 y1: p.1 - 2.0 * s + k * h,
             };
@@ -939,6 +1032,21 @@ mod tests {
     }
 
     #[test]
+    fn lines_are_clipped_at_the_window() {
+        // In, out through the right edge, back in: two runs ending and starting on the edge.
+        let runs = visible_runs(
+            &[(0.0, 0.0), (0.5, 0.0), (2.0, 0.0), (0.5, 0.5)],
+            (-1.0, 1.0, -1.0, 1.0),
+        );
+        assert_eq!(runs.len(), 2, "{runs:?}");
+        assert_eq!(runs[0], vec![(0.0, 0.0), (0.5, 0.0), (1.0, 0.0)]);
+        assert!((runs[1][0].0 - 1.0).abs() < 1e-15 && (runs[1][0].1 - 1.0 / 3.0).abs() < 1e-15);
+        // A segment crossing the whole window from outside to outside.
+        let runs = visible_runs(&[(-2.0, 0.0), (2.0, 0.0)], (-1.0, 1.0, -1.0, 1.0));
+        assert_eq!(runs, vec![vec![(-1.0, 0.0), (1.0, 0.0)]]);
+    }
+
+    #[test]
     fn segments_through_rectangles() {
         let r = Rect {
             x0: 0.0,
@@ -996,14 +1104,16 @@ mod placement {
     }
 
     #[test]
-    fn with_no_free_corner_the_y_range_is_raised() {
-        // A zig-zag over the whole window.
+    fn with_no_free_corner_the_legend_moves_below_the_panels() {
+        // A zig-zag over the whole window: no corner is free, so the entry goes into the
+        // figure's legend and the data keep their range.
         let pts: Vec<(f64, f64)> = (0..=200)
             .map(|i| (i as f64 / 200.0, (i % 2) as f64))
             .collect();
         let l = layout(&fig(pts)).unwrap();
         let p = &l.panels[0];
-        assert_eq!(p.covered, 0);
-        assert!(p.ranges.3 > 1.1, "{:?}", p.ranges);
+        assert_eq!((p.legend, p.covered), (None, 0));
+        assert!(p.ranges.3 < 1.1, "{:?}", p.ranges);
+        assert!(l.fits);
     }
 }

@@ -299,6 +299,9 @@ pub struct Marker {
     pub color: usize,
     /// Shape.
     pub shape: MarkerShape,
+    /// Size relative to the default (5 px radius at 150 px/in); larger markers drawn first stay
+    /// visible around smaller ones at the same place.
+    pub size: f64,
 }
 
 impl Marker {
@@ -309,7 +312,14 @@ impl Marker {
             text: text.into(),
             color,
             shape: MarkerShape::Filled,
+            size: 1.0,
         }
+    }
+
+    /// With another size (see [`Marker::size`]).
+    pub fn sized(mut self, size: f64) -> Marker {
+        self.size = size;
+        self
     }
 
     /// With another shape.

@@ -71,6 +71,46 @@ pub enum Steering {
     Table(Vec<(f64, f64)>),
 }
 
+impl std::fmt::Display for Steering {
+    /// For titles and messages: `step δ = 0.06 rad at t = 0 s`, ...
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        use skidpad_core::validate::short;
+        match self {
+            Steering::Step { amplitude, at } => {
+                write!(
+                    f,
+                    "step δ = {} rad at t = {} s",
+                    short(*amplitude),
+                    short(*at)
+                )
+            }
+            Steering::Ramp {
+                amplitude,
+                duration,
+                at,
+            } => write!(
+                f,
+                "ramp to δ = {} rad over {} s from t = {} s",
+                short(*amplitude),
+                short(*duration),
+                short(*at)
+            ),
+            Steering::Sine {
+                amplitude,
+                frequency,
+                at,
+            } => write!(
+                f,
+                "sine δ = {} rad at {} Hz from t = {} s",
+                short(*amplitude),
+                short(*frequency),
+                short(*at)
+            ),
+            Steering::Table(rows) => write!(f, "steering table of {} rows", rows.len()),
+        }
+    }
+}
+
 /// The largest steering file read (16 MiB, some 500 000 rows): a bound on memory for any input.
 pub const MAX_FILE_BYTES: u64 = 16 << 20;
 
