@@ -223,31 +223,11 @@ fn paper_writes_every_figure_and_the_report() {
         report.contains("spins (|β| reaches π/2) at t = 4.1"),
         "{report}"
     );
-    // Re-running gives byte-identical files, every one of them, and leaves no temporaries.
-    let snapshot = |d: &std::path::Path| {
-        let mut v: Vec<(String, Vec<u8>)> = std::fs::read_dir(d)
-            .unwrap()
-            .map(|e| {
-                let e = e.unwrap();
-                (
-                    e.file_name().to_string_lossy().to_string(),
-                    std::fs::read(e.path()).unwrap(),
-                )
-            })
-            .collect();
-        v.sort();
-        v
-    };
-    let first = snapshot(&dir);
-    assert!(first.iter().all(|(n, _)| !n.starts_with(".tmp")));
-    assert!(skidpad(&["paper", "--out", dir.to_str().unwrap()])
-        .status
-        .success());
-    let second = snapshot(&dir);
-    assert_eq!(first.len(), second.len());
-    for ((n1, b1), (n2, b2)) in first.iter().zip(&second) {
-        assert_eq!(n1, n2);
-        assert!(b1 == b2, "{n1} differs between runs");
+    // No temporaries are left (determinism is checked on the cheaper commands below; the
+    // paper's computations are checked in skidpad-paper's tests).
+    for e in std::fs::read_dir(&dir).unwrap() {
+        let name = e.unwrap().file_name().to_string_lossy().to_string();
+        assert!(!name.starts_with(".tmp"), "{name}");
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
@@ -1192,5 +1172,61 @@ fn messages_cut_long_input_lines() {
             e.len()
         );
     }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn outputs_are_byte_identical_from_run_to_run() {
+    // Continuation, simulation with MCS and the parallel sweep: the same bytes twice.
+    let dir = tmpdir("determinism");
+    std::fs::create_dir_all(&dir).unwrap();
+    let csv = dir.join("s.csv");
+    let c = csv.to_str().unwrap();
+    for args in [
+        vec!["continue", "--road", "lfr", "--json"],
+        vec![
+            "simulate",
+            "--steer",
+            "step:0.04",
+            "--controller",
+            "mcs",
+            "--json",
+        ],
+        vec!["map", "--road", "hfr", "--json"],
+    ] {
+        let (a, b) = (skidpad(&args), skidpad(&args));
+        assert!(a.status.success(), "{args:?}");
+        // Wall times differ; everything else must not.
+        let strip = |o: &[u8]| {
+            String::from_utf8_lossy(o)
+                .lines()
+                .filter(|l| !l.contains("wall_time"))
+                .collect::<Vec<_>>()
+                .join("\n")
+        };
+        assert_eq!(strip(&a.stdout), strip(&b.stdout), "{args:?}");
+    }
+    let sweep = |threads: &str| {
+        let out = skidpad(&[
+            "sweep",
+            "--steer",
+            "step:0.03",
+            "--t-end",
+            "3",
+            "--vary",
+            "mass=1200:1800,mu=0.7:1.3",
+            "--samples",
+            "40",
+            "--controller",
+            "mcs",
+            "--csv",
+            c,
+            "--threads",
+            threads,
+        ]);
+        assert!(out.status.success());
+        std::fs::read(&csv).unwrap()
+    };
+    assert_eq!(sweep("1"), sweep("2"));
     let _ = std::fs::remove_dir_all(&dir);
 }
