@@ -1230,3 +1230,33 @@ fn outputs_are_byte_identical_from_run_to_run() {
     assert_eq!(sweep("1"), sweep("2"));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_sweep_on_the_untransformed_plant_tunes_c_e_once() {
+    let dir = tmpdir("sweep-untransformed");
+    std::fs::create_dir_all(&dir).unwrap();
+    let csv = dir.join("u.csv");
+    let out = skidpad(&[
+        "sweep",
+        "--steer",
+        "step:0.02",
+        "--t-end",
+        "3",
+        "--controller",
+        "mcs",
+        "--plant",
+        "untransformed",
+        "--vary",
+        "mu=0.9:1.1:2",
+        "--csv",
+        csv.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let e = String::from_utf8_lossy(&out.stderr);
+    assert!(e.contains("C_e tuned on the base car"), "{e}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -79,6 +79,16 @@ pub fn run_sweep(a: &SweepArgs) -> Result<(), CliError> {
     if let Some(dir) = &a.sim.out {
         crate::cli::prepare_out_dir(dir)?;
     }
+    // MCS on the untransformed plant needs a tuned C_e: tuned once on the base car (as
+    // `simulate` does), then used by every run.
+    if let Some(t) = crate::cli::ensure_c_e(&mut base)? {
+        note(&format!(
+            "skidpad sweep: C_e tuned on the base car: [{}, {}] (cost {}), used by every run",
+            skidpad_core::validate::short(t.c_e[0]),
+            skidpad_core::validate::short(t.c_e[1]),
+            skidpad_core::validate::short(t.cost)
+        ));
+    }
     // Each run keeps its metric samples in memory: at most 10^5 of them.
     if !(a.metrics_dt.is_finite() && a.metrics_dt > 0.0) || base.t_end / a.metrics_dt > 1e5 {
         return Err(usage!(

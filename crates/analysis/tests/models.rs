@@ -485,3 +485,38 @@ fn speed_diagrams_at_mirrored_steering_angles_are_mirrored() {
         }
     }
 }
+
+#[test]
+fn every_fold_curve_point_is_a_fold_of_its_own_speed_and_none_is_skipped() {
+    let car = Car::paper(Road::Low);
+    let m = VehicleModel::new(car, ModelKind::Full);
+    let curves = skidpad_analysis::fold_curves(
+        &car,
+        ModelKind::Full,
+        skidpad_vehicle::Param::Speed,
+        (5.0, 60.0),
+        (-0.5, 0.5),
+    )
+    .unwrap();
+    for fc in &curves {
+        // No silent skips: every continued point inside the δ window is a curve point.
+        let inside = fc
+            .branch
+            .points
+            .iter()
+            .filter(|p| p.state[4].abs() <= 0.5)
+            .count();
+        assert_eq!(fc.points.len(), inside);
+        for p in &fc.points {
+            // The separately written det-formulation solved at the point's own speed.
+            let z = direct_fold(&m, [p.state[0], p.state[1], p.params[0]], p.params[1]);
+            assert!(
+                (z[2] - p.params[0]).abs() <= 1e-10 && (z[0] - p.state[0]).abs() <= 1e-10,
+                "V = {}: direct δ = {} vs curve {}",
+                p.params[1],
+                z[2],
+                p.params[0]
+            );
+        }
+    }
+}

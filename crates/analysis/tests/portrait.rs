@@ -1,6 +1,6 @@
 //! Phase portraits: equilibria, separatrices, basin.
 
-use skidpad_analysis::portrait::{basin_grid, car_portrait, EqType, PortraitSpec, SpinEv};
+use skidpad_analysis::portrait::{car_portrait, EqType, PortraitSpec, SpinEv};
 use skidpad_core::System;
 use skidpad_sim::{simulate, Constant, Output, SimOptions};
 use skidpad_vehicle::{Car, ModelKind, Road, VehicleModel};
@@ -80,21 +80,62 @@ fn equilibria_and_separatrices() {
 }
 
 #[test]
-fn basin_area_converges_with_the_grid() {
+fn the_basin_boundary_is_the_stable_manifold_of_the_saddles() {
+    // Points just either side of each stable manifold (the separatrices the portrait drew):
+    // integrated from there, one side ends at the stable focus and the other does not — so the
+    // drawn manifolds are where the basin changes, checked without the basin grid. And the
+    // basin grid's own cells agree with a direct integration of their centres.
     let car = Car::paper(Road::Low);
     let m = VehicleModel::new(car, ModelKind::Full);
     let p = [0.01, 20.0, 1.0];
-    let pt = car_portrait(&car, 0.01, &spec(4));
-    let target = pt.stable_index.map(|i| pt.equilibria[i].state);
-    let areas: Vec<f64> = [20, 40, 80]
-        .iter()
-        .map(|&n| basin_grid(&m, &p, W, n, 20.0, target, &SpinEv).area)
-        .collect();
-    let (d1, d2) = ((areas[1] - areas[0]).abs(), (areas[2] - areas[1]).abs());
-    // successive refinements change the area by less and less (cells straddling the separatrix
-    // shrink with the cell size)
-    assert!(
-        d1 < 0.03 * areas[2] && d2 < 0.015 * areas[2],
-        "areas {areas:?}"
-    );
+    let pt = car_portrait(&car, 0.01, &spec(16));
+    let focus = pt.equilibria[pt.stable_index.unwrap()].state;
+    let opts = SimOptions {
+        output: Output::End,
+        max_steps: 20_000,
+        ..Default::default()
+    };
+    let converges = |y0: [f64; 2]| -> bool {
+        match simulate(&m, &Constant(p.to_vec()), &y0, 0.0, 30.0, &opts, &[&SpinEv]) {
+            Ok(tr) if tr.status == skidpad_sim::Status::Completed => {
+                let y = tr.final_state();
+                (y[0] - focus[0]).abs() < 1e-3 && (y[1] - focus[1]).abs() < 1e-3
+            }
+            _ => false,
+        }
+    };
+    let mut checked = 0;
+    for s in pt.separatrices.iter().filter(|s| s.stable) {
+        for k in (5..s.points.len() - 1).step_by((s.points.len() / 6).max(1)) {
+            let (a, b) = (s.points[k], s.points[k + 1]);
+            let inside = |q: [f64; 2]| q[0].abs() < 0.28 && q[1].abs() < 0.55;
+            let (tx, ty) = (b[0] - a[0], b[1] - a[1]);
+            let n = tx.hypot(ty);
+            if n == 0.0 || !inside(a) {
+                continue;
+            }
+            let eps = 2e-3;
+            let (nx, ny) = (-ty / n * eps, tx / n * eps);
+            let left = converges([a[0] + nx, a[1] + ny]);
+            let right = converges([a[0] - nx, a[1] - ny]);
+            assert!(
+                left != right,
+                "both sides alike at {a:?} (saddle {})",
+                s.saddle
+            );
+            checked += 1;
+        }
+    }
+    assert!(checked >= 8, "{checked} points checked");
+    // Basin cells against their centres.
+    let n = pt.basin.grid;
+    let [(b0, b1), (r0, r1)] = W;
+    for k in (0..n * n).step_by(17) {
+        let (i, j) = (k % n, k / n);
+        let c = [
+            b0 + (i as f64 + 0.5) * (b1 - b0) / n as f64,
+            r0 + (j as f64 + 0.5) * (r1 - r0) / n as f64,
+        ];
+        assert_eq!(pt.basin.cells[k], converges(c), "cell {k} at {c:?}");
+    }
 }

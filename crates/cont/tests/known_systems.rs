@@ -518,3 +518,42 @@ fn an_observer_can_stop_a_run() {
     );
     assert_eq!(obs.events, 6, "five points and the stop");
 }
+
+// Fold2's x' = p − x², y' = −y seen through the non-orthogonal map u = M x,
+// M = [[2, 1], [0.5, 1]]: the null vectors are no longer axis vectors and the Jacobian is not
+// symmetric. With ‖q‖ = 1 and ⟨p, q⟩ = 1, a = ½ pᵀB(q,q) = −1/‖M e₁‖ = −1/√4.25.
+system!(ShearedFold, 2, 1, |u, p, f| {
+    // x = M⁻¹ u, M⁻¹ = [[1, −1], [−0.5, 2]] / 1.5
+    let x0 = (u[0] - u[1]) * (1.0 / 1.5);
+    let x1 = (u[0] * -0.5 + u[1] * 2.0) * (1.0 / 1.5);
+    let (g0, g1) = (p[0] - x0 * x0, -x1);
+    f[0] = g0 * 2.0 + g1;
+    f[1] = g0 * 0.5 + g1;
+});
+
+#[test]
+fn fold_normal_form_with_non_axis_null_vectors() {
+    // Start on the stable branch x = (1, 0) at p = 1, i.e. u = M (1, 0) = (2, 0.5).
+    let b = continuation(
+        &Problem::new(ShearedFold, vec![1.0], 0),
+        &[2.0, 0.5],
+        &par(-1.0, 2.0),
+    )
+    .unwrap();
+    let lps: Vec<_> = b.special(Label::Lp).collect();
+    assert_eq!(lps.len(), 1, "{:?}", b.special_points);
+    let lp = lps[0];
+    assert!(lp.param.abs() <= 1e-10, "p = {}", lp.param);
+    let want = -1.0 / 4.25f64.sqrt();
+    let a = lp.normal_form.unwrap();
+    assert!((a - want).abs() < 1e-6, "a = {a}, expected {want}");
+    // The null vector is M e₁ normalised, oriented with its largest component positive.
+    let Some(Kernel::Fold { q, .. }) = &lp.kernel else {
+        panic!("LP without its kernel")
+    };
+    let k = 4.25f64.sqrt();
+    assert!(
+        (q[0] - 2.0 / k).abs() < 1e-6 && (q[1] - 0.5 / k).abs() < 1e-6,
+        "{q:?}"
+    );
+}

@@ -272,6 +272,13 @@ fn fig11_the_tuned_output_weights_beat_the_start_at_the_same_norm() {
     for r in &f.runs {
         assert_eq!(r.run.status, RunStatus::Completed, "{}", r.label);
     }
+    // The tuned C_e keeps control with the limited actuator too, within its lock.
+    let limited = &f.runs[2].run;
+    assert!(limited.peak_delta_f <= skidpad_vehicle::Actuator::DEFAULT.max_angle * (1.0 + 1e-6));
+    assert!(
+        limited.saturated_time > 0.0,
+        "the slew limit acts on the step"
+    );
 }
 
 #[test]
