@@ -61,7 +61,8 @@ fn monte_carlo_draws_stay_in_their_ranges_fill_them_and_repeat_with_the_seed() {
 #[test]
 fn every_parameter_reaches_the_field_it_names() {
     let base = SimSpec::new(Road::Low, step(0.03)).controlled(Plant::Real, Reference::Linear);
-    let cases: [(SweepParam, fn(&SimSpec) -> f64); 9] = [
+    type Getter = fn(&SimSpec) -> f64;
+    let cases: [(SweepParam, Getter); 9] = [
         (SweepParam::Delta, |s| s.steering.value(1.0)),
         (SweepParam::Speed, |s| s.car.vehicle.speed),
         (SweepParam::Mu, |s| s.car.mu),
