@@ -130,7 +130,8 @@ fn the_basin_boundary_is_the_stable_manifold_of_the_saddles() {
     // Basin cells against their centres.
     let n = pt.basin.grid;
     let [(b0, b1), (r0, r1)] = W;
-    for k in (0..n * n).step_by(17) {
+    // A step coprime with n + 1, so the cells checked are not all on the diagonal.
+    for k in (0..n * n).step_by(5) {
         let (i, j) = (k % n, k / n);
         let c = [
             b0 + (i as f64 + 0.5) * (b1 - b0) / n as f64,
