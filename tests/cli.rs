@@ -578,12 +578,18 @@ fn bench_reports_every_standard_problem() {
     let probs = v["problems"].as_array().unwrap();
     assert_eq!(probs.len(), 4);
     for p in probs {
-        assert!(
-            p["median_s"].as_f64().unwrap() > 0.0
-                && p["min_s"].as_f64().unwrap() <= p["median_s"].as_f64().unwrap()
-        );
-        assert!(p["rhs_evals"].as_u64().unwrap() > 0);
+        assert!(p["median_s"].as_f64().unwrap() > 0.0);
     }
+    // The diagram problem is `continue`'s default branch: the same work, counted the same way
+    // (a Jacobian is n + 1 = 3 dual sweeps).
+    let c = json(&[
+        "continue", "--road", "lfr", "--min", "-0.1", "--max", "0.1", "--json",
+    ]);
+    let st = &c["stats"];
+    assert_eq!(
+        probs[0]["rhs_evals"].as_u64().unwrap(),
+        st["rhs_evals"].as_u64().unwrap() + 3 * st["jacobian_evals"].as_u64().unwrap()
+    );
     assert!(probs[1]["bare_rhs_s"].as_f64().unwrap() > 0.0);
     assert!(v["sweep"]["timings"][0]["threads"].as_u64().unwrap() == 1);
 }

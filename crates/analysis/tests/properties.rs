@@ -57,21 +57,44 @@ proptest! {
         let _ = Car::from_toml_str(&s, "fuzz.toml");
     }
 
-    /// Nor on a valid file with one value replaced by an arbitrary number.
+    /// A valid file with one number made invalid (zero, negative, not finite): the error names
+    /// that field and its line; made another valid value: the car holds exactly that value.
     #[test]
-    fn toml_loader_validates_numbers(v in any::<f64>(), line in 0usize..20) {
+    fn toml_errors_name_the_field_and_line(field in 0usize..100, kind in 0usize..5, scale in 0.1f64..10.0) {
         let text = Car::paper(Road::Low).to_toml_string("x");
-        let mut lines: Vec<String> = text.lines().map(|l| l.to_string()).collect();
-        let n = lines.len();
-        let l = &mut lines[line % n];
-        if let Some((k, _)) = l.clone().split_once('=') {
-            if !k.trim().starts_with("name") {
-                *l = format!("{k}= {v:?}");
+        let lines: Vec<&str> = text.lines().collect();
+        // (line index, dotted field name) of every number that must be positive.
+        let mut table = String::new();
+        let mut fields = Vec::new();
+        for (i, l) in lines.iter().enumerate() {
+            let t = l.trim();
+            if let Some(rest) = t.strip_prefix('[') {
+                table = rest.split(']').next().unwrap().to_string();
+            } else if let Some((k, v)) = t.split_once('=') {
+                let (k, v) = (k.trim(), v.split('#').next().unwrap().trim());
+                // E may be negative; the name and the actuator model are not numbers.
+                if k != "E" && v.parse::<f64>().is_ok() {
+                    fields.push((i, format!("{table}.{k}")));
+                }
             }
         }
-        let res = Car::from_toml_str(&lines.join("\n"), "x.toml");
-        if let Ok(car) = res {
-            prop_assert!(car.validate().is_ok());
-        }
+        prop_assert!(fields.len() >= 14);
+        let (i, name) = &fields[field % fields.len()];
+        let key = name.rsplit('.').next().unwrap();
+        let set = |v: &str| {
+            let mut out: Vec<String> = lines.iter().map(|l| l.to_string()).collect();
+            out[*i] = format!("{key} = {v}");
+            out.join("\n")
+        };
+        let bad = ["0.0", "-1.5", "nan", "inf", "-0.0"][kind];
+        let e = Car::from_toml_str(&set(bad), "x.toml").unwrap_err().to_string();
+        prop_assert!(e.contains(&format!("`{name}`")), "{}: {}", name, e);
+        prop_assert!(e.starts_with(&format!("x.toml:{}:", i + 1)), "{}: {}", name, e);
+        // A valid value is taken as given.
+        let good = Car::from_toml_str(&set(&format!("{scale:?}")), "x.toml").unwrap();
+        let back = good.to_toml_string("x");
+        let line = back.lines().nth(*i).unwrap();
+        let value: f64 = line.split('=').nth(1).unwrap().split('#').next().unwrap().trim().parse().unwrap();
+        prop_assert_eq!(value, scale);
     }
 }

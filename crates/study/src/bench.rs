@@ -183,11 +183,13 @@ pub fn standard_problems(sweep_runs: u64) -> Result<BenchReport, BenchError> {
     )
     .controlled(Plant::Real, Reference::Linear);
     spec.options.output = Output::End;
+    // The ideal actuator, as in the earlier sessions' timings (comparable from run to run).
+    spec.car.actuator = skidpad_vehicle::Actuator::IDEAL;
     let r = run(&spec)?;
     let timing = time(|| run(&spec));
     let sys = system_for(&spec)?;
     problems.push(Problem {
-        name: "mcs_step (real plant, linear reference, delta 0.03, 4 s)",
+        name: "mcs_step (real plant, linear reference, ideal actuator, delta 0.03, 4 s)",
         timing,
         rhs_evals: Some(r.stats.rhs_evals),
         bare_rhs_s: Some(trajectory_rhs_cost(&sys, &initial_state(&sys), &p)?),
