@@ -577,8 +577,16 @@ fn bench_reports_every_standard_problem() {
     let v = json(&["bench", "--json", "--sweep-runs", "8"]);
     let probs = v["problems"].as_array().unwrap();
     assert_eq!(probs.len(), 4);
+    // C measured in the same run, every time also in units of it; no overhead ratio below 1.
+    let c = v["c_s"].as_f64().unwrap();
+    assert!(c > 0.0 && c < 1e-5, "C = {c} s");
     for p in probs {
-        assert!(p["median_s"].as_f64().unwrap() > 0.0);
+        let m = p["median_s"].as_f64().unwrap();
+        assert!(m > 0.0);
+        assert!((p["median_c"].as_f64().unwrap() - m / c).abs() <= 1e-9 * m / c);
+        if let Some(r) = p["overhead_ratio"].as_f64() {
+            assert!(r >= 1.0, "{r}");
+        }
     }
     // The diagram problem is `continue`'s default branch: the same work, counted the same way
     // (a Jacobian is n + 1 = 3 dual sweeps).

@@ -37,6 +37,7 @@ pub const OPTIONAL_FIELDS: &[&str] = &[
     "rhs_evals",
     "bare_rhs_s",
     "overhead_ratio",
+    "load_average",
 ];
 
 /// Checks that `doc` holds no `null` but in an [`OPTIONAL_FIELDS`] field.
@@ -207,14 +208,22 @@ pub fn bench(report: &BenchReport) -> Value {
         .map(|p| {
             json!({
                 "name": p.name, "median_s": p.timing.median, "min_s": p.timing.min,
+                "median_c": p.timing.median / report.c,
                 "repeats": p.timing.repeats, "rhs_evals": p.rhs_evals, "bare_rhs_s": p.bare_rhs_s,
                 "overhead_ratio": p.overhead_ratio(), "note": p.note,
             })
         })
         .collect();
     json!({
+        "c_s": report.c,
+        "load_average": report.load,
         "problems": probs,
-        "sweep": { "runs": report.sweep_runs, "timings": report.sweep },
+        "sweep": {
+            "runs": report.sweep_runs,
+            "timings": report.sweep.iter().map(|t| json!({
+                "threads": t.threads, "wall_s": t.wall_s, "wall_c": t.wall_s / report.c,
+            })).collect::<Vec<_>>(),
+        },
     })
 }
 

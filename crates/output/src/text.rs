@@ -161,21 +161,33 @@ pub fn portrait(pt: &Portrait) -> String {
 /// The table of `skidpad bench`.
 pub fn bench(report: &BenchReport) -> String {
     let mut s = String::new();
+    let c = report.c;
     let _ = writeln!(
         s,
-        "{:<62} {:>12} {:>12} {:>8} {:>10} {:>12} {:>8}",
-        "problem", "median", "min", "repeats", "RHS evals", "bare RHS", "ratio"
+        "C = {:.1} ns (libm bundle of six atan and three sin/cos, median of 401 batches){}",
+        c * 1e9,
+        report
+            .load
+            .map(|l| format!("; load averages {:.2} {:.2} {:.2}", l[0], l[1], l[2]))
+            .unwrap_or_default()
+    );
+    let _ = writeln!(
+        s,
+        "{:<62} {:>12} {:>9} {:>12} {:>8} {:>10} {:>12} {:>8}",
+        "problem", "median", "[C]", "min", "repeats", "RHS evals", "bare RHS", "ratio"
     );
     for p in &report.problems {
         let ratio = p
             .overhead_ratio()
             .map(|r| format!("{r:.2}"))
+            // No ratio, or one below 1 (measured under interference): not shown.
             .unwrap_or("—".into());
         let _ = writeln!(
             s,
-            "{:<62} {:>9.1} µs {:>9.1} µs {:>8} {:>10} {:>12} {:>8} {}",
+            "{:<62} {:>9.1} µs {:>9.0} {:>9.1} µs {:>8} {:>10} {:>12} {:>8} {}",
             p.name,
             p.timing.median * 1e6,
+            p.timing.median / c,
             p.timing.min * 1e6,
             p.timing.repeats,
             p.rhs_evals.map(|e| e.to_string()).unwrap_or_default(),
@@ -189,8 +201,11 @@ pub fn bench(report: &BenchReport) -> String {
     for t in &report.sweep {
         let _ = writeln!(
             s,
-            "sweep of {} MCS step steers (4 s each), {} thread(s): {:.3} s",
-            report.sweep_runs, t.threads, t.wall_s
+            "sweep of {} MCS step steers (4 s each), {} thread(s): {:.3} s = {:.3e} C",
+            report.sweep_runs,
+            t.threads,
+            t.wall_s,
+            t.wall_s / c
         );
     }
     if let [one, all] = report.sweep[..] {

@@ -45,18 +45,65 @@ pub fn time<T>(mut f: impl FnMut() -> T) -> Timing {
     }
 }
 
-/// Mean cost \[s\] of one `f64` RHS evaluation of `m` over the given states.
+/// Cost \[s\] of one `f64` RHS evaluation of `m` over the given states: the median over 201
+/// short batches (each one pass over the states, at least 500 evaluations), so a pre-emption
+/// spoils one batch, not the figure.
 pub fn rhs_cost<M: System>(m: &M, states: &[Vec<f64>], p: &[f64]) -> f64 {
     let mut f = vec![0.0; m.n_states()];
-    let reps = (200_000 / states.len().max(1)).max(1);
-    let t = Instant::now();
-    for _ in 0..reps {
-        for y in states {
-            m.rhs(black_box(y), black_box(p), &mut f);
-            black_box(&f);
+    let per = states.len().max(1);
+    let passes = 500usize.div_ceil(per);
+    let mut ts = Vec::with_capacity(201);
+    for _ in 0..201 {
+        let t = Instant::now();
+        for _ in 0..passes {
+            for y in states {
+                m.rhs(black_box(y), black_box(p), &mut f);
+                black_box(&f);
+            }
         }
+        ts.push(t.elapsed().as_secs_f64() / (passes * per) as f64);
     }
-    t.elapsed().as_secs_f64() / (reps * states.len()) as f64
+    ts.sort_by(f64::total_cmp);
+    ts[ts.len() / 2]
+}
+
+/// The machine-speed unit `C` \[s\]: the median time of one bundle of six `atan` and three
+/// `sin`/`cos` from the system libm over 401 batches of 2000, the same arithmetic as
+/// `shared/bench/libm_calib.c` (Rust's `f64::sin`, `cos`, `atan` call that libm).
+pub fn calibration_c() -> f64 {
+    const BATCH: usize = 2000;
+    let mut ts = Vec::with_capacity(401);
+    let mut sink = 0.0_f64;
+    let mut x = 0.01_f64;
+    for _ in 0..401 {
+        let t0 = Instant::now();
+        for i in 0..BATCH {
+            let b = 0.02 + 1e-7 * i as f64;
+            let r = 0.1 + x * 1e-3;
+            let (s, c) = (black_box(b).sin(), black_box(b).cos());
+            let af = 0.03 - ((20.0 * s + 1.2 * r) / (20.0 * c)).atan();
+            let ar = -((20.0 * s - 1.3 * r) / (20.0 * c)).atan();
+            let ff = (1.56 * (11.0 * af * 3.0 + -2.0 * (11.0 * af).atan()).atan()).sin();
+            let fr = (1.56 * (18.0 * ar * 2.8 + -1.8 * (18.0 * ar).atan()).atan()).sin();
+            sink += ff + fr + c;
+            x = sink * 1e-12;
+        }
+        ts.push(t0.elapsed().as_secs_f64() / BATCH as f64);
+    }
+    black_box(sink);
+    ts.sort_by(f64::total_cmp);
+    ts[ts.len() / 2]
+}
+
+/// The 1, 5 and 15 minute load averages of the machine (Linux), printed with a run.
+pub fn load_average() -> Option<[f64; 3]> {
+    let text = std::fs::read_to_string("/proc/loadavg").ok()?;
+    let v: Vec<f64> = text
+        .split_whitespace()
+        .take(3)
+        .filter_map(|x| x.parse().ok())
+        .collect();
+    (v.len() == 3).then(|| [v[0], v[1], v[2]])
 }
 
 /// Mean bare RHS cost over the states of the 4 s trajectory from `y0` (sampled every 0.01 s):
@@ -86,9 +133,12 @@ pub struct Problem {
 }
 
 impl Problem {
-    /// Median time over (RHS evaluations × bare RHS cost), when both are known.
+    /// Median time over (RHS evaluations × bare RHS cost), when both are known. A ratio below
+    /// 1 is impossible (the solve does at least the evaluations), so it means the bare cost was
+    /// measured under interference: `None` rather than a wrong figure.
     pub fn overhead_ratio(&self) -> Option<f64> {
-        Some(self.timing.median / (self.rhs_evals? as f64 * self.bare_rhs_s?))
+        let r = self.timing.median / (self.rhs_evals? as f64 * self.bare_rhs_s?);
+        (r >= 1.0).then_some(r)
     }
 }
 
@@ -110,6 +160,10 @@ pub struct BenchReport {
     pub sweep_runs: u64,
     /// The sweep on one and on all threads.
     pub sweep: Vec<SweepTiming>,
+    /// The machine-speed unit `C` \[s\] measured in the same run ([`calibration_c`]).
+    pub c: f64,
+    /// The load averages before the run.
+    pub load: Option<[f64; 3]>,
 }
 
 /// Why a benchmark could not run.
@@ -138,6 +192,8 @@ pub enum BenchError {
 /// Times the standard problems: the LFR diagram, the open-loop and MCS 4 s step steers, the
 /// (δ, V) fold curves, and a sweep of `sweep_runs` MCS step steers on 1 and on all threads.
 pub fn standard_problems(sweep_runs: u64) -> Result<BenchReport, BenchError> {
+    let load = load_average();
+    let c = calibration_c();
     let mut problems = Vec::new();
     let p = [0.03, 20.0, 1.0];
     // 1. The low-friction diagram.
@@ -189,7 +245,7 @@ pub fn standard_problems(sweep_runs: u64) -> Result<BenchReport, BenchError> {
     let timing = time(|| run(&spec));
     let sys = system_for(&spec)?;
     problems.push(Problem {
-        name: "mcs_step (real plant, linear reference, ideal actuator, delta 0.03, 4 s)",
+        name: "mcs_step (real plant, linear ref., ideal actuator, 0.03, 4 s)",
         timing,
         rhs_evals: Some(r.stats.rhs_evals),
         bare_rhs_s: Some(trajectory_rhs_cost(&sys, &initial_state(&sys), &p)?),
@@ -261,5 +317,7 @@ pub fn standard_problems(sweep_runs: u64) -> Result<BenchReport, BenchError> {
         problems,
         sweep_runs,
         sweep,
+        c,
+        load,
     })
 }
