@@ -115,9 +115,21 @@ pub fn run_continue(a: &ContinueArgs) -> Result<(), CliError> {
             a.param.as_str()
         );
         write_branch_csv(&branch, &dir.join(format!("{stem}.csv"))).map_err(CliError::runtime)?;
+        let car = if a.car.vehicle.is_some() {
+            format!("car {car_name}")
+        } else {
+            format!("{} car", car_name.to_uppercase())
+        };
         let fig = diagram_figure(
-            &format!("Equilibria of the {} model ({car_name})", a.model.as_str()),
-            &[(&branch, a.model.as_str().to_string())],
+            &format!(
+                "Equilibria against {}, {car}",
+                match a.param {
+                    Param::Delta => "δ",
+                    Param::Speed => "V",
+                    Param::Mu => "μ",
+                }
+            ),
+            &[(&branch, a.model.description().to_string())],
             None,
         );
         skidpad_report::render(&fig, &dir.join(&stem)).map_err(CliError::runtime)?;
