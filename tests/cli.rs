@@ -470,6 +470,14 @@ fn sweeps_are_reproducible_shardable_and_resumable() {
     let cut = dir.join("cut.csv");
     let half = w.len() / 2 + 7;
     std::fs::write(&cut, &w.as_bytes()[..half]).unwrap();
+    // (a killed sweep leaves its settings record beside the file)
+    let record = |p: &std::path::Path| {
+        p.with_file_name(format!(
+            "{}.settings",
+            p.file_name().unwrap().to_string_lossy()
+        ))
+    };
+    std::fs::copy(record(&whole), record(&cut)).unwrap();
     sweep(&cut, &["--resume"]);
     assert_eq!(std::fs::read_to_string(&cut).unwrap(), w);
     // resuming a complete file changes nothing
@@ -492,7 +500,7 @@ fn sweeps_are_reproducible_shardable_and_resumable() {
         Some(2),
         "a file of another sweep is bad input"
     );
-    assert!(String::from_utf8_lossy(&out.stderr).contains("different sweep"));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("other settings"));
     // doctored files: each is refused (exit 2) and left as it was
     let lines: Vec<&str> = w.lines().collect();
     let join = |ls: &[&str]| ls.iter().map(|l| format!("{l}\n")).collect::<String>();
@@ -537,6 +545,23 @@ fn sweeps_are_reproducible_shardable_and_resumable() {
             text,
             "{what}: the file is left alone"
         );
+    }
+    // The same rows resumed with other settings (the manoeuvre without MCS, another actuator or
+    // sideslip limit) are refused, the file left alone.
+    std::fs::write(&cut, &w.as_bytes()[..half]).unwrap();
+    for extra in [
+        vec!["--sideslip-limit", "0.01"],
+        vec!["--max-steer", "0.3"],
+        vec!["--rtol", "1e-6"],
+    ] {
+        let mut args = sweep_args(&cut, "7");
+        args.push("--resume");
+        args.extend(extra.iter());
+        let out = skidpad(&args);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{extra:?}: {err}");
+        assert!(err.contains("other settings"), "{extra:?}: {err}");
+        assert_eq!(std::fs::read(&cut).unwrap(), &w.as_bytes()[..half]);
     }
     // no NaN in a sweep file
     assert!(!w.contains("NaN") && !w.contains("inf"));
@@ -1272,5 +1297,86 @@ fn a_sweep_on_the_untransformed_plant_tunes_c_e_once() {
     );
     let e = String::from_utf8_lossy(&out.stderr);
     assert!(e.contains("C_e tuned on the base car"), "{e}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn review_findings_are_errors_or_act() {
+    let dir = tmpdir("review3");
+    std::fs::create_dir_all(&dir).unwrap();
+    let csv = dir.join("s.csv");
+    let c = csv.to_str().unwrap();
+    for (args, needle) in [
+        (
+            vec![
+                "sweep",
+                "--steer",
+                "step:0.03",
+                "--vary",
+                "delta=0.02:0.06:3,delta=0.1:0.2:2",
+                "--csv",
+                c,
+            ],
+            "varied twice",
+        ),
+        (
+            vec![
+                "sweep",
+                "--steer",
+                "step:0.03",
+                "--vary",
+                "delta=0.02:0.06:3",
+                "--dt",
+                "0.5",
+                "--csv",
+                c,
+            ],
+            "--dt",
+        ),
+        (
+            vec!["simulate", "--steer", "step:0.03", "--dt", "5"],
+            "--dt 5",
+        ),
+        (
+            vec!["simulate", "--steer", "step:0.03", "--rtol", "1"],
+            "--rtol",
+        ),
+        (
+            vec!["simulate", "--steer", "step:0.03", "--atol", "1e300"],
+            "--atol",
+        ),
+        (
+            vec!["map", "--controller", "mcs", "--model", "canonical"],
+            "--model canonical",
+        ),
+    ] {
+        let out = skidpad(&args);
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        let e = String::from_utf8_lossy(&out.stderr);
+        assert!(e.contains(needle), "{args:?}: {e}");
+    }
+    // The lock is a mechanical stop: never passed, whatever the integration error.
+    for max in ["1e-6", "0.05"] {
+        let doc = json(&[
+            "simulate",
+            "--steer",
+            "step:0.06",
+            "--controller",
+            "mcs",
+            "--max-steer",
+            max,
+            "--rtol",
+            "1e-6",
+            "--atol",
+            "1e-8",
+            "--json",
+        ]);
+        let m: f64 = max.parse().unwrap();
+        assert!(
+            doc["peak_delta_f"].as_f64().unwrap() <= m,
+            "{max}: {}",
+            doc["peak_delta_f"]
+        );
+    }
     let _ = std::fs::remove_dir_all(&dir);
 }

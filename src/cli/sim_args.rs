@@ -3,6 +3,7 @@
 use super::{CarArgs, CliError};
 use crate::usage;
 use clap::Args;
+use skidpad_core::validate::short;
 use skidpad_mcs::McsWeights;
 use skidpad_sim::{Method, Output};
 use skidpad_steer::{
@@ -46,9 +47,10 @@ pub struct SimulateArgs {
     /// Budget of integration steps (accepted + rejected); the run fails cleanly past it.
     #[arg(long, default_value_t = 200_000)]
     pub max_steps: u64,
-    /// Sampling interval of the series [s].
-    #[arg(long, default_value_t = 0.01, allow_hyphen_values = true)]
-    pub dt: f64,
+    /// Sampling interval of the series [s] [default: 0.01]. Not with `sweep` (its metrics are
+    /// sampled every --metrics-dt).
+    #[arg(long, allow_hyphen_values = true)]
+    pub dt: Option<f64>,
     /// MCS integral weight alpha [default: 1e5]. Only with --controller mcs.
     #[arg(long, allow_hyphen_values = true)]
     pub alpha: Option<f64>,
@@ -117,14 +119,30 @@ pub fn spec_from(a: &SimulateArgs) -> Result<SimSpec, CliError> {
     pos("t-end", a.t_end)?;
     pos("rtol", a.rtol)?;
     pos("atol", a.atol)?;
-    pos("dt", a.dt)?;
+    let dt = a.dt.unwrap_or(0.01);
+    pos("dt", dt)?;
+    if dt > a.t_end {
+        return Err(usage!(
+            "--dt {} is longer than --t-end {}: expected a sampling interval within the run",
+            short(dt),
+            short(a.t_end)
+        ));
+    }
+    // Looser tolerances give trajectories that are not solutions, reported as if they were.
+    if a.rtol > 0.1 || a.atol > 1.0 {
+        return Err(usage!(
+            "--rtol {} / --atol {}: expected rtol ≤ 0.1 and atol ≤ 1 (looser tolerances do not resolve the car's dynamics)",
+            short(a.rtol),
+            short(a.atol)
+        ));
+    }
     if a.t_end > 3600.0 {
         return Err(usage!("--t-end {} s: expected at most 3600 s", a.t_end));
     }
-    if a.t_end / a.dt > 1e6 {
+    if a.t_end / dt > 1e6 {
         return Err(usage!(
             "--dt {} over --t-end {} gives more than 10^6 samples",
-            a.dt,
+            short(dt),
             a.t_end
         ));
     }
@@ -144,7 +162,7 @@ pub fn spec_from(a: &SimulateArgs) -> Result<SimSpec, CliError> {
     spec.options.rtol = a.rtol;
     spec.options.atol = a.atol;
     spec.options.method = a.method;
-    spec.options.output = Output::Every(a.dt);
+    spec.options.output = Output::Every(dt);
     if a.max_steps == 0 {
         return Err(usage!("--max-steps 0: expected at least 1"));
     }

@@ -72,6 +72,16 @@ fn windows(a: &MapArgs, second: Param, delta_half: f64) -> Result<(Window2, Wind
     Ok((lo, hi))
 }
 
+/// The car as a title names it: `LFR car`, or `car FILE`.
+fn car_title(c: &CarArgs) -> Result<String, CliError> {
+    let (_, name) = c.load()?;
+    Ok(if c.vehicle.is_some() {
+        format!("car {name}")
+    } else {
+        format!("{} car", name.to_uppercase())
+    })
+}
+
 /// The symbol of a second map parameter, for titles.
 fn symbol(p: Param) -> &'static str {
     match p {
@@ -146,6 +156,12 @@ pub fn run_map(a: &MapArgs) -> Result<(), CliError> {
 /// parameter) continued in δ at 12 values of the second parameter; a fold there would be a
 /// closed-loop stability boundary.
 fn run_closed_loop_map(a: &MapArgs, second: Param) -> Result<(), CliError> {
+    if a.model != ModelKind::Full {
+        return Err(usage!(
+            "--model {} with --controller mcs: the closed-loop scan runs MCS on the real plant (model full); drop --model",
+            a.model.as_str()
+        ));
+    }
     let (car, _) = a.car.load()?;
     let (lo, hi) = windows(a, second, 0.1)?;
     let w = lo.0.abs().max(hi.0.abs());
@@ -178,7 +194,7 @@ fn run_closed_loop_map(a: &MapArgs, second: Param) -> Result<(), CliError> {
             &format!(
                 "MCS closed loop vs open loop in (δ, {}), {}",
                 symbol(second),
-                a.car.load()?.1
+                car_title(&a.car)?
             ),
             &rows,
             &open,

@@ -65,6 +65,11 @@ skidpad_core::named_enum! {
 
 /// `skidpad sweep`.
 pub fn run_sweep(a: &SweepArgs) -> Result<(), CliError> {
+    if a.sim.dt.is_some() {
+        return Err(usage!(
+            "--dt sets the sampling of a simulated series; a sweep samples each run's metrics every --metrics-dt"
+        ));
+    }
     let mut base = spec_from(&a.sim)?;
     let car = base.car;
     match (a.design, base.mcs_mut()) {
@@ -142,7 +147,8 @@ pub fn run_sweep(a: &SweepArgs) -> Result<(), CliError> {
             SweepError::Open { .. }
             | SweepError::ResumeRead { .. }
             | SweepError::ResumeHeader { .. }
-            | SweepError::ResumeRow { .. } => CliError::usage(e),
+            | SweepError::ResumeRow { .. }
+            | SweepError::ResumeSettings { .. } => CliError::usage(e),
             _ => CliError::runtime(e),
         })?;
     bar.finish_and_clear();

@@ -189,7 +189,7 @@ pub fn closed_loop_map_figure(
         size: (SINGLE_COLUMN, 480),
         key: {
             let mut k = vec![Key::line(
-                "MCS: δ range of the continued steady states (no stability judged)",
+                "MCS: δ range of its steady states",
                 LineStyle::solid(2),
             )];
             if any_lp {

@@ -309,7 +309,7 @@ impl CarSystem {
         let bw = design.weights.beta_w;
         let (delta_f, rate, saturation) = match &self.actuator {
             Some(a) => {
-                let d = x[layout::ACTUATOR];
+                let d = a.stop(x[layout::ACTUATOR]);
                 (d, Some(a.rate(u, d)), a.saturation(u, d))
             }
             None => (u, None, Saturation::default()),
@@ -400,7 +400,9 @@ impl System for CarSystem {
         let ((u, ye), dref) = self.control_with_reference(x, rho, v, mu, &mut dk);
         let delta_f = match &self.actuator {
             Some(a) => {
-                let d = x[layout::ACTUATOR];
+                // The mechanical stop: the wheels never pass the lock, even where the
+                // integrated state overshoots it by the integration error.
+                let d = a.stop(x[layout::ACTUATOR]);
                 let rate = a.rate(u, d);
                 f[layout::ACTUATOR] = rate;
                 if self.anti_windup == AntiWindup::Conditional {

@@ -56,6 +56,9 @@ pub enum DesignProblem {
     /// An item has no `=`.
     #[error("`{0}` has no `=`")]
     NoEquals(String),
+    /// A parameter is varied twice.
+    #[error("`{0}` is varied twice")]
+    Duplicate(String),
     /// Unknown parameter name.
     #[error(transparent)]
     Name(#[from] ParseNameError),
@@ -125,6 +128,15 @@ pub enum SweepError {
         /// 1-based line.
         line: usize,
         /// What does not match.
+        problem: String,
+    },
+    /// The file to resume was written with other settings (manoeuvre, car, controller,
+    /// actuator, tolerances, design or shard), or its settings record is missing.
+    #[error("--resume: `{path}` was written with other settings than this sweep's ({problem}); start it again without --resume or match the settings")]
+    ResumeSettings {
+        /// The file.
+        path: PathBuf,
+        /// What differs.
         problem: String,
     },
     /// Another process is writing the file.
@@ -214,6 +226,13 @@ impl Design {
                 .trim()
                 .parse()
                 .map_err(|e| err(DesignProblem::Name(e)))?;
+            if grid
+                .iter()
+                .any(|g: &(SweepParam, f64, f64, usize)| g.0 == p)
+                || ranges.iter().any(|r: &(SweepParam, f64, f64)| r.0 == p)
+            {
+                return Err(err(DesignProblem::Duplicate(p.name().to_string())));
+            }
             let parts: Vec<&str> = range.split(':').collect();
             let num = |s: &str| {
                 s.trim()
@@ -638,6 +657,15 @@ pub fn run_sweep(
     Ok(count)
 }
 
+/// The settings record of a sweep file: `<file>.settings` beside it.
+pub fn settings_path(path: &Path) -> PathBuf {
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().to_string())
+        .unwrap_or_else(|| "sweep".into());
+    path.with_file_name(format!("{name}.settings"))
+}
+
 /// Writes `header` + rows of a fresh sweep into `path` (truncating), or resumes it after
 /// checking it (see [`completed_runs`]). The file is locked exclusively while the sweep runs: a
 /// second sweep into it fails with [`SweepError::Locked`] and leaves it alone.
@@ -674,13 +702,53 @@ pub fn sweep_to_file(
         }
         Err(std::fs::TryLockError::Error(e)) => return Err(write_err(e)),
     }
+    // A regular file is cut to what is kept; a device or pipe (`/dev/null`) is written as is.
+    let regular = f.metadata().map(|m| m.is_file()).unwrap_or(false);
+    // Every setting of the sweep, recorded beside a regular file so that --resume continues
+    // only the same sweep (the CSV header names the varied parameters, not the rest).
+    let record = settings_path(path);
+    let settings = format!(
+        "skidpad {}\nbase: {base:?}\ndesign: {design:?}\nshard: {shard:?}\n",
+        env!("CARGO_PKG_VERSION")
+    );
     let (done, keep) = if resume {
+        if regular {
+            match std::fs::read_to_string(&record) {
+                Ok(old) if old == settings => {}
+                Ok(_) => {
+                    return Err(SweepError::ResumeSettings {
+                        path: path.to_path_buf(),
+                        problem: format!("`{}` differs", record.display()),
+                    })
+                }
+                Err(_) => {
+                    return Err(SweepError::ResumeSettings {
+                        path: path.to_path_buf(),
+                        problem: format!("no settings record `{}`", record.display()),
+                    })
+                }
+            }
+        }
         completed_runs(path, design, shard)?
     } else {
         (Default::default(), 0)
     };
-    // A regular file is cut to what is kept; a device or pipe (`/dev/null`) is written as is.
-    let regular = f.metadata().map(|m| m.is_file()).unwrap_or(false);
+    if regular && !resume {
+        let tmp = record.with_file_name(format!(
+            ".tmp-{}-{}",
+            std::process::id(),
+            record
+                .file_name()
+                .and_then(|n| n.to_str())
+                .unwrap_or("settings")
+        ));
+        std::fs::write(&tmp, &settings)
+            .and_then(|()| std::fs::rename(&tmp, &record))
+            .map_err(|source| SweepError::Write {
+                path: record.clone(),
+                source,
+            })?;
+    }
     if keep > 0 {
         // Cut a torn last line, then append after the complete ones.
         f.set_len(keep).map_err(write_err)?;

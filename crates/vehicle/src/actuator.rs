@@ -114,6 +114,12 @@ impl Actuator {
         1.0 - angle.max(rate)
     }
 
+    /// The road-wheel angle at actuator state `delta_f`: the state held within the lock (the
+    /// mechanical stop).
+    pub fn stop<S: Scalar>(&self, delta_f: S) -> S {
+        clamp(delta_f, self.max_angle)
+    }
+
     /// Which limits act for a command `u` at actuator angle `delta_f`.
     pub fn saturation(&self, u: f64, delta_f: f64) -> Saturation {
         let target = u.clamp(-self.max_angle, self.max_angle);
