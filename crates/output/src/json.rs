@@ -148,13 +148,18 @@ pub fn run(spec: &SimSpec, r: &CarRun, tuned: Option<&optimise::Tuned>) -> Value
         "peak_delta_f": r.peak_delta_f,
         "peak_delta_f_rate": r.peak_delta_f_rate,
         "saturated_time": r.saturated_time,
-        "actuator": spec.mcs().map(|_| json!({
-            "model": spec.car.actuator.model.as_str(),
-            "max_angle": spec.car.actuator.max_angle,
-            "max_rate": spec.car.actuator.max_rate,
-            "time_constant": spec.car.actuator.time_constant,
-        })),
-        "anti_windup": spec.mcs().map(|m| m.anti_windup.as_str()),
+        // The limits only where they act.
+        "actuator": spec.mcs().map(|_| if spec.car.actuator.limited() {
+            json!({
+                "model": "limited",
+                "max_angle": spec.car.actuator.max_angle,
+                "max_rate": spec.car.actuator.max_rate,
+                "time_constant": spec.car.actuator.time_constant,
+            })
+        } else {
+            json!({"model": "ideal"})
+        }),
+        "anti_windup": spec.mcs().filter(|_| spec.car.actuator.limited()).map(|m| m.anti_windup.as_str()),
         "rms_tracking": r.rms_tracking.map(|t| json!({"beta": t.beta, "r": t.r})),
         "controller": spec.controller().as_str(),
         "weights": spec.mcs().map(|m| json!({"alpha": m.weights.alpha, "beta_w": m.weights.beta_w, "sigma": m.weights.sigma})),
