@@ -419,12 +419,15 @@ fn closed_loop_figures(
     let mut key = Vec::new();
     for (i, sh) in rows6.iter().enumerate() {
         let s = &sh.run.series;
+        // The added variants dashed, so the paths they coincide with show between the dashes.
+        let mut style = LineStyle::nested(i, i, n6);
+        style.dashed = sh.label.starts_with("added");
         path.series.push(Series {
             label: None,
             points: s.x.iter().copied().zip(s.y.iter().copied()).collect(),
-            style: LineStyle::nested(i, i, n6),
+            style,
         });
-        key.push(Key::line(sh.label.clone(), LineStyle::solid(i)));
+        key.push(Key::line(sh.label.clone(), style));
         if let RunStatus::Spun { .. } = sh.run.status {
             path.markers.push(
                 Marker::new(
@@ -479,7 +482,7 @@ fn closed_loop_figures(
         table(report, rows);
         let _ = writeln!(report);
     }
-    let _ = writeln!(report, "The verdicts on Figs. 8 and 9 are in the claims table above. The nonlinear reference is the high-friction car itself, and MCS makes the plant's rear slip angle α_r follow that car's; the low-friction rear tyre gives less force at the same slip, hence the lower yaw rate. At δ = 0.04 neither reference's yaw rate can be reached (the rear axle bound of Fig. 6), so r stays below r_m.\n");
+    let _ = writeln!(report, "The verdicts on Figs. 8 and 9 are in the claims table above. The nonlinear reference is the high-friction car itself, and MCS makes the plant's rear slip angle α_r follow that car's; its canonical state contains the reference's rate α_r,m' = −β_m' + a_r r_m'/V, which jumps with the step, so at t = 0 the output error and with it δ_f start away from zero (δ_f(0) < 0 in Figs. 8 and 9), where the linear reference starts at δ_f = 0; the low-friction rear tyre gives less force at the same slip, hence the lower yaw rate. At δ = 0.04 neither reference's yaw rate can be reached (the rear axle bound of Fig. 6), so r stays below r_m.\n");
 
     // Fig. 10: simplified vs real plant at δ = 0.03.
     let rows10 = &paper.fig10.runs;
@@ -660,7 +663,7 @@ fn fig11_landscape(
             4,
         ),
         Key::marker(
-            "lost control or spun (Φ = 10⁶ s, drawn at the top)",
+            "lost control or spun (Φ = 10⁶ s: top of the cost panel)",
             MarkerShape::Cross,
             1,
         ),
@@ -793,11 +796,22 @@ pub fn fig7_figure(f7: &Fig7, limited: bool) -> Figure {
             6,
         ));
     }
-    key.push(Key::marker(
-        "simulated, not held (unstable, unsettled or |β| > 10°)",
-        MarkerShape::Cross,
-        6,
-    ));
+    let any_cross = f7.closed.iter().any(|c| {
+        let sims = if limited {
+            &c.simulated_limited
+        } else {
+            &c.simulated
+        };
+        sims.iter()
+            .any(|s| s.residual.is_finite() && fig7_marker(s, lock) == MarkerShape::Cross)
+    });
+    if any_cross {
+        key.push(Key::marker(
+            "simulated, not held (unstable, unsettled or |β| > 10°)",
+            MarkerShape::Cross,
+            6,
+        ));
+    }
     let title = if limited {
         format!(
             "Fig. 7 with the limited actuator ({lock} rad, {} rad/s): LFR car, MCS steady states",

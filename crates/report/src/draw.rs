@@ -328,6 +328,9 @@ fn font(px: f64) -> TextStyle<'static> {
     ("sans-serif", px * PLOTTERS_EM).into_font().color(&BLACK)
 }
 
+/// The space after a subscript, as a share of the text size (so `|δ_f|`'s bar clears the f).
+const SUB_GAP: f64 = 0.12;
+
 /// The size of a subscript of text at `px`: 80 % of it, but never below the smallest font
 /// ([`FONT_PX`] at scale `s`).
 fn sub_px(px: f64, s: f64) -> f64 {
@@ -347,6 +350,7 @@ fn text_width<DB: DrawingBackend>(
             area.estimate_text_size(t, &f)
                 .map(|(w, _)| w as f64)
                 .unwrap_or(0.6 * px * t.chars().count() as f64)
+                + if *sub { SUB_GAP * px } else { 0.0 }
         })
         .sum()
 }
@@ -384,7 +388,8 @@ fn rich<DB: DrawingBackend>(
         pos += area
             .estimate_text_size(&t, &font(size))
             .map(|(w, _)| w as f64)
-            .unwrap_or(0.6 * size * t.chars().count() as f64);
+            .unwrap_or(0.6 * size * t.chars().count() as f64)
+            + if sub { SUB_GAP * px } else { 0.0 };
     }
     Ok(total)
 }

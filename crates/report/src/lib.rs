@@ -258,13 +258,13 @@ impl LineStyle {
             width: 2,
         }
     }
-    /// Line `i` of `n` that may coincide: solid, 2 px for the last and 1.5 px wider for each
-    /// one drawn before it (at most 6 px), so that coinciding lines stay visible as stripes.
+    /// Line `i` of `n` that may coincide: solid, 2 px for the last and 2 px wider for each one
+    /// drawn before it (at most 8 px), so that coinciding lines stay visible as stripes.
     pub fn nested(color: usize, i: usize, n: usize) -> Self {
         Self {
             color,
             dashed: false,
-            width: (2 + (3 * n.saturating_sub(i + 1)) / 2).min(6) as u32,
+            width: (2 + 2 * n.saturating_sub(i + 1)).min(8) as u32,
         }
     }
     /// A dashed line of palette colour `color`.
