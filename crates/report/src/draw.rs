@@ -62,34 +62,44 @@ impl Rect {
         self.x0 < o.x1 && o.x0 < self.x1 && self.y0 < o.y1 && o.y0 < self.y1
     }
 
-    /// Whether the segment `p`–`q` passes through the rectangle (Liang–Barsky).
+    /// Whether the segment `p`–`q` passes through the rectangle.
     fn hits_segment(&self, p: (f64, f64), q: (f64, f64)) -> bool {
-        let (dx, dy) = (q.0 - p.0, q.1 - p.1);
-        let (mut t0, mut t1) = (0.0_f64, 1.0_f64);
-        for (pk, qk) in [
-            (-dx, p.0 - self.x0),
-            (dx, self.x1 - p.0),
-            (-dy, p.1 - self.y0),
-            (dy, self.y1 - p.1),
-        ] {
-            if pk == 0.0 {
-                if qk < 0.0 {
-                    return false;
-                }
+        clip_segment(p, q, (self.x0, self.x1, self.y0, self.y1)).is_some()
+    }
+}
+
+/// The part `[t0, t1]` of the segment `p + t (q − p)`, `t ∈ [0, 1]`, inside the box
+/// `(x0, x1, y0, y1)` (Liang–Barsky), if any.
+fn clip_segment(
+    p: (f64, f64),
+    q: (f64, f64),
+    (x0, x1, y0, y1): (f64, f64, f64, f64),
+) -> Option<(f64, f64)> {
+    let (dx, dy) = (q.0 - p.0, q.1 - p.1);
+    let (mut t0, mut t1) = (0.0_f64, 1.0_f64);
+    for (pk, qk) in [
+        (-dx, p.0 - x0),
+        (dx, x1 - p.0),
+        (-dy, p.1 - y0),
+        (dy, y1 - p.1),
+    ] {
+        if pk == 0.0 {
+            if qk < 0.0 {
+                return None;
+            }
+        } else {
+            let t = qk / pk;
+            if pk < 0.0 {
+                t0 = t0.max(t);
             } else {
-                let t = qk / pk;
-                if pk < 0.0 {
-                    t0 = t0.max(t);
-                } else {
-                    t1 = t1.min(t);
-                }
-                if t0 > t1 {
-                    return false;
-                }
+                t1 = t1.min(t);
+            }
+            if t0 > t1 {
+                return None;
             }
         }
-        true
     }
+    Some((t0, t1))
 }
 
 /// Where a panel's parts ended up, for checking a figure from its own geometry.
@@ -775,35 +785,14 @@ fn visible_runs(
     points: &[(f64, f64)],
     (x0, x1, y0, y1): (f64, f64, f64, f64),
 ) -> Vec<Vec<(f64, f64)>> {
-    let clip = |p: (f64, f64), q: (f64, f64)| -> Option<((f64, f64), (f64, f64))> {
+    let clip = |p: (f64, f64), q: (f64, f64)| {
         let (dx, dy) = (q.0 - p.0, q.1 - p.1);
-        let (mut t0, mut t1) = (0.0_f64, 1.0_f64);
-        for (pk, qk) in [
-            (-dx, p.0 - x0),
-            (dx, x1 - p.0),
-            (-dy, p.1 - y0),
-            (dy, y1 - p.1),
-        ] {
-            if pk == 0.0 {
-                if qk < 0.0 {
-                    return None;
-                }
-            } else {
-                let t = qk / pk;
-                if pk < 0.0 {
-                    t0 = t0.max(t);
-                } else {
-                    t1 = t1.min(t);
-                }
-                if t0 > t1 {
-                    return None;
-                }
-            }
-        }
-        Some((
-            (p.0 + t0 * dx, p.1 + t0 * dy),
-            (p.0 + t1 * dx, p.1 + t1 * dy),
-        ))
+        clip_segment(p, q, (x0, x1, y0, y1)).map(|(t0, t1)| {
+            (
+                (p.0 + t0 * dx, p.1 + t0 * dy),
+                (p.0 + t1 * dx, p.1 + t1 * dy),
+            )
+        })
     };
     let mut runs: Vec<Vec<(f64, f64)>> = vec![Vec::new()];
     let finite = |p: &(f64, f64)| p.0.is_finite() && p.1.is_finite();
