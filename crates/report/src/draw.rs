@@ -466,14 +466,14 @@ fn draw_panel<DB: DrawingBackend>(
         (LABEL_PX * 1.4 + 6.0) * s
     };
     let margin = 10.0 * s;
-    let x_area = (FONT_PX * 1.3 + LABEL_PX * 1.4 + 6.0) * s;
+    let x_area = (FONT_PX * 1.3 + LABEL_PX * 1.4 + 11.0) * s;
     let y_ticks_w = {
         let (keys, d, sci) = tick_labels(y0, y1, 6);
         keys.iter()
             .map(|k| text_width(area, &fmt_tick(*k, d, sci, y1 - y0), FONT_PX * s, s))
             .fold(0.0, f64::max)
     };
-    let y_area = y_ticks_w + (LABEL_PX * 1.4 + 14.0) * s;
+    let y_area = y_ticks_w + (LABEL_PX * 1.4 + 19.0) * s;
     let geom = (margin, title_h, x_area, y_area);
     // The plotting area as plotters lays it out, from a chart built on the ranges so far
     // (building draws nothing).
@@ -559,6 +559,8 @@ fn draw_panel<DB: DrawingBackend>(
         .light_line_style(RGBColor(235, 235, 235))
         .bold_line_style(RGBColor(215, 215, 215))
         .axis_style(BLACK.stroke_width(s.round().max(1.0) as u32))
+        // Tick marks of 5 px (0.85 mm printed), pointing out of the frame.
+        .set_all_tick_mark_size((5.0 * s) as i32)
         .draw()
         .map_err(DrawError::of)?;
     // Titles and axis labels (with subscripts).
@@ -585,7 +587,7 @@ fn draw_panel<DB: DrawingBackend>(
         &panel.x_label,
         (
             (plot_abs.x0 + plot_abs.x1) / 2.0,
-            plot_abs.y1 + FONT_PX * 1.3 * s + 6.0 * s,
+            plot_abs.y1 + FONT_PX * 1.3 * s + 11.0 * s,
         ),
         LABEL_PX * s,
         Align::Center,
@@ -596,7 +598,7 @@ fn draw_panel<DB: DrawingBackend>(
         area,
         &panel.y_label,
         (
-            plot_abs.x0 - y_ticks_w - (LABEL_PX * 1.3 + 10.0) * s,
+            plot_abs.x0 - y_ticks_w - (LABEL_PX * 1.3 + 15.0) * s,
             (plot_abs.y0 + plot_abs.y1) / 2.0,
         ),
         LABEL_PX * s,
