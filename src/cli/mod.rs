@@ -111,6 +111,14 @@ impl CarArgs {
             None => Ok((Car::paper(self.road), self.road.as_str().to_string())),
         }
     }
+
+    /// The car as a figure title names it, `LFR car` or `car FILE` (no file is read).
+    pub fn title(&self) -> String {
+        match &self.vehicle {
+            Some(p) => format!("car {}", p.display()),
+            None => format!("{} car", self.road.as_str().to_uppercase()),
+        }
+    }
 }
 
 /// Parses `lo,hi`-style pairs of finite numbers for the option `--what`.

@@ -115,11 +115,7 @@ pub fn run_continue(a: &ContinueArgs) -> Result<(), CliError> {
             a.param.as_str()
         );
         write_branch_csv(&branch, &dir.join(format!("{stem}.csv"))).map_err(CliError::runtime)?;
-        let car = if a.car.vehicle.is_some() {
-            format!("car {car_name}")
-        } else {
-            format!("{} car", car_name.to_uppercase())
-        };
+        let car = a.car.title();
         let fig = diagram_figure(
             &format!(
                 "Equilibria against {}, {car}",

@@ -72,16 +72,6 @@ fn windows(a: &MapArgs, second: Param, delta_half: f64) -> Result<(Window2, Wind
     Ok((lo, hi))
 }
 
-/// The car as a title names it: `LFR car`, or `car FILE`.
-fn car_title(c: &CarArgs) -> Result<String, CliError> {
-    let (_, name) = c.load()?;
-    Ok(if c.vehicle.is_some() {
-        format!("car {name}")
-    } else {
-        format!("{} car", name.to_uppercase())
-    })
-}
-
 /// The symbol of a second map parameter, for titles.
 fn symbol(p: Param) -> &'static str {
     match p {
@@ -194,7 +184,7 @@ fn run_closed_loop_map(a: &MapArgs, second: Param) -> Result<(), CliError> {
             &format!(
                 "MCS closed loop vs open loop in (δ, {}), {}",
                 symbol(second),
-                car_title(&a.car)?
+                a.car.title()
             ),
             &rows,
             &open,

@@ -56,12 +56,8 @@ pub fn run_portrait(a: &PortraitArgs) -> Result<(), CliError> {
     if a.controller == Controller::Mcs {
         return Err(usage!("--controller mcs: the MCS closed loop has 7 dynamic states (plant, reference, gains), so it has no (β, r) phase plane; closed-loop portraits are not built"));
     }
-    let (car, name) = a.car.load()?;
-    let name = if a.car.vehicle.is_some() {
-        format!("car {name}")
-    } else {
-        format!("{} car", name.to_uppercase())
-    };
+    let (car, _) = a.car.load()?;
+    let name = a.car.title();
     let w = [window(&a.beta, "beta")?, window(&a.r, "r")?];
     if !a.delta.is_finite() {
         return Err(usage!("--delta {}: expected a finite angle", a.delta));

@@ -40,12 +40,7 @@ pub fn run_simulate(a: &SimulateArgs) -> Result<(), CliError> {
     }
     if let Some(dir) = &a.out {
         write_run(dir, "simulation", &r).map_err(CliError::runtime)?;
-        let (_, car) = a.car.load()?;
-        let car = if a.car.vehicle.is_some() {
-            format!("car {car}")
-        } else {
-            format!("{} car", car.to_uppercase())
-        };
+        let car = a.car.title();
         let label = match spec.mcs() {
             None => format!("no controller, {} plant", spec.plant().as_str()),
             Some(m) => format!(

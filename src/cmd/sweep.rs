@@ -4,9 +4,7 @@ use crate::cli::{note, out, print_json, spec_from, CliError, SimulateArgs};
 use crate::usage;
 use clap::Args;
 use skidpad_analysis::fold_curves;
-use skidpad_report::{
-    render, Figure, Key, LineStyle, Marker, MarkerShape, Panel, Series, SINGLE_COLUMN,
-};
+use skidpad_report::{render, Figure, Key, LineStyle, Marker, MarkerShape, Panel, SINGLE_COLUMN};
 use skidpad_study::sweep::{
     check_design, summary, sweep_to_file, Design, RowStatus, Shard, SweepError, SweepParam,
 };
@@ -267,15 +265,9 @@ fn sweep_figure(
             )
             .map_err(CliError::from_diagram)?;
             for c in &curves {
-                panel.series.push(Series {
-                    label: None,
-                    points: c
-                        .points
-                        .iter()
-                        .map(|p| (p.params[1], p.params[0]))
-                        .collect(),
-                    style: LineStyle::solid(6),
-                });
+                panel
+                    .series
+                    .push(skidpad_output::fold_curve_series(c, LineStyle::solid(6)));
             }
             if !curves.is_empty() {
                 key.push(Key::line("open-loop fold curve (LP)", LineStyle::solid(6)));

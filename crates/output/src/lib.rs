@@ -25,7 +25,9 @@ mod run;
 pub mod text;
 
 pub use branch::{axis_label, branch_csv, branch_series, diagram_figure, write_branch_csv};
-pub use map::{closed_loop_map_figure, map_figure, write_closed_loop_scan, write_curves};
+pub use map::{
+    closed_loop_map_figure, fold_curve_series, map_figure, write_closed_loop_scan, write_curves,
+};
 pub use portrait::{portrait_figure, write_separatrices};
 pub use run::{run_figure, write_run};
 

@@ -7,6 +7,19 @@ use skidpad_report::{
 use skidpad_vehicle::Param;
 use std::path::{Path, PathBuf};
 
+/// A fold curve as a line with the second parameter on x and δ on y, unlabelled.
+pub fn fold_curve_series(c: &FoldCurve, style: LineStyle) -> Series {
+    Series {
+        label: None,
+        points: c
+            .points
+            .iter()
+            .map(|p| (p.params[1], p.params[0]))
+            .collect(),
+        style,
+    }
+}
+
 /// The map figure: `δ` at the fold against the second parameter, one colour per set of curves.
 pub fn map_figure(title: &str, curves: &[(&[FoldCurve], String)], second: Param) -> Figure {
     let unit = match second {
@@ -22,15 +35,9 @@ pub fn map_figure(title: &str, curves: &[(&[FoldCurve], String)], second: Param)
     };
     for (ci, (cs, name)) in curves.iter().enumerate() {
         for (k, c) in cs.iter().enumerate() {
-            panel.series.push(Series {
-                label: (k == 0).then(|| name.clone()),
-                points: c
-                    .points
-                    .iter()
-                    .map(|p| (p.params[1], p.params[0]))
-                    .collect(),
-                style: LineStyle::solid(ci),
-            });
+            let mut s = fold_curve_series(c, LineStyle::solid(ci));
+            s.label = (k == 0).then(|| name.clone());
+            panel.series.push(s);
             for s in &c.special_points {
                 panel.markers.push(Marker::new(
                     (s.params[1], s.params[0]),
@@ -168,15 +175,7 @@ pub fn closed_loop_map_figure(
         }
     }
     for c in open {
-        panel.series.push(Series {
-            label: None,
-            points: c
-                .points
-                .iter()
-                .map(|p| (p.params[1], p.params[0]))
-                .collect(),
-            style: LineStyle::solid(0),
-        });
+        panel.series.push(fold_curve_series(c, LineStyle::solid(0)));
     }
     if lo.is_finite() && hi > lo {
         let pad = 0.05 * (hi - lo);

@@ -118,6 +118,27 @@ pub struct ClosedLoopCurve {
     pub simulated_limited: Vec<SimulatedSteadyState>,
 }
 
+impl ClosedLoopCurve {
+    /// The continued steady states as physical `(δ, β, r)` of the paper's low-friction car (the
+    /// canonical plant's states mapped back).
+    pub fn beta_r(&self) -> Vec<(f64, f64, f64)> {
+        let car = Car::paper(Road::Low);
+        let can = skidpad_vehicle::Canonical { car };
+        self.curve
+            .points
+            .iter()
+            .map(|p| {
+                let (b, r) = if self.plant == Plant::Canonical {
+                    can.to_single_track(p.state[0], p.state[1], car.vehicle.speed, 1.0)
+                } else {
+                    (p.state[0], p.state[1])
+                };
+                (p.param, b, r)
+            })
+            .collect()
+    }
+}
+
 /// Fig. 7: open-loop and closed-loop steady states against `δ`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Fig7 {

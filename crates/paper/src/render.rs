@@ -717,9 +717,6 @@ pub fn fig7_marker_name(m: MarkerShape) -> &'static str {
 pub fn fig7_figure(f7: &Fig7, limited: bool) -> Figure {
     let w = f7.window;
     let lock = f7.limits.max_angle;
-    let can = skidpad_vehicle::Canonical {
-        car: Car::paper(Road::Low),
-    };
     let mut panels = Vec::new();
     for (k, name, unit) in [(0usize, "β", "β [rad]"), (1, "r", "r [rad/s]")] {
         let mut panel = Panel {
@@ -738,17 +735,9 @@ pub fn fig7_figure(f7: &Fig7, limited: bool) -> Figure {
         let n = f7.closed.len();
         for (ci, c) in f7.closed.iter().enumerate() {
             let pts: Vec<(f64, f64)> = c
-                .curve
-                .points
-                .iter()
-                .map(|p| {
-                    let (b, r) = if c.plant == Plant::Canonical {
-                        can.to_single_track(p.state[0], p.state[1], 20.0, 1.0)
-                    } else {
-                        (p.state[0], p.state[1])
-                    };
-                    (p.param, if k == 0 { b } else { r })
-                })
+                .beta_r()
+                .into_iter()
+                .map(|(d, b, r)| (d, if k == 0 { b } else { r }))
                 .collect();
             panel.series.push(Series {
                 label: None,
@@ -834,9 +823,6 @@ fn fig7(f7: &Fig7, out: &Out<'_>, report: &mut String) -> Result<Vec<PathBuf>, P
     let w = f7.window;
     let lock = f7.limits.max_angle;
     let open = &f7.open;
-    let can = skidpad_vehicle::Canonical {
-        car: Car::paper(Road::Low),
-    };
     // The continued curves in physical (β, r) with δ_f: the reduced system's own eigenvalues
     // say nothing about the loop's stability, so none are written here.
     for c in &f7.closed {
@@ -849,17 +835,10 @@ fn fig7(f7: &Fig7, out: &Out<'_>, report: &mut String) -> Result<Vec<PathBuf>, P
             }
         ));
         let rows: Vec<Vec<f64>> = c
-            .curve
-            .points
-            .iter()
-            .map(|q| {
-                let (b, r) = if c.plant == Plant::Canonical {
-                    can.to_single_track(q.state[0], q.state[1], 20.0, 1.0)
-                } else {
-                    (q.state[0], q.state[1])
-                };
-                vec![q.param, b, r, q.state[2]]
-            })
+            .beta_r()
+            .into_iter()
+            .zip(&c.curve.points)
+            .map(|((d, b, r), q)| vec![d, b, r, q.state[2]])
             .collect();
         write_csv(&p, &["delta", "beta", "r", "delta_f"], &rows)?;
         files.push(p);

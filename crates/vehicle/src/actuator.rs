@@ -98,8 +98,7 @@ impl Actuator {
     /// closed loop's vector field stays continuous (at `u = 0` and at `target = δ_f`, where the
     /// directions flip, the limits are inactive).
     pub fn integration_factor(&self, u: f64, delta_f: f64, push: f64) -> f64 {
-        let target = u.clamp(-self.max_angle, self.max_angle);
-        let want = (target - delta_f) / self.time_constant;
+        let want = self.demand(u, delta_f);
         let depth = |excess: f64, limit: f64| (excess / (0.1 * limit)).clamp(0.0, 1.0);
         let angle = if push * u > 0.0 {
             depth(u.abs() - self.max_angle, self.max_angle)
@@ -122,11 +121,15 @@ impl Actuator {
 
     /// Which limits act for a command `u` at actuator angle `delta_f`.
     pub fn saturation(&self, u: f64, delta_f: f64) -> Saturation {
-        let target = u.clamp(-self.max_angle, self.max_angle);
         Saturation {
             angle: u.abs() > self.max_angle,
-            rate: ((target - delta_f) / self.time_constant).abs() > self.max_rate,
+            rate: self.demand(u, delta_f).abs() > self.max_rate,
         }
+    }
+
+    /// The rate the servo asks for before the rate limit: towards the command held in the lock.
+    fn demand(&self, u: f64, delta_f: f64) -> f64 {
+        (u.clamp(-self.max_angle, self.max_angle) - delta_f) / self.time_constant
     }
 }
 
