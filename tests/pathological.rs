@@ -39,22 +39,7 @@ fn assert_no_null(v: &Value, path: &str) {
         }
         Value::Object(m) => {
             for (k, x) in m {
-                let allowed_null = [
-                    "spin_time",
-                    "lost_control_at",
-                    "actuator",
-                    "anti_windup",
-                    "failure",
-                    "rms_tracking",
-                    "weights",
-                    "c_e",
-                    "c_e_tuning",
-                    "label",
-                    "normal_form",
-                    "frequency",
-                    "forward",
-                    "backward",
-                ];
+                let allowed_null = skidpad_output::json::OPTIONAL_FIELDS;
                 if x.is_null() {
                     assert!(allowed_null.contains(&k.as_str()), "null at {path}.{k}");
                 }

@@ -46,7 +46,8 @@ impl CliError {
         use skidpad_cont::ContError as C;
         match e {
             D::Continuation(C::StartNotConverged { .. } | C::StartTangent)
-            | D::Unreachable { .. } => CliError::runtime(e),
+            | D::Unreachable { .. }
+            | D::Settle { .. } => CliError::runtime(e),
             _ => CliError::usage(e),
         }
     }

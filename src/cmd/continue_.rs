@@ -3,7 +3,7 @@
 use crate::cli::{note, out, prepare_out_dir, print_json, CarArgs, CliError};
 use crate::usage;
 use clap::Args;
-use skidpad_analysis::{diagram, DiagramSpec};
+use skidpad_analysis::{diagram, DiagramSpec, Start};
 use skidpad_cont::ContinuationPar;
 use skidpad_output::{diagram_figure, json, text, write_branch_csv};
 use skidpad_vehicle::{ModelKind, Param};
@@ -45,6 +45,21 @@ pub struct ContinueArgs {
     /// Point budget per direction (at most 10^6).
     #[arg(long, default_value_t = ContinuationPar::default().max_points, allow_hyphen_values = true)]
     pub max_points: usize,
+    /// Start from this state guess `beta,r` [rad, rad/s] instead of straight-ahead driving
+    /// (Newton's method first): any equilibrium, on any branch.
+    #[arg(long, allow_hyphen_values = true)]
+    pub start: Option<String>,
+    /// The free parameter's value at --start (default: delta 0, the car's speed, mu 1).
+    #[arg(long, allow_hyphen_values = true)]
+    pub at: Option<f64>,
+    /// With --start: simulate the open-loop car this many seconds from it first and start from
+    /// where it settles [s].
+    #[arg(long, allow_hyphen_values = true)]
+    pub settle: Option<f64>,
+    /// Branch switching: follow the second branch through special point N of the table
+    /// (1-based; a BP, or a BT where a branch crosses); both branches are written.
+    #[arg(long)]
+    pub switch: Option<usize>,
     /// Print one JSON document on stdout instead of the table.
     #[arg(long)]
     pub json: bool,
@@ -96,17 +111,67 @@ pub fn run_continue(a: &ContinueArgs) -> Result<(), CliError> {
     if let Some(ds_max) = a.ds_max {
         spec.options.ds_max = ds_max;
     }
+    match (&a.start, a.at, a.settle) {
+        (None, Some(_), _) => return Err(usage!("--at gives the free parameter's value at --start; without --start the branch starts at straight-ahead driving")),
+        (None, _, Some(_)) => return Err(usage!("--settle simulates from the --start state; give --start beta,r")),
+        (Some(st), at, settle) => {
+            let (beta, r) = crate::cli::parse_pair(st, "start", "beta,r: two finite numbers [rad, rad/s]")?;
+            let at = at.unwrap_or(match a.param {
+                Param::Delta => 0.0,
+                Param::Speed => spec.speed,
+                Param::Mu => 1.0,
+            });
+            if !at.is_finite() || at < window.0 || at > window.1 {
+                return Err(usage!(
+                    "--at {at}: expected a value of {} inside the window {}..{}",
+                    a.param.as_str(),
+                    window.0,
+                    window.1
+                ));
+            }
+            spec.start = match settle {
+                None => Start::State { state: vec![beta, r], at },
+                Some(t) if t.is_finite() && t > 0.0 && t <= 1e4 => Start::Settle {
+                    state: vec![beta, r],
+                    at,
+                    time: t,
+                },
+                Some(t) => return Err(usage!("--settle {t}: expected a positive time of at most 10^4 s")),
+            };
+        }
+        (None, None, None) => {}
+    }
     let branch = diagram(&spec).map_err(CliError::from_diagram)?;
+    let title = format!("{car_name}, model {}", a.model.as_str());
+    let second = match a.switch {
+        None => None,
+        Some(k) => {
+            Some(skidpad_analysis::switch(&spec, &branch, k).map_err(CliError::from_diagram)?)
+        }
+    };
     if a.json {
-        let doc = json::branch(&branch, &car_name, a.model);
+        let mut doc = json::branch(&branch, &car_name, a.model);
+        if let Some(b2) = &second {
+            doc["switched"] = json::branch(b2, &car_name, a.model);
+        }
         print_json(&doc)?;
     } else {
-        out(&text::special_points(
-            &branch,
-            &format!("{car_name}, model {}", a.model.as_str()),
-        ))?;
+        out(&text::special_points(&branch, &title))?;
+        if let Some(b2) = &second {
+            out(&format!(
+                "\nsecond branch, switched at special point {}:\n",
+                a.switch.unwrap_or(0)
+            ))?;
+            out(&text::special_points(b2, &title))?;
+        }
     }
     note(&format!("skidpad continue: {}", branch.stop_summary()));
+    if let Some(b2) = &second {
+        note(&format!(
+            "skidpad continue: second branch: {}",
+            b2.stop_summary()
+        ));
+    }
     if let Some(dir) = &a.out {
         let stem = format!(
             "branch_{}_{}_{}",
@@ -115,6 +180,10 @@ pub fn run_continue(a: &ContinueArgs) -> Result<(), CliError> {
             a.param.as_str()
         );
         write_branch_csv(&branch, &dir.join(format!("{stem}.csv"))).map_err(CliError::runtime)?;
+        if let Some(b2) = &second {
+            write_branch_csv(b2, &dir.join(format!("{stem}_switched.csv")))
+                .map_err(CliError::runtime)?;
+        }
         let car = a.car.title();
         let fig = diagram_figure(
             &format!(
@@ -125,7 +194,16 @@ pub fn run_continue(a: &ContinueArgs) -> Result<(), CliError> {
                     Param::Mu => "μ",
                 }
             ),
-            &[(&branch, a.model.description().to_string())],
+            &match &second {
+                None => vec![(&branch, a.model.description().to_string())],
+                Some(b2) => vec![
+                    (&branch, a.model.description().to_string()),
+                    (
+                        b2,
+                        format!("second branch (switched at {})", a.switch.unwrap_or(0)),
+                    ),
+                ],
+            },
             None,
         );
         skidpad_report::render(&fig, &dir.join(&stem)).map_err(CliError::runtime)?;

@@ -31,6 +31,36 @@ pub struct DiagramSpec {
     pub mu: f64,
     /// Engine options (the window fields are overwritten by `window`).
     pub options: ContinuationPar,
+    /// Where the branch starts (straight-ahead driving by default).
+    pub start: Start,
+}
+
+/// Where a branch starts.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub enum Start {
+    /// The straight-ahead equilibrium `x = 0` at `δ = 0`, carried to the fixed `δ` when `δ` is
+    /// not free (the paper's diagrams).
+    #[default]
+    StraightAhead,
+    /// Any equilibrium: Newton's method from the state guess `state` with the free parameter at
+    /// `at` (the other parameters fixed as the spec says).
+    State {
+        /// State guess `(β, r)`.
+        state: Vec<f64>,
+        /// The free parameter's start value.
+        at: f64,
+    },
+    /// The end state of a simulation: the open-loop car is integrated for `time` seconds from
+    /// `state` at the start parameters, and Newton's method starts from where it ends (a stable
+    /// steady state the car settles into, whichever branch it lies on).
+    Settle {
+        /// Initial state `(β, r)` of the simulation.
+        state: Vec<f64>,
+        /// The free parameter's value (held during the simulation).
+        at: f64,
+        /// Simulated time \[s\].
+        time: f64,
+    },
 }
 
 impl DiagramSpec {
@@ -45,6 +75,7 @@ impl DiagramSpec {
             speed: car.vehicle.speed,
             mu: 1.0,
             options: step_defaults(free.default_window()),
+            start: Start::StraightAhead,
         }
     }
 
@@ -90,6 +121,28 @@ pub enum DiagramError {
     /// A stability map needs a second parameter other than `δ`.
     #[error("a stability map is drawn in delta and a second parameter: speed or mu, not {0}")]
     SecondParam(Param),
+    /// A start state has the wrong length, or a value that is not finite.
+    #[error("start state: expected {expected} finite values (beta, r), got {got:?}")]
+    StartState {
+        /// Values expected.
+        expected: usize,
+        /// What was given.
+        got: Vec<f64>,
+    },
+    /// The settling simulation of [`Start::Settle`] did not complete.
+    #[error("the settling simulation from the start state did not complete: {status}")]
+    Settle {
+        /// Its status.
+        status: String,
+    },
+    /// Branch switching at a special point failed (or the point is not a BP/BT).
+    #[error("special point {index} of the branch: {reason}")]
+    Switch {
+        /// 1-based index into the branch's special points.
+        index: usize,
+        /// Why.
+        reason: String,
+    },
     /// The branch from the origin does not reach the requested fixed steering angle.
     #[error("no equilibrium connected to the straight-ahead state exists at delta = {delta}: the branch from delta = 0 turns back at delta = {turn:.6} (a fold)")]
     Unreachable {
@@ -114,6 +167,34 @@ pub fn diagram(spec: &DiagramSpec) -> Result<Branch, DiagramError> {
     }
     let model = VehicleModel::new(spec.car, spec.model);
     let mut params = vec![0.0, spec.speed, spec.mu];
+    let par = ContinuationPar {
+        p_min: spec.window.0,
+        p_max: spec.window.1,
+        ..spec.options.clone()
+    };
+    match &spec.start {
+        Start::StraightAhead => {}
+        Start::State { state, at } | Start::Settle { state, at, .. } => {
+            if state.len() != 2 || state.iter().chain([at]).any(|v| !v.is_finite()) {
+                return Err(DiagramError::StartState {
+                    expected: 2,
+                    got: state.clone(),
+                });
+            }
+            params[DELTA] = spec.delta;
+            params[spec.free.index()] = *at;
+            let mut x0 = state.clone();
+            if let Start::Settle { time, .. } = &spec.start {
+                finite_positive("settle time", *time)?;
+                x0 = settle(&model, &params, &x0, *time)?;
+            }
+            return Ok(continuation(
+                &Problem::new(model, params, spec.free.index()),
+                &x0,
+                &par,
+            )?);
+        }
+    }
     let mut x0 = vec![0.0, 0.0];
     if spec.free != Param::Delta && spec.delta != 0.0 {
         let par = ContinuationPar {
@@ -158,16 +239,75 @@ pub fn diagram(spec: &DiagramSpec) -> Result<Branch, DiagramError> {
         params[DELTA] = 0.0;
         x0 = vec![0.0, 0.0];
     }
-    let par = ContinuationPar {
-        p_min: spec.window.0,
-        p_max: spec.window.1,
-        ..spec.options.clone()
-    };
     Ok(continuation(
         &Problem::new(model, params, spec.free.index()),
         &x0,
         &par,
     )?)
+}
+
+/// The open-loop car integrated for `time` seconds from `x0` at `params` (DOPRI5, the
+/// integrator's default tolerances); its end state, or why the run did not complete.
+fn settle(
+    model: &VehicleModel,
+    params: &[f64],
+    x0: &[f64],
+    time: f64,
+) -> Result<Vec<f64>, DiagramError> {
+    use skidpad_sim::{simulate, Constant, Output, SimOptions, Status};
+    let opts = SimOptions {
+        output: Output::End,
+        ..Default::default()
+    };
+    let tr =
+        simulate(model, &Constant(params.to_vec()), x0, 0.0, time, &opts, &[]).map_err(|e| {
+            DiagramError::Settle {
+                status: e.to_string(),
+            }
+        })?;
+    match tr.status {
+        Status::Completed => Ok(tr.final_state().to_vec()),
+        other => Err(DiagramError::Settle {
+            status: format!("{other:?}"),
+        }),
+    }
+}
+
+/// The second branch through the special point number `index` (1-based, in the order of
+/// [`Branch::special_points`]) of `branch`, computed from `spec` (its car, model and options):
+/// branch switching at a BP or at a BT where a branch crosses.
+pub fn switch(spec: &DiagramSpec, branch: &Branch, index: usize) -> Result<Branch, DiagramError> {
+    let sp = index
+        .checked_sub(1)
+        .and_then(|i| branch.special_points.get(i))
+        .ok_or_else(|| DiagramError::Switch {
+            index,
+            reason: format!(
+                "the branch has {} special points",
+                branch.special_points.len()
+            ),
+        })?;
+    if sp.second_tangent.is_none() {
+        return Err(DiagramError::Switch {
+            index,
+            reason: format!(
+                "the {} point at {} = {} has no second branch to switch to (only a confirmed BP, or a BT where a branch crosses, has one)",
+                sp.label, branch.param_name, sp.param
+            ),
+        });
+    }
+    let model = VehicleModel::new(spec.car, spec.model);
+    let par = ContinuationPar {
+        p_min: spec.window.0,
+        p_max: spec.window.1,
+        ..spec.options.clone()
+    };
+    skidpad_cont::switch_branch(&model, branch, sp, &par, &mut skidpad_cont::NoObserver).map_err(
+        |e| DiagramError::Switch {
+            index,
+            reason: e.to_string(),
+        },
+    )
 }
 
 /// The fold (limit-point) curves of a car in `δ` and a second parameter (`speed` or `mu`):

@@ -25,7 +25,7 @@
 pub mod diagram;
 pub mod portrait;
 
-pub use diagram::{diagram, fold_curves, step_defaults, DiagramError, DiagramSpec};
+pub use diagram::{diagram, fold_curves, step_defaults, switch, DiagramError, DiagramSpec, Start};
 pub use portrait::{
     car_portrait, car_portrait_with_progress, Basin, EqType, Equilibrium, Portrait, PortraitSpec,
 };

@@ -15,9 +15,17 @@ skidpad_core::named_enum! {
         /// Hopf point: a pair of eigenvalues `±iω`, `ω > 0`, crosses the imaginary axis.
         #[serde(rename = "H")]
         Hopf = "H",
-        /// Branch point: two branches of equilibria cross.
+        /// Branch point: two branches of equilibria cross (`F_z` has rank `n − 1`); labelled so
+        /// only when the second branch was found ([`SpecialPoint::second_tangent`]).
         #[serde(rename = "BP")]
         Bp = "BP",
+        /// Double zero eigenvalue (Bogdanov–Takens type): `∂F/∂x` has a zero eigenvalue of
+        /// algebraic multiplicity two, and is not zero. Generic only in two parameters (where an
+        /// LP curve and an H curve meet); on a one-parameter branch it appears when a structure
+        /// forces it — for a car, both axles reaching their peak force at the same steady turn.
+        /// Found where the branch-point test changes sign; a second branch may cross there too.
+        #[serde(rename = "BT")]
+        Bt = "BT",
     }
 }
 
@@ -100,6 +108,11 @@ pub struct SpecialPoint {
     pub tangent: Vec<f64>,
     /// Null vectors (LP) or critical eigenvector (H); `None` for BP or when not computable.
     pub kernel: Option<Kernel>,
+    /// At a BP (always) or a BT (when a branch crosses there): the unit tangent of the second
+    /// branch, from the bifurcation equation and confirmed by a corrector step onto it; start
+    /// [`crate::switch_branch`] from the point to follow it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub second_tangent: Option<Vec<f64>>,
 }
 
 /// Why one direction of a continuation stopped.
@@ -250,7 +263,28 @@ pub struct Branch {
     pub stats: Stats,
 }
 
+impl Point {
+    /// Eigenvalues with positive real part: 0 for a stable point, the dimension of the unstable
+    /// manifold otherwise (1 for a saddle of a planar system).
+    pub fn unstable_dim(&self) -> usize {
+        self.eigenvalues.iter().filter(|e| e.re > 0.0).count()
+    }
+}
+
 impl Branch {
+    /// The regular points just before and just after the special point `sp` along the branch
+    /// (skipping other special points at its index): where the stability on either side of it
+    /// is read. `None` at an end of the branch.
+    pub fn sides(&self, sp: &SpecialPoint) -> (Option<&Point>, Option<&Point>) {
+        let i = sp.index.min(self.points.len());
+        let before = self.points[..i].iter().rev().find(|p| p.label.is_none());
+        let after = self
+            .points
+            .get(i + 1..)
+            .and_then(|r| r.iter().find(|p| p.label.is_none()));
+        (before, after)
+    }
+
     /// The parameter vector at the special point `sp` of this branch, checked for a two-parameter
     /// continuation in the branch's free parameter and `pb`.
     pub fn params_at(&self, sp: &SpecialPoint, pb: usize) -> Result<Vec<f64>, crate::ContError> {

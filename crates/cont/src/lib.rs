@@ -28,14 +28,19 @@
 //! differentiation (`num-dual`), eigenvalues by faer. Test functions: the parameter component of
 //! the tangent (LP), `∏_{i<j}(λᵢ+λⱼ)` (H; neutral saddles are discarded), and the determinant of
 //! the augmented Jacobian `[F_z; τᵀ]` (BP). LPs are located by Newton on the minimally augmented
-//! fold system ([`fold`]), H and BP by Illinois iteration along the branch.
+//! fold system ([`fold`]), H and BP by Illinois iteration along the branch. A zero of the BP test
+//! is a BP only when the second branch is found there ([`switch`]: the bifurcation equation and a
+//! corrector step onto the second branch); where `∂F/∂x` has a double zero eigenvalue it is
+//! labelled BT, and an H point that coincides with it is the same point and merged into it.
 
+pub mod bp;
 pub mod branch;
 pub mod fold;
 pub mod foldcurve;
 pub mod hopfcurve;
 pub mod lyapunov;
 pub mod palc;
+pub mod switch;
 
 pub use branch::{Branch, Kernel, Label, Location, Point, SpecialPoint, Stats, StopReason};
 pub use foldcurve::{
@@ -44,10 +49,11 @@ pub use foldcurve::{
 };
 pub use hopfcurve::{hopf_curve, hopf_curve_from, HopfCurve, HopfPoint, HopfStart, HopfSystem};
 pub use palc::{
-    continuation, continuation_with_observer, project_on_curve, ContError, ContinuationPar,
-    Directions, Event, Flow, NoObserver, Observer, Palc, Problem, Step,
+    continuation, continuation_from_point, continuation_with_observer, project_on_curve, ContError,
+    ContinuationPar, Directions, Event, Flow, NoObserver, Observer, Palc, Problem, Step,
 };
 /// The problem interface and the Newton solve, from the bottom layer.
 pub use skidpad_core::{
     newton::solve_equilibrium, Eigenvalue, EvalCounts, Evaluator, Scalar, System,
 };
+pub use switch::{crossing, second_tangent, switch_branch, Crossing};

@@ -557,3 +557,135 @@ fn fold_normal_form_with_non_axis_null_vectors() {
         "{q:?}"
     );
 }
+
+// Pitchfork x' = p x − x³ with a stable state coupled in: the trivial branch x = 0 and the
+// second branch p = x² cross at the origin; y = x² / 2 on both.
+system!(Pitchfork, 2, 1, |x, p, f| {
+    f[0] = p[0] * x[0] - x[0] * x[0] * x[0];
+    f[1] = -x[1] + x[0] * x[0] * 0.5;
+});
+
+/// Switches at the only BP of `b` and checks every point of the second branch against
+/// `on_second(x, p) = 0` and the BP's second tangent against `t2` (up to sign).
+fn switch_and_check<M: System>(
+    sys: &M,
+    b: &skidpad_cont::Branch,
+    on_second: impl Fn(&[f64], f64) -> f64,
+    t2: &[f64],
+) -> skidpad_cont::Branch {
+    let bp: Vec<&SpecialPoint> = b.special(Label::Bp).collect();
+    assert_eq!(bp.len(), 1, "{:?}", b.special_points);
+    let t = bp[0].second_tangent.as_ref().expect("the BP is confirmed");
+    let c: f64 = t.iter().zip(t2).map(|(a, b)| a * b).sum();
+    assert!(
+        (c.abs() - 1.0).abs() < 1e-10,
+        "second tangent {t:?}, expected ±{t2:?}"
+    );
+    let second = skidpad_cont::switch_branch(
+        sys,
+        b,
+        bp[0],
+        &par(-1.0, 1.0),
+        &mut skidpad_cont::NoObserver,
+    )
+    .unwrap();
+    assert!(second.points.len() > 20, "{}", second.points.len());
+    for pt in &second.points {
+        let r = on_second(&pt.state, pt.param);
+        // Within 10⁻⁴ of the branch point the two branches are closer than the corrector's
+        // tolerance resolves: the special points located there are only good to about 10⁻⁹.
+        let near = pt.state[0].abs().max(pt.param.abs()) < 1e-4;
+        let tol = if near { 1e-8 } else { 1e-10 };
+        assert!(
+            r.abs() < tol,
+            "off the second branch by {r:e} at p = {}",
+            pt.param
+        );
+    }
+    // The second branch passes back through the branch point (both halves are continued).
+    let (lo, hi) = second
+        .points
+        .iter()
+        .fold((f64::MAX, f64::MIN), |(l, h), p| {
+            (l.min(p.state[0]), h.max(p.state[0]))
+        });
+    assert!(lo < -0.1 && hi > 0.1, "x range {lo}..{hi}");
+    second
+}
+
+#[test]
+fn transcritical_switch_finds_the_second_branch_x_equals_p() {
+    let sys = Transcritical;
+    let b = continuation(
+        &Problem::new(sys.clone(), vec![-0.5], 0),
+        &[0.0, 0.0],
+        &par(-1.0, 1.0),
+    )
+    .unwrap();
+    let s = 0.5_f64.sqrt();
+    let second = switch_and_check(&sys, &b, |x, p| x[0] - p, &[s, 0.0, s]);
+    // Stability exchanges: x = p is stable for p > 0 (eigenvalue −p), unstable for p < 0.
+    for pt in &second.points {
+        if pt.param.abs() > 1e-3 {
+            assert_eq!(pt.stable, pt.param > 0.0, "at p = {}", pt.param);
+        }
+    }
+    // The BP is found again on the second branch, at the same place.
+    let again: Vec<_> = second.special(Label::Bp).collect();
+    assert_eq!(again.len(), 1, "{:?}", second.special_points);
+    assert!(again[0].param.abs() < 1e-12 && again[0].state[0].abs() < 1e-12);
+}
+
+#[test]
+fn pitchfork_switch_finds_the_parabola() {
+    let sys = Pitchfork;
+    let b = continuation(
+        &Problem::new(sys.clone(), vec![-0.5], 0),
+        &[0.0, 0.0],
+        &par(-1.0, 1.0),
+    )
+    .unwrap();
+    let bp: Vec<_> = b.special(Label::Bp).collect();
+    assert_eq!(bp.len(), 1, "{:?}", b.special_points);
+    assert!(bp[0].param.abs() < 1e-13, "p = {}", bp[0].param);
+    // The second tangent is vertical in p: (1, 0, 0) — y = x²/2 is flat at the origin.
+    let second = switch_and_check(
+        &sys,
+        &b,
+        |x, p| (p - x[0] * x[0]).abs() + (x[1] - 0.5 * x[0] * x[0]).abs(),
+        &[1.0, 0.0, 0.0],
+    );
+    // Its turning point at the origin is the branch point itself: one BP, no LP beside it.
+    let labels: Vec<Label> = second.special_points.iter().map(|s| s.label).collect();
+    assert_eq!(labels, [Label::Bp], "{:?}", second.special_points);
+    // Supercritical: the parabola's points (p > 0) are stable.
+    for pt in &second.points {
+        if pt.param > 1e-3 {
+            assert!(pt.stable, "at p = {}", pt.param);
+        }
+    }
+}
+
+#[test]
+fn a_fold_is_not_a_branch_point_and_switching_there_is_refused() {
+    let b = continuation(
+        &Problem::new(Fold2, vec![0.5], 0),
+        &[0.5_f64.sqrt(), 0.25],
+        &par(-1.0, 1.0),
+    )
+    .unwrap();
+    assert_eq!(b.special(Label::Bp).count(), 0, "{:?}", b.special_points);
+    let lp = b.special(Label::Lp).next().unwrap();
+    let e = skidpad_cont::switch_branch(
+        &Fold2,
+        &b,
+        lp,
+        &par(-1.0, 1.0),
+        &mut skidpad_cont::NoObserver,
+    )
+    .unwrap_err();
+    assert!(
+        matches!(e, skidpad_cont::ContError::WrongLabel { .. }),
+        "{e}"
+    );
+}

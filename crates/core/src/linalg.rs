@@ -233,6 +233,52 @@ pub fn null_vector(a: &[f64], n: usize) -> Option<Vec<f64>> {
     (av <= 1e-6 * scale * n as f64).then_some(v)
 }
 
+/// A full singular value decomposition `A = U Σ Vᵀ` of a row-major `rows × cols` matrix.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Svd {
+    /// Singular values, non-increasing (`min(rows, cols)` of them).
+    pub s: Vec<f64>,
+    /// Left singular vectors, the columns of `U` (`rows` vectors of length `rows`).
+    pub u: Vec<Vec<f64>>,
+    /// Right singular vectors, the columns of `V` (`cols` vectors of length `cols`): those past
+    /// `min(rows, cols)` span the null space that the shape forces.
+    pub v: Vec<Vec<f64>>,
+}
+
+/// The full SVD of the row-major `rows × cols` matrix `a` (faer). `None` for a non-finite entry
+/// or when the iteration fails. Used where a null space may have dimension two (branch points),
+/// which inverse iteration ([`null_vector`]) cannot resolve.
+pub fn svd(a: &[f64], rows: usize, cols: usize) -> Option<Svd> {
+    if a.len() != rows * cols || a.iter().any(|v| !v.is_finite()) || rows == 0 || cols == 0 {
+        return None;
+    }
+    let m = faer::Mat::<f64>::from_fn(rows, cols, |i, j| a[i * cols + j]);
+    let d = m.svd().ok()?;
+    let (u, v, s) = (d.U(), d.V(), d.S());
+    let k = rows.min(cols);
+    let mut out = Svd {
+        s: (0..k).map(|i| s[i]).collect(),
+        u: (0..rows)
+            .map(|j| (0..rows).map(|i| u[(i, j)]).collect())
+            .collect(),
+        v: (0..cols)
+            .map(|j| (0..cols).map(|i| v[(i, j)]).collect())
+            .collect(),
+    };
+    // faer returns them non-increasing; sort defensively so that callers can rely on it.
+    let mut order: Vec<usize> = (0..k).collect();
+    order.sort_by(|&x, &y| out.s[y].total_cmp(&out.s[x]));
+    if order.iter().enumerate().any(|(i, &o)| i != o) {
+        let (s0, u0, v0) = (out.s.clone(), out.u.clone(), out.v.clone());
+        for (i, &o) in order.iter().enumerate() {
+            out.s[i] = s0[o];
+            out.u[i] = u0[o].clone();
+            out.v[i] = v0[o].clone();
+        }
+    }
+    out.s.iter().all(|x| x.is_finite()).then_some(out)
+}
+
 /// Eigenvalues of the row-major `n × n` matrix `a`, sorted by decreasing real part.
 ///
 /// Returns `None` when the matrix holds a non-finite entry or the QR iteration fails.
@@ -289,6 +335,28 @@ pub fn eigenvalues(a: &[f64], n: usize) -> Option<Vec<Eigenvalue>> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn svd_reconstructs_and_finds_a_two_dimensional_null_space() {
+        // Rank one 2 × 3: a null space of dimension two, a left null vector (0, 1).
+        let a = [0.0, -1.0, 0.0, 0.0, 0.0, 0.0];
+        let d = svd(&a, 2, 3).unwrap();
+        assert!((d.s[0] - 1.0).abs() < 1e-15 && d.s[1].abs() < 1e-15);
+        for v in &d.v[1..] {
+            assert!(v[1].abs() < 1e-15, "null vector {v:?}");
+        }
+        assert!((d.u[1][1].abs() - 1.0).abs() < 1e-15);
+        // A = Σ s_k u_k v_kᵀ for a full-rank matrix.
+        let b = [1.0, 2.0, 3.0, -1.0, 0.5, 4.0];
+        let d = svd(&b, 2, 3).unwrap();
+        for i in 0..2 {
+            for j in 0..3 {
+                let r: f64 = (0..2).map(|k| d.s[k] * d.u[k][i] * d.v[k][j]).sum();
+                assert!((r - b[i * 3 + j]).abs() < 1e-13);
+            }
+        }
+        assert!(svd(&[f64::NAN], 1, 1).is_none());
+    }
 
     #[test]
     fn lu_solves_and_det_match_faer() {

@@ -104,6 +104,16 @@ pub fn axis_label(name: &str) -> &'static str {
     }
 }
 
+/// The largest magnitude of coordinate `k` among a panel's series points (at least 1).
+fn scale_of(p: &Panel, k: usize) -> f64 {
+    p.series
+        .iter()
+        .flat_map(|s| s.points.iter())
+        .map(|q| if k == 0 { q.0.abs() } else { q.1.abs() })
+        .filter(|v| v.is_finite())
+        .fold(1.0, f64::max)
+}
+
 /// A figure with one panel per state of the given branches, all against their parameter,
 /// optionally on a fixed parameter range.
 pub fn diagram_figure(
@@ -136,7 +146,19 @@ pub fn diagram_figure(
                     s.iter_mut().for_each(|s| s.style.width = w);
                 }
                 p.series.extend(s);
-                p.markers.extend(m);
+                for mut mk in m {
+                    // A point shared by two branches (where a switched branch starts) is
+                    // labelled once.
+                    let (sx, sy) = (scale_of(&p, 0), scale_of(&p, 1));
+                    if p.markers.iter().any(|q| {
+                        q.text == mk.text
+                            && (q.at.0 - mk.at.0).abs() <= 1e-9 * sx
+                            && (q.at.1 - mk.at.1).abs() <= 1e-9 * sy
+                    }) {
+                        mk.text.clear();
+                    }
+                    p.markers.push(mk);
+                }
             }
             p
         })

@@ -38,6 +38,9 @@ pub const OPTIONAL_FIELDS: &[&str] = &[
     "bare_rhs_s",
     "overhead_ratio",
     "load_average",
+    "second_tangent",
+    "unstable_before",
+    "unstable_after",
 ];
 
 /// Checks that `doc` holds no `null` but in an [`OPTIONAL_FIELDS`] field.
@@ -84,6 +87,7 @@ pub fn branch(b: &Branch, car: &str, model: ModelKind) -> Value {
         .special_points
         .iter()
         .map(|s| {
+            let (before, after) = b.sides(s);
             json!({
                 "label": s.label.as_str(),
                 "param": s.param,
@@ -94,6 +98,10 @@ pub fn branch(b: &Branch, car: &str, model: ModelKind) -> Value {
                 "residual": s.residual,
                 "index": s.index,
                 "status": s.status,
+                "second_tangent": s.second_tangent,
+                "unstable_before": before.map(|p| p.unstable_dim()),
+                "unstable_after": after.map(|p| p.unstable_dim()),
+                "meaning": crate::text::meaning(s),
             })
         })
         .collect();

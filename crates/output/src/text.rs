@@ -1,7 +1,7 @@
 //! The plain-text tables of skidpad's results, as the command line prints them.
 
 use skidpad_analysis::Portrait;
-use skidpad_cont::{Branch, FoldCurve};
+use skidpad_cont::{Branch, FoldCurve, Label};
 use skidpad_steer::steady::ClosedLoopSlice;
 use skidpad_steer::{CarRun, RunStatus};
 use skidpad_study::bench::BenchReport;
@@ -16,9 +16,18 @@ pub fn special_points(b: &Branch, title: &str) -> String {
     for n in &b.state_names {
         let _ = write!(s, " {n:>19}");
     }
-    let _ = writeln!(s, "  {:<44} {:<9} normal form", "eigenvalues", "stability");
+    let _ = writeln!(
+        s,
+        "  {:<44} {:<21} normal form",
+        "eigenvalues", "stability change"
+    );
     for sp in &b.special_points {
-        let _ = write!(s, "{:<5} {:>19.15}", sp.label.as_str(), sp.param);
+        let label = if sp.label == Label::Bp && sp.second_tangent.is_none() {
+            "BP?"
+        } else {
+            sp.label.as_str()
+        };
+        let _ = write!(s, "{label:<5} {:>19.15}", sp.param);
         for v in &sp.state {
             let _ = write!(s, " {v:>19.15}");
         }
@@ -39,12 +48,29 @@ pub fn special_points(b: &Branch, title: &str) -> String {
             (None, Some(w)) => format!("omega = {w:.6e}"),
             _ => String::new(),
         };
-        // A special point is non-hyperbolic by definition (a zero or imaginary eigenvalue).
-        let stab = "critical";
-        let _ = writeln!(s, "  {:<44} {:<9} {nf}", ev.join(", "), stab);
+        // A special point is non-hyperbolic by definition (a zero or imaginary eigenvalue): what
+        // the table states is the stability on either side of it along the branch.
+        let (before, after) = b.sides(sp);
+        let stab = format!("{} → {}", side(before), side(after));
+        let _ = writeln!(s, "  {:<44} {:<21} {nf}", ev.join(", "), stab);
     }
     if b.special_points.is_empty() {
         let _ = writeln!(s, "(no special points)");
+    } else {
+        let mut seen = Vec::new();
+        let _ = writeln!(s, "what the points mean for the car:");
+        for sp in &b.special_points {
+            let m = meaning(sp);
+            if !seen.contains(&m) {
+                let label = if sp.label == Label::Bp && sp.second_tangent.is_none() {
+                    "BP?"
+                } else {
+                    sp.label.as_str()
+                };
+                let _ = writeln!(s, "  {label:<4} {}", wrap(m, 100, 7));
+                seen.push(m);
+            }
+        }
     }
     let st = &b.stats;
     let _ = writeln!(
@@ -60,6 +86,61 @@ pub fn special_points(b: &Branch, title: &str) -> String {
     );
     let _ = writeln!(s, "stop: {}", b.stop_summary());
     s
+}
+
+/// `text` wrapped at `width` columns, continuation lines indented by `indent` spaces.
+fn wrap(text: &str, width: usize, indent: usize) -> String {
+    let mut out = String::new();
+    let mut col = indent;
+    for w in text.split(' ') {
+        if col > indent && col + 1 + w.chars().count() > width {
+            out.push('\n');
+            out.push_str(&" ".repeat(indent));
+            col = indent;
+        } else if col > indent {
+            out.push(' ');
+            col += 1;
+        }
+        out.push_str(w);
+        col += w.chars().count();
+    }
+    out
+}
+
+/// Stability of a regular point next to a special point: `stable`, `saddle` (one unstable
+/// direction), `unstable (k)`, or `(end)` when the special point ends the branch.
+fn side(p: Option<&skidpad_cont::Point>) -> String {
+    match p.map(|p| p.unstable_dim()) {
+        None => "(end)".into(),
+        Some(0) => "stable".into(),
+        Some(1) => "saddle".into(),
+        Some(k) => format!("unstable ({k})"),
+    }
+}
+
+/// One line on what a special point of a car's branch means for the car, in the words of a
+/// vehicle engineer (the table under `skidpad continue`, the report, the JSON `meaning`).
+pub fn meaning(sp: &skidpad_cont::SpecialPoint) -> &'static str {
+    match (sp.label, sp.second_tangent.is_some()) {
+        (Label::Lp, _) => {
+            "limit point (fold, saddle-node): the family of steady turns folds back here; past this value no steady turn lies nearby, so a car taken beyond it leaves the turn (it spins or drifts out)"
+        }
+        (Label::Hopf, _) => {
+            "Hopf point: the steady turn changes stability through an oscillation; a yaw–sideslip oscillation (limit cycle) is born or ends here"
+        }
+        (Label::Bp, true) => {
+            "branch point: two families of steady turns cross and exchange stability; `skidpad continue --switch` follows the other one"
+        }
+        (Label::Bp, false) => {
+            "unconfirmed branch point: the branch-point test changed sign but no second branch was found there; treat with care"
+        }
+        (Label::Bt, true) => {
+            "double zero eigenvalue (Bogdanov–Takens type), in the single-track car both axles at their peak lateral force in the same steady turn: the steady turn changes stability here without a fold, and a second family of steady turns (one axle past its peak, the other below it) crosses and can take the stability over (`--switch` follows it)"
+        }
+        (Label::Bt, false) => {
+            "double zero eigenvalue (Bogdanov–Takens type), in the single-track car both axles at their peak lateral force in the same steady turn: the steady turn changes stability here without a fold"
+        }
+    }
 }
 
 /// Summary of a manoeuvre: status, final state, metrics, solver statistics.

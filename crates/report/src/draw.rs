@@ -522,7 +522,7 @@ fn draw_panel<DB: DrawingBackend>(
             let mut best: Option<(usize, Rect)> = None;
             for corner in corners(panel.legend) {
                 let r = corner_rect(corner, &plot, (lw, lh), inset);
-                let n = covered(area, panel, &r, map, s);
+                let n = covered(area, panel, &r, map, &plot, s);
                 if best.is_none_or(|(b, _)| n < b) {
                     best = Some((n, r));
                 }
@@ -641,7 +641,7 @@ fn draw_panel<DB: DrawingBackend>(
         let (px, py) = chart.backend_coord(&p);
         (px as f64 - ax, py as f64 - ay)
     };
-    let labels = marker_labels(area, panel, map, s);
+    let labels = marker_labels(area, panel, map, &plot, s);
     for (m, label) in panel.markers.iter().zip(&labels) {
         if !inside(&m.at) {
             continue;
@@ -673,6 +673,7 @@ fn draw_panel<DB: DrawingBackend>(
                 let (px, py) = chart.backend_coord(&p);
                 (px as f64 - ax, py as f64 - ay)
             },
+            &plot,
             s,
         );
         area.draw(&Rectangle::new(
@@ -898,6 +899,7 @@ fn covered<DB: DrawingBackend>(
     panel: &Panel,
     r: &Rect,
     to_px: impl Fn((f64, f64)) -> (f64, f64),
+    plot: &Rect,
     s: f64,
 ) -> usize {
     let grown = r.grown(2.0 * s);
@@ -921,7 +923,10 @@ fn covered<DB: DrawingBackend>(
             n += 1;
         }
     }
-    for t in marker_labels(area, panel, &to_px, s).into_iter().flatten() {
+    for t in marker_labels(area, panel, &to_px, plot, s)
+        .into_iter()
+        .flatten()
+    {
         if t.intersects(r) {
             n += 1;
         }
@@ -930,11 +935,13 @@ fn covered<DB: DrawingBackend>(
 }
 
 /// Where each marker's text goes: right of and above the marker, moved up (then down) by a
-/// line while it would overlap a text placed before it. `None` for markers without text.
+/// line while it would overlap a text placed before it or leave the plot rectangle `plot`, then
+/// the same left of the marker. `None` for markers without text.
 fn marker_labels<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     panel: &Panel,
     to_px: impl Fn((f64, f64)) -> (f64, f64),
+    plot: &Rect,
     s: f64,
 ) -> Vec<Option<Rect>> {
     let mut placed: Vec<Rect> = Vec::new();
@@ -948,17 +955,35 @@ fn marker_labels<DB: DrawingBackend>(
             let p = to_px(m.at);
             let tw = text_width(area, &m.text, LEGEND_PX * s, s);
             let h = LEGEND_PX * 1.15 * s;
-            let at = |k: f64| Rect {
-                x0: p.0 + 7.0 * s,
-                y0: p.1 - LEGEND_PX * s - 2.0 * s + k * h,
-                x1: p.0 + 7.0 * s + tw,
-                y1: p.1 - 2.0 * s + k * h,
+            let at = |left: bool, k: f64| {
+                let x0 = if left {
+                    p.0 - 7.0 * s - tw
+                } else {
+                    p.0 + 7.0 * s
+                };
+                Rect {
+                    x0,
+                    y0: p.1 - LEGEND_PX * s - 2.0 * s + k * h,
+                    x1: x0 + tw,
+                    y1: p.1 - 2.0 * s + k * h,
+                }
             };
-            let r = [0.0, -1.0, 1.0, -2.0, 2.0, -3.0]
+            let within =
+                |r: &Rect| r.x0 >= plot.x0 && r.x1 <= plot.x1 && r.y0 >= plot.y0 && r.y1 <= plot.y1;
+            let candidates: Vec<Rect> = [false, true]
                 .into_iter()
-                .map(at)
-                .find(|r| !placed.iter().any(|q| q.intersects(r)))
-                .unwrap_or(at(0.0));
+                .flat_map(|left| {
+                    [0.0, -1.0, 1.0, -2.0, 2.0, -3.0]
+                        .into_iter()
+                        .map(move |k| at(left, k))
+                })
+                .collect();
+            let r = candidates
+                .iter()
+                .find(|r| within(r) && !placed.iter().any(|q| q.intersects(r)))
+                .or_else(|| candidates.iter().find(|r| within(r)))
+                .copied()
+                .unwrap_or(at(false, 0.0));
             placed.push(r);
             Some(r)
         })

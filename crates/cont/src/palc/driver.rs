@@ -92,16 +92,112 @@ pub fn continuation_with_observer<M: System>(
         }
     }
     let tau0 = tau0.ok_or(ContError::StartTangent)?;
+    let start = ev.counts;
+    run_both(
+        sys,
+        &problem.params,
+        problem.free,
+        &z0,
+        &tau0,
+        par,
+        obs,
+        (start_iters as u64, start, t0),
+    )
+}
+
+/// Continues from a converged point `z0 = (x0, p0)` with a unit tangent `tau0` given (a point
+/// next to a branch point on its second branch, or any point of a known branch): both directions
+/// as `par.directions` says, "forward" along `tau0`. Nothing is solved first, so a start near a
+/// branch point stays on the branch `tau0` points along; `F(z0)` must vanish to `par.newton_tol`.
+pub fn continuation_from_point<M: System>(
+    problem: &Problem<M>,
+    z0: &[f64],
+    tau0: &[f64],
+    par: &ContinuationPar,
+    obs: &mut dyn Observer,
+) -> Result<Branch, ContError> {
+    let t0 = Instant::now();
+    par.validate()?;
+    let sys = &problem.system;
+    let n = sys.n_states();
+    if problem.free >= sys.n_params() || problem.params.len() != sys.n_params() {
+        return Err(ContError::Dimension {
+            what: "parameter vector or free parameter index",
+            got: problem.params.len(),
+            expected: sys.n_params(),
+        });
+    }
+    for (what, v) in [("start point", z0), ("start tangent", tau0)] {
+        if v.len() != n + 1 {
+            return Err(ContError::Dimension {
+                what,
+                got: v.len(),
+                expected: n + 1,
+            });
+        }
+    }
+    if !(z0[n] >= par.p_min && z0[n] <= par.p_max) {
+        return Err(ContError::StartOutsideWindow {
+            p: z0[n],
+            p_min: par.p_min,
+            p_max: par.p_max,
+        });
+    }
+    let mut ev = Evaluator::new(sys, &problem.params, problem.free);
+    let mut f = vec![0.0; n];
+    ev.f(z0, &mut f);
+    let res = norm(&f);
+    if res.is_nan() || res > par.newton_tol * (1.0 + norm(z0)) {
+        return Err(ContError::StartNotConverged {
+            residual: res,
+            iterations: 0,
+        });
+    }
+    if !ev.in_domain(z0) {
+        return Err(ContError::StartOutsideDomain);
+    }
+    let nt = norm(tau0);
+    if !(nt.is_finite() && nt > 0.0) {
+        return Err(ContError::StartTangent);
+    }
+    let tau0: Vec<f64> = tau0.iter().map(|v| v / nt).collect();
+    let start = ev.counts;
+    run_both(
+        sys,
+        &problem.params,
+        problem.free,
+        z0,
+        &tau0,
+        par,
+        obs,
+        (0, start, t0),
+    )
+}
+
+/// Both directions from `(z0, tau0)`, assembled into a branch; `start` carries the Newton
+/// iterations and evaluations already spent and the wall-clock start.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn run_both<M: System>(
+    sys: &M,
+    params: &[f64],
+    free: usize,
+    z0: &[f64],
+    tau0: &[f64],
+    par: &ContinuationPar,
+    obs: &mut dyn Observer,
+    start: (u64, skidpad_core::EvalCounts, Instant),
+) -> Result<Branch, ContError> {
+    let (start_iters, start_counts, t0) = start;
     let mut stats = Stats {
-        newton_iterations: start_iters as u64,
+        newton_iterations: start_iters,
         ..Stats::default()
     };
-    stats.evals = ev.counts;
+    stats.evals = start_counts;
 
     let run = |sign: f64, stats: &mut Stats, obs: &mut dyn Observer| {
         let tau: Vec<f64> = tau0.iter().map(|v| sign * v).collect();
-        let ev = Evaluator::new(sys, &problem.params, problem.free);
-        let mut palc = Palc::init(ev, par, &z0, &tau)?;
+        let ev = Evaluator::new(sys, params, free);
+        let mut palc = Palc::init(ev, par, z0, &tau)?;
         palc.set_arclength_sign(sign);
         let reason = loop {
             match palc.next_point(obs) {
@@ -160,9 +256,13 @@ pub fn continuation_with_observer<M: System>(
     stats.points = points.len();
     stats.wall_time_s = t0.elapsed().as_secs_f64();
     Ok(Branch {
-        param_name: sys.param_names()[problem.free].clone(),
-        params: problem.params.clone(),
-        free: problem.free,
+        param_name: sys.param_names()[free].clone(),
+        params: {
+            let mut p = params.to_vec();
+            p[free] = z0[sys.n_states()];
+            p
+        },
+        free,
         state_names: sys.state_names(),
         points,
         special_points: special,

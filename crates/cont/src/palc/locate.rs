@@ -123,6 +123,23 @@ impl<'a, M: System> Palc<'a, M> {
         if best.1 <= 1e-8 * scale {
             return None; // neutral saddle: real pair λ, −λ
         }
+        let a = state_block(&self.jac, self.n);
+        if double_zero(&a, ev, self.n) {
+            // The pair meets at zero: not a Hopf point but a double zero (BT), where the BP
+            // test may not change sign within the step (the step can cross the point between
+            // its evaluations of two nearly equal determinants): treated as a branch point.
+            let b = OnBranch {
+                z: yz,
+                tangent: t,
+                point: pt,
+                iterations: it,
+                located,
+            };
+            let mut out = self.branch_point(z, tau, s1, b);
+            out.1.label = Label::Bt;
+            out.2.label = Some(Label::Bt);
+            return Some(out);
+        }
         let mut sp = self.special_from(Label::Hopf, &yz, pt, it, t, located);
         sp.1.frequency = Some(best.1);
         sp.1.kernel = hopf_kernel(&state_block(&self.jac, self.n), self.n, best.1);
@@ -141,7 +158,60 @@ impl<'a, M: System> Palc<'a, M> {
         label: Label,
     ) -> Option<(f64, SpecialPoint, Point)> {
         let b = self.locate_on_branch(z, tau, s1, phi_a, phi_b, |t| t.bp)?;
-        Some(self.special_from(label, &b.z, b.point, b.iterations, b.tangent, b.located))
+        if label != Label::Bp {
+            return Some(self.special_from(
+                label,
+                &b.z,
+                b.point,
+                b.iterations,
+                b.tangent,
+                b.located,
+            ));
+        }
+        Some(self.branch_point(z, tau, s1, b))
+    }
+
+    /// A zero of the BP test (or an H point with a double zero eigenvalue) found along the
+    /// step from `z` as `b`: refined on the extended BP system — regular at the point, where the
+    /// location along the branch only reaches about `√tol` (the corrector works against a
+    /// singular `F_z`) — confirmed by the second branch (bifurcation equation and one corrector
+    /// step onto it), and labelled BT where `∂F/∂x` has a double zero eigenvalue.
+    pub(super) fn branch_point(
+        &mut self,
+        z: &[f64],
+        tau: &[f64],
+        s1: f64,
+        b: OnBranch,
+    ) -> (f64, SpecialPoint, Point) {
+        let mut its = b.iterations;
+        let refined = crate::bp::locate_bp(&mut self.ev, &b.z, 1e-13, 25, 2.0 * s1.abs())
+            .filter(|lb| between(z, tau, s1, &lb.z));
+        let fallback = |s: &mut Self, b: OnBranch| {
+            s.ev.f_jac(&b.z, &mut s.f, &mut s.jac);
+            (b.z, b.point, b.tangent, b.located)
+        };
+        let (bz, bpoint, btangent, blocated) = match refined {
+            Some(lb) => {
+                its += lb.iterations;
+                self.newton_iterations += lb.iterations as u64;
+                self.ev.f_jac(&lb.z, &mut self.f, &mut self.jac);
+                // The tangent by bordering is ill-conditioned at the point itself: the step's.
+                match self.analyse(&lb.z, tau, 0.0) {
+                    Some((pt, _)) => (lb.z, pt, tau.to_vec(), true),
+                    None => fallback(self, b),
+                }
+            }
+            None => fallback(self, b),
+        };
+        let mut out = self.special_from(Label::Bp, &bz, bpoint, its, btangent, blocated);
+        let h = crate::switch::crossing_step(&self.par, &bz);
+        let c = crate::switch::crossing(&mut self.ev, &bz, tau, h, self.par.newton_tol);
+        out.1.second_tangent = c.map(|c| c.tangent);
+        if double_zero(&self.ev.f_state_jac(&bz).1, &out.1.eigenvalues, self.n) {
+            out.1.label = Label::Bt;
+            out.2.label = Some(Label::Bt);
+        }
+        out
     }
 
     pub(super) fn special_from(
@@ -185,9 +255,24 @@ impl<'a, M: System> Palc<'a, M> {
             },
             tangent,
             kernel,
+            second_tangent: None,
         };
         (key, sp, pt)
     }
+}
+
+/// Whether `∂F/∂x` (`a`, with eigenvalues `ev`) has a double zero eigenvalue to the accuracy a
+/// located point allows: two eigenvalues below `10⁻³` of the largest entry of `a`. (At a
+/// nilpotent double zero located to `ε`, the eigenvalues are `O(√ε)`; a simple zero leaves the
+/// other eigenvalue at the scale of `a`.)
+pub(super) fn double_zero(a: &[f64], ev: &[skidpad_core::Eigenvalue], n: usize) -> bool {
+    let scale = a.iter().take(n * n).fold(0.0_f64, |m, v| m.max(v.abs()));
+    scale > 0.0
+        && ev
+            .iter()
+            .filter(|e| e.re.hypot(e.im) <= 1e-3 * scale)
+            .count()
+            >= 2
 }
 
 /// Null vectors of the state Jacobian `a` at an LP: `q` unit with its largest component

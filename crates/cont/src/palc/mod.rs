@@ -11,7 +11,8 @@ mod options;
 mod problem;
 
 pub use corrector::project_on_curve;
-pub use driver::{continuation, continuation_with_observer};
+pub(crate) use driver::run_both;
+pub use driver::{continuation, continuation_from_point, continuation_with_observer};
 pub use options::{ContError, ContinuationPar, Directions};
 pub use problem::{Event, Flow, NoObserver, Observer, Problem, Step};
 
@@ -86,6 +87,13 @@ fn hopf_test(ev: &[Eigenvalue]) -> Option<f64> {
         }
     }
     Some(re)
+}
+
+/// `(x, p)` of a special point.
+fn zvec(sp: &SpecialPoint) -> Vec<f64> {
+    let mut z = sp.state.clone();
+    z.push(sp.param);
+    z
 }
 
 fn stable(ev: &[Eigenvalue]) -> bool {
@@ -318,6 +326,36 @@ impl<'a, M: System> Palc<'a, M> {
             }
         }
         found.sort_by(|a, b| a.0.total_cmp(&b.0));
+        // An H point at a BT (the pair of eigenvalues meets at zero) or an LP at a BP (the
+        // turning of a pitchfork's second branch) is the same point reached by another test
+        // function: merged into the BP/BT, in this step or the previous one.
+        let merge_tol = 1e-6 * (1.0 + norm(&z));
+        let crossing = |l: Label| matches!(l, Label::Bp | Label::Bt);
+        let absorbed = |l: Label| matches!(l, Label::Hopf | Label::Lp);
+        let near = |a: &SpecialPoint, b: &SpecialPoint| {
+            let d: Vec<f64> = zvec(a).iter().zip(zvec(b)).map(|(x, y)| x - y).collect();
+            norm(&d) <= merge_tol
+        };
+        let mut kept: Vec<(f64, SpecialPoint, Point)> = Vec::new();
+        for f in found {
+            match kept.iter().position(|k| near(&k.1, &f.1)) {
+                Some(i) if crossing(f.1.label) && absorbed(kept[i].1.label) => kept[i] = f,
+                Some(_) => {}
+                None => kept.push(f),
+            }
+        }
+        let mut found = kept;
+        if let Some(last) = self.special.last() {
+            if found.iter().any(|f| near(&f.1, last)) {
+                if absorbed(last.label) {
+                    let idx = last.index;
+                    self.special.pop();
+                    self.points.remove(idx);
+                } else {
+                    found.retain(|f| !near(&f.1, last));
+                }
+            }
+        }
         let mut flow = Flow::Continue;
         for (_, mut sp, mut spt) in found {
             let dz: Vec<f64> = spt

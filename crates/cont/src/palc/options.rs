@@ -140,6 +140,16 @@ pub enum ContError {
         /// Its parameter value.
         param: f64,
     },
+    /// Branch switching found no second branch at the point: `F_z` has no two-dimensional null
+    /// space there, the bifurcation equation has no second real root, or the corrector did not
+    /// converge onto it.
+    #[error("no second branch found at the {label} point at {param}: the bifurcation equation has no second real root there, or the corrector did not converge onto it")]
+    NoSecondBranch {
+        /// Its label.
+        label: Label,
+        /// Its parameter value.
+        param: f64,
+    },
 }
 
 impl From<NewtonError> for ContError {
