@@ -113,12 +113,57 @@ impl CarArgs {
         }
     }
 
+    /// The car as a narrow figure's title names it, `LFR car` or `car NAME.toml` (the file name
+    /// without its folders).
+    pub fn short_title(&self) -> String {
+        match &self.vehicle {
+            Some(p) => format!(
+                "car {}",
+                p.file_name()
+                    .map(|f| f.to_string_lossy().to_string())
+                    .unwrap_or_else(|| p.display().to_string())
+            ),
+            None => self.title(),
+        }
+    }
+
     /// The car as a figure title names it, `LFR car` or `car FILE` (no file is read).
     pub fn title(&self) -> String {
         match &self.vehicle {
             Some(p) => format!("car {}", p.display()),
             None => format!("{} car", self.road.as_str().to_uppercase()),
         }
+    }
+}
+
+/// The operating point a command analyses the car at: its speed and friction, defaulting to
+/// the car's (the car file's `speed`, friction scale 1).
+#[derive(Debug, Args)]
+pub struct OperatingPoint {
+    /// Forward speed V [m/s] instead of the car's.
+    #[arg(long, allow_hyphen_values = true)]
+    pub speed: Option<f64>,
+    /// Friction scale: multiplies the tyres' peak forces D (on top of the car file's `mu`).
+    #[arg(long, allow_hyphen_values = true)]
+    pub mu: Option<f64>,
+}
+
+impl OperatingPoint {
+    /// Sets the speed and friction on `car`, each checked (finite, positive, plausible).
+    pub fn apply(&self, car: &mut Car) -> Result<(), CliError> {
+        if let Some(v) = self.speed {
+            if !(v.is_finite() && v > 0.0 && v <= 150.0) {
+                return Err(usage!("--speed {v}: expected a speed in (0, 150] m/s"));
+            }
+            car.vehicle.speed = v;
+        }
+        if let Some(m) = self.mu {
+            if !(m.is_finite() && m > 0.0 && m <= 10.0) {
+                return Err(usage!("--mu {m}: expected a friction scale in (0, 10]"));
+            }
+            car.mu *= m;
+        }
+        Ok(())
     }
 }
 

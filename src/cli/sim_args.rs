@@ -19,6 +19,9 @@ pub struct SimulateArgs {
     /// The car: built-in on a road, or from a file.
     #[command(flatten)]
     pub car: CarArgs,
+    /// Its speed and friction.
+    #[command(flatten)]
+    pub op: super::OperatingPoint,
     /// Driver's steering: step:A[@T], ramp:A,D[@T], sine:A,F[@T] or file:PATH.csv (rad, s, Hz).
     #[arg(long, allow_hyphen_values = true)]
     pub steer: String,
@@ -148,6 +151,7 @@ pub fn spec_from(a: &SimulateArgs) -> Result<SimSpec, CliError> {
     }
     let mut spec = SimSpec::new(a.car.road, steering);
     spec.car = car;
+    a.op.apply(&mut spec.car)?;
     spec.control = control(a)?;
     actuator(a, &mut spec)?;
     if let Some(l) = a.sideslip_limit {

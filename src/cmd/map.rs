@@ -4,10 +4,11 @@ use crate::cli::{note, out, parse_pair, prepare_out_dir, print_json, CarArgs, Cl
 use crate::usage;
 use clap::Args;
 use serde_json::json;
-use skidpad_analysis::fold_curves;
+use skidpad_analysis::{fold_curves, hopf_curves, stability_region};
 use skidpad_cont::FoldCurve;
 use skidpad_output::{
-    closed_loop_map_figure, json, map_figure, text, write_closed_loop_scan, write_curves,
+    closed_loop_map_figure, json, region_map_figure, text, write_closed_loop_scan, write_curves,
+    write_region,
 };
 use skidpad_report::render;
 use skidpad_steer::steady::closed_loop_fold_scan;
@@ -27,12 +28,20 @@ pub struct MapArgs {
     /// The two parameters: delta,speed or delta,mu.
     #[arg(long, default_value = "delta,speed")]
     pub params: String,
-    /// Lower ends of the windows, one per parameter (default -0.5 for delta, 5 for speed, 0.2 for mu).
+    /// Lower ends of the windows, one per parameter (default: minus the actuator's angle limit
+    /// for delta, 5 m/s or half the car's speed for speed, 0.2 for mu).
     #[arg(long, allow_hyphen_values = true)]
     pub min: Option<String>,
-    /// Upper ends of the windows, one per parameter (default 0.5, 60, 1.5).
+    /// Upper ends of the windows, one per parameter (default: the angle limit, 60 m/s or twice
+    /// the car's speed, 1.5).
     #[arg(long, allow_hyphen_values = true)]
     pub max: Option<String>,
+    /// The fixed one of speed and friction (the other is mapped).
+    #[command(flatten)]
+    pub op: crate::cli::OperatingPoint,
+    /// Values of the second parameter on which the stability region is computed (2..=400).
+    #[arg(long, default_value_t = 41)]
+    pub grid: usize,
     /// Controller: none (open-loop fold curves) or mcs (closed-loop steady states scanned for
     /// folds at 12 values of the second parameter).
     #[arg(long, default_value = "none")]
@@ -54,8 +63,7 @@ type Window2 = (f64, f64);
 
 /// The `(δ, second)` windows from `--min`/`--max`, defaulting to `±delta_half` and the second
 /// parameter's default window; each must be non-empty.
-fn windows(a: &MapArgs, second: Param, delta_half: f64) -> Result<(Window2, Window2), CliError> {
-    let s0 = second.default_window();
+fn windows(a: &MapArgs, delta_half: f64, s0: (f64, f64)) -> Result<(Window2, Window2), CliError> {
     let get = |opt: &Option<String>, what: &str, default: (f64, f64)| {
         opt.as_deref()
             .map(|s| pair(s, what))
@@ -101,25 +109,109 @@ fn compute(
     fold_curves(car, model, second, swin, dwin).map_err(CliError::from_diagram)
 }
 
+/// The default window of the second parameter, from the car: speed 5..60 m/s widened to hold
+/// half and twice the car's speed, friction 0.2..1.5.
+fn car_window(car: &Car, second: Param) -> (f64, f64) {
+    match second {
+        Param::Speed => {
+            let v = car.vehicle.speed;
+            ((0.5 * v).min(5.0), (2.0 * v).max(60.0))
+        }
+        _ => second.default_window(),
+    }
+}
+
 /// `skidpad map`.
 pub fn run_map(a: &MapArgs) -> Result<(), CliError> {
     let second = second_param(&a.params)?;
     if a.controller == Controller::Mcs {
         return run_closed_loop_map(a, second);
     }
-    let (car, _) = a.car.load()?;
-    let (lo, hi) = windows(a, second, 0.5)?;
+    let (mut car, _) = a.car.load()?;
+    match second {
+        Param::Speed if a.op.speed.is_some() => return Err(usage!(
+            "--speed with --params delta,speed: speed is mapped; set its window with --min/--max"
+        )),
+        Param::Mu if a.op.mu.is_some() => {
+            return Err(usage!(
+                "--mu with --params delta,mu: mu is mapped; set its window with --min/--max"
+            ))
+        }
+        _ => {}
+    }
+    a.op.apply(&mut car)?;
+    if !(2..=400).contains(&a.grid) {
+        return Err(usage!("--grid {}: expected 2..=400 values", a.grid));
+    }
+    // δ: the road-wheel angles the actuator can reach (0.5 rad unless the car file says).
+    let half = car.actuator.max_angle;
+    let (lo, hi) = windows(a, half, car_window(&car, second))?;
+    if !(lo.0 < 0.0 && hi.0 > 0.0) {
+        return Err(usage!(
+            "--min/--max delta {}..{}: expected a window around delta = 0 (the map starts from straight-ahead driving)",
+            lo.0,
+            hi.0
+        ));
+    }
+    if second != Param::Delta && lo.1 <= 0.0 {
+        return Err(usage!(
+            "--min {}: expected a positive lower end for {}",
+            lo.1,
+            second.as_str()
+        ));
+    }
+    note(&format!(
+        "skidpad map: delta {}..{} rad{}, {} {}..{}{}",
+        lo.0,
+        hi.0,
+        if a.min.is_none() && a.max.is_none() {
+            " (the actuator's angle limit)"
+        } else {
+            ""
+        },
+        second.as_str(),
+        lo.1,
+        hi.1,
+        if a.min.is_none() && a.max.is_none() {
+            match second {
+                Param::Speed => " m/s (5..60 m/s, widened to half and twice the car's speed)",
+                _ => " (the default)",
+            }
+        } else {
+            ""
+        }
+    ));
     if let Some(dir) = &a.out {
         prepare_out_dir(dir)?;
     }
-    let curves = compute(&car, a.model, second, (lo.0, hi.0), (lo.1, hi.1))?;
+    let (dwin, swin) = ((lo.0, hi.0), (lo.1, hi.1));
+    let curves = compute(&car, a.model, second, dwin, swin)?;
+    let hopfs = hopf_curves(&car, a.model, second, swin, dwin).map_err(CliError::from_diagram)?;
+    let region = stability_region(&car, a.model, second, swin, dwin, a.grid)
+        .map_err(CliError::from_diagram)?;
     if a.json {
         print_json(&json!({
             "params": ["delta", second.as_str()],
             "curves": curves.iter().map(json::fold_curve).collect::<Vec<_>>(),
+            "hopf_curves": hopfs.iter().map(json::hopf_curve).collect::<Vec<_>>(),
+            "region": json::region(&region),
         }))?;
     } else {
-        out(&text::fold_curves(&curves))?;
+        if curves.is_empty() {
+            out(&format!(
+                "no fold curves: the branch from delta = 0 at the car's {} has no limit point (LP) in the delta window\n",
+                match second {
+                    Param::Speed => "speed",
+                    _ => "friction",
+                }
+            ))?;
+        } else {
+            out(&text::fold_curves(&curves))?;
+        }
+        if !hopfs.is_empty() {
+            out(&text::hopf_curves(&hopfs))?;
+        }
+        out(&text::region(&region))?;
     }
     for c in &curves {
         note(&format!("skidpad map: {}", c.branch.stop_summary()));
@@ -127,14 +219,17 @@ pub fn run_map(a: &MapArgs) -> Result<(), CliError> {
     if let Some(dir) = &a.out {
         let stem = format!("map_{}", second.as_str());
         write_curves(dir, &stem, &curves).map_err(CliError::runtime)?;
-        let fig = map_figure(
+        write_region(&dir.join(format!("{stem}_region.csv")), &region)
+            .map_err(CliError::runtime)?;
+        let fig = region_map_figure(
             &format!(
-                "Stability boundary in (δ, {}), {}",
+                "Stability map in (δ, {}), {}",
                 symbol(second),
-                a.car.load()?.1
+                a.car.short_title()
             ),
-            &[(&curves, "open loop".into())],
-            second,
+            &region,
+            &curves,
+            &hopfs,
         );
         render(&fig, &dir.join(stem)).map_err(CliError::runtime)?;
     }
@@ -152,8 +247,9 @@ fn run_closed_loop_map(a: &MapArgs, second: Param) -> Result<(), CliError> {
             a.model.as_str()
         ));
     }
-    let (car, _) = a.car.load()?;
-    let (lo, hi) = windows(a, second, 0.1)?;
+    let (mut car, _) = a.car.load()?;
+    a.op.apply(&mut car)?;
+    let (lo, hi) = windows(a, 0.1, second.default_window())?;
     let w = lo.0.abs().max(hi.0.abs());
     let mut base = SimSpec::new(
         a.car.road,

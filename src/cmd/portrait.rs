@@ -1,6 +1,6 @@
 //! `skidpad portrait`.
 
-use crate::cli::{out, parse_pair, prepare_out_dir, print_json, CarArgs, CliError};
+use crate::cli::{note, out, parse_pair, prepare_out_dir, print_json, CarArgs, CliError};
 use crate::usage;
 use clap::Args;
 use skidpad_analysis::{car_portrait_with_progress, PortraitSpec};
@@ -16,6 +16,9 @@ pub struct PortraitArgs {
     /// The car: built-in on a road, or from a file.
     #[command(flatten)]
     pub car: CarArgs,
+    /// Its speed and friction.
+    #[command(flatten)]
+    pub op: crate::cli::OperatingPoint,
     /// Steering angle [rad].
     #[arg(long, default_value_t = 0.01, allow_hyphen_values = true)]
     pub delta: f64,
@@ -56,7 +59,8 @@ pub fn run_portrait(a: &PortraitArgs) -> Result<(), CliError> {
     if a.controller == Controller::Mcs {
         return Err(usage!("--controller mcs: the MCS closed loop has 7 dynamic states (plant, reference, gains), so it has no (β, r) phase plane; closed-loop portraits are not built"));
     }
-    let (car, _) = a.car.load()?;
+    let (mut car, _) = a.car.load()?;
+    a.op.apply(&mut car)?;
     let name = a.car.title();
     let w = [window(&a.beta, "beta")?, window(&a.r, "r")?];
     if !a.delta.is_finite() {
@@ -100,6 +104,9 @@ pub fn run_portrait(a: &PortraitArgs) -> Result<(), CliError> {
         print_json(&json::portrait(&pt, a.delta))?;
     } else {
         out(&text::portrait(&pt))?;
+    }
+    if pt.separatrices.is_empty() {
+        note("skidpad portrait: no saddle lies in the window, so there are no separatrices (portrait_separatrices.csv holds only its header)");
     }
     if let Some(dir) = &a.out {
         write_separatrices(&pt, &dir.join("portrait_separatrices.csv"))

@@ -348,3 +348,33 @@ pub fn fold_curves(
     }
     Ok(curves)
 }
+
+/// The Hopf curves of a car in `δ` and a second parameter: every H point of the one-parameter
+/// diagram in `δ` at the car's own speed and `μ = 1` continued over `window` of the second
+/// parameter (the extended Hopf system, AD Jacobians). Empty when the diagram has no H point —
+/// the paper's cars and the compact example have none (the compact car's pair of eigenvalues
+/// meets at zero, a BT, not on the imaginary axis).
+pub fn hopf_curves(
+    car: &Car,
+    model: ModelKind,
+    second: Param,
+    window: (f64, f64),
+    delta_window: (f64, f64),
+) -> Result<Vec<skidpad_cont::HopfCurve>, DiagramError> {
+    if second == Param::Delta {
+        return Err(DiagramError::SecondParam(second));
+    }
+    let spec = DiagramSpec::new(*car, model, Param::Delta).with_window(delta_window);
+    let branch = diagram(&spec)?;
+    let system = VehicleModel::new(*car, model);
+    let mut par = step_defaults(window);
+    par.p_min = window.0;
+    par.p_max = window.1;
+    branch
+        .special(Label::Hopf)
+        .map(|h| {
+            skidpad_cont::hopf_curve(&system, &branch, h, second.index(), &par)
+                .map_err(DiagramError::from)
+        })
+        .collect()
+}

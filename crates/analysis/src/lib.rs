@@ -25,7 +25,11 @@
 pub mod diagram;
 pub mod portrait;
 
-pub use diagram::{diagram, fold_curves, step_defaults, switch, DiagramError, DiagramSpec, Start};
+pub mod region;
+pub use diagram::{
+    diagram, fold_curves, hopf_curves, step_defaults, switch, DiagramError, DiagramSpec, Start,
+};
 pub use portrait::{
     car_portrait, car_portrait_with_progress, Basin, EqType, Equilibrium, Portrait, PortraitSpec,
 };
+pub use region::{stability_region, Edge, RegionRow, StabilityRegion};

@@ -171,3 +171,83 @@ fn a_branch_can_start_from_any_equilibrium_or_a_simulation_end_state() {
     let e = diagram(&spec).unwrap_err().to_string();
     assert!(e.contains("start state"), "{e}");
 }
+
+#[test]
+fn the_stability_region_of_the_compact_car_is_bounded_by_its_bt_points() {
+    let car = compact();
+    let region = skidpad_analysis::stability_region(
+        &car,
+        ModelKind::Full,
+        Param::Speed,
+        (8.0, 60.0),
+        (-0.5, 0.5),
+        53,
+    )
+    .unwrap();
+    assert!(!region.is_empty());
+    assert_eq!(region.boundary_labels(), [Label::Bt]);
+    for row in &region.rows {
+        let (delta, _, _) = both_at_peak(&car, row.value);
+        let (lo, hi) = (row.lower.as_ref().unwrap(), row.upper.as_ref().unwrap());
+        assert!(
+            (hi.delta() - delta).abs() <= 1e-10,
+            "V = {}: {hi:?} vs {delta}",
+            row.value
+        );
+        assert!(
+            (lo.delta() + delta).abs() <= 1e-10,
+            "V = {}: {lo:?} vs {delta}",
+            row.value
+        );
+    }
+    // In friction: D scales with μ, so r and δ at the point follow from the same closed form.
+    let region = skidpad_analysis::stability_region(
+        &car,
+        ModelKind::Full,
+        Param::Mu,
+        (0.2, 1.5),
+        (-0.5, 0.5),
+        27,
+    )
+    .unwrap();
+    for row in &region.rows {
+        let mut c = car;
+        c.mu *= row.value;
+        let (delta, _, _) = both_at_peak(&c, c.vehicle.speed);
+        let hi = row.upper.as_ref().unwrap();
+        assert_eq!(hi.kind(), "BT");
+        assert!(
+            (hi.delta() - delta).abs() <= 1e-10,
+            "μ = {}: {hi:?} vs {delta}",
+            row.value
+        );
+    }
+}
+
+#[test]
+fn the_paper_cars_region_is_bounded_by_its_folds() {
+    for road in [skidpad_vehicle::Road::Low, skidpad_vehicle::Road::High] {
+        let car = Car::paper(road);
+        let region = skidpad_analysis::stability_region(
+            &car,
+            ModelKind::Full,
+            Param::Speed,
+            (10.0, 40.0),
+            (-0.5, 0.5),
+            4,
+        )
+        .unwrap();
+        assert_eq!(region.boundary_labels(), [Label::Lp], "{road:?}");
+        // At the car's own speed the edges are the diagram's LPs.
+        let b =
+            diagram(&DiagramSpec::new(car, ModelKind::Full, Param::Delta).with_window((-0.5, 0.5)))
+                .unwrap();
+        let row = region.rows.iter().find(|r| r.value == 20.0).unwrap();
+        let lps: Vec<f64> = b.special(Label::Lp).map(|s| s.param).collect();
+        let hi = row.upper.as_ref().unwrap().delta();
+        assert!(
+            lps.iter().any(|l| (l - hi).abs() < 1e-14),
+            "{lps:?} vs {hi}"
+        );
+    }
+}

@@ -41,6 +41,8 @@ pub const OPTIONAL_FIELDS: &[&str] = &[
     "second_tangent",
     "unstable_before",
     "unstable_after",
+    "lower",
+    "upper",
 ];
 
 /// Checks that `doc` holds no `null` but in an [`OPTIONAL_FIELDS`] field.
@@ -198,6 +200,42 @@ pub fn fold_curve(c: &FoldCurve) -> Value {
         })).collect::<Vec<_>>(),
         "stop_reason": c.branch.stop_summary(),
         "stats": c.branch.stats,
+    })
+}
+
+/// A Hopf curve: `(δ, second)` and the state and frequency at each point.
+pub fn hopf_curve(c: &skidpad_cont::HopfCurve) -> Value {
+    let pnames = [c.param_names[0].clone(), c.param_names[1].clone()];
+    json!({
+        "points": c.points.iter().map(|p| json!({
+            "params": named(&pnames, &p.params),
+            "state": p.state,
+            "omega": p.omega,
+        })).collect::<Vec<_>>(),
+        "stop_reason": c.branch.stop_summary(),
+        "stats": c.branch.stats,
+    })
+}
+
+/// The stability region's grid: per value of the second parameter, whether straight-ahead
+/// driving is stable and each edge (`delta`, `kind`), with the engine's statistics.
+pub fn region(r: &skidpad_analysis::StabilityRegion) -> Value {
+    let edge = |e: &Option<skidpad_analysis::Edge>| {
+        e.as_ref()
+            .map(|e| json!({ "delta": e.delta(), "kind": e.kind() }))
+    };
+    json!({
+        "second": r.second.as_str(),
+        "delta_window": [r.delta_window.0, r.delta_window.1],
+        "bounded_by": r.boundary_labels().iter().map(|l| l.as_str()).collect::<Vec<_>>(),
+        "empty": r.is_empty(),
+        "rows": r.rows.iter().map(|row| json!({
+            "value": row.value,
+            "straight_ahead_stable": row.straight_stable,
+            "lower": edge(&row.lower),
+            "upper": edge(&row.upper),
+            "stats": row.stats,
+        })).collect::<Vec<_>>(),
     })
 }
 

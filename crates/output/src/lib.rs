@@ -26,7 +26,8 @@ pub mod text;
 
 pub use branch::{axis_label, branch_csv, branch_series, diagram_figure, write_branch_csv};
 pub use map::{
-    closed_loop_map_figure, fold_curve_series, map_figure, write_closed_loop_scan, write_curves,
+    closed_loop_map_figure, fold_curve_series, map_figure, region_map_figure,
+    write_closed_loop_scan, write_curves, write_region,
 };
 pub use portrait::{portrait_figure, write_separatrices};
 pub use run::{run_figure, write_run};

@@ -1,6 +1,7 @@
 //! Stability maps: fold curves in two parameters.
 
-use skidpad_cont::FoldCurve;
+use skidpad_analysis::{RegionRow, StabilityRegion};
+use skidpad_cont::{FoldCurve, HopfCurve};
 use skidpad_report::{
     write_csv, Figure, LineStyle, Marker, Panel, ReportError, Series, SINGLE_COLUMN,
 };
@@ -198,4 +199,175 @@ pub fn closed_loop_map_figure(
             k
         },
     }
+}
+
+/// The unit label of a second map parameter.
+fn second_unit(second: Param) -> &'static str {
+    match second {
+        Param::Speed => "V [m/s]",
+        Param::Mu => "friction scale μ [-]",
+        Param::Delta => "δ [rad]",
+    }
+}
+
+/// The open-loop stability map of `skidpad map`: the region where the steady turn connected to
+/// straight-ahead driving is stable (shaded, from the grid of [`StabilityRegion`], its edges
+/// marked at the grid values), the fold curves (LP) and Hopf curves (H) over it.
+pub fn region_map_figure(
+    title: &str,
+    region: &StabilityRegion,
+    folds: &[FoldCurve],
+    hopfs: &[HopfCurve],
+) -> Figure {
+    use skidpad_report::{Cell, Key, MarkerShape};
+    const SHADE: f64 = 0.2;
+    let mut panel = Panel {
+        x_label: second_unit(region.second).into(),
+        y_label: "δ [rad]".into(),
+        ..Default::default()
+    };
+    let rows: Vec<&RegionRow> = region.rows.iter().collect();
+    let edges = |r: &RegionRow| match (&r.lower, &r.upper) {
+        (Some(a), Some(b)) if r.straight_stable => Some((a.delta(), b.delta())),
+        _ => None,
+    };
+    // Shading: each interval between two stable grid values in 8 strips, the edges
+    // interpolated linearly between the values.
+    for w in rows.windows(2) {
+        if let (Some(a), Some(b)) = (edges(w[0]), edges(w[1])) {
+            let k = 8;
+            for j in 0..k {
+                let (t0, t1) = (j as f64 / k as f64, (j + 1) as f64 / k as f64);
+                let tm = 0.5 * (t0 + t1);
+                let v = |t: f64| w[0].value + t * (w[1].value - w[0].value);
+                let lo = a.0 + tm * (b.0 - a.0);
+                let hi = a.1 + tm * (b.1 - a.1);
+                panel.cells.push(Cell {
+                    from: (v(t0), lo),
+                    to: (v(t1), hi),
+                    color: 0,
+                    alpha: SHADE,
+                });
+            }
+        }
+    }
+    let mut kinds: Vec<String> = Vec::new();
+    for r in &rows {
+        for e in [&r.lower, &r.upper].into_iter().flatten() {
+            if r.straight_stable {
+                panel.markers.push(
+                    Marker::new((r.value, e.delta()), "", 3)
+                        .shape(MarkerShape::Open)
+                        .sized(0.7),
+                );
+                let k = e.kind().replace('_', " ");
+                if !kinds.contains(&k) {
+                    kinds.push(k);
+                }
+            }
+        }
+    }
+    // The grid edges as lines where no exact curve draws them (not at folds).
+    for side in [0, 1] {
+        let mut run: Vec<(f64, f64)> = Vec::new();
+        for r in &rows {
+            let e = if side == 0 { &r.lower } else { &r.upper };
+            match e {
+                Some(e) if r.straight_stable && e.kind() != "LP" => run.push((r.value, e.delta())),
+                _ => {
+                    if run.len() > 1 {
+                        panel.series.push(Series {
+                            label: None,
+                            points: std::mem::take(&mut run),
+                            style: LineStyle::dashed(3),
+                        });
+                    }
+                    run.clear();
+                }
+            }
+        }
+        if run.len() > 1 {
+            panel.series.push(Series {
+                label: None,
+                points: run,
+                style: LineStyle::dashed(3),
+            });
+        }
+    }
+    for c in folds {
+        panel.series.push(fold_curve_series(c, LineStyle::solid(1)));
+    }
+    for h in hopfs {
+        panel.series.push(Series {
+            label: None,
+            points: h
+                .points
+                .iter()
+                .map(|p| (p.params[1], p.params[0]))
+                .collect(),
+            style: LineStyle::solid(2),
+        });
+    }
+    let w = region.delta_window;
+    panel.y_range = Some((w.0, w.1));
+    let mut key = vec![Key::patch(
+        "stable steady turn from straight ahead",
+        0,
+        SHADE,
+    )];
+    if !kinds.is_empty() {
+        key.push(Key::marker(
+            format!("its edge on the grid ({})", kinds.join(", ")),
+            MarkerShape::Open,
+            3,
+        ));
+    }
+    if !folds.is_empty() {
+        key.push(Key::line("fold curve (LP)", LineStyle::solid(1)));
+    }
+    if !hopfs.is_empty() {
+        key.push(Key::line("Hopf curve (H)", LineStyle::solid(2)));
+    }
+    Figure {
+        title: title.into(),
+        panels: vec![panel],
+        columns: 1,
+        size: (SINGLE_COLUMN, 480),
+        key,
+    }
+}
+
+/// Writes the region's grid as CSV: the second parameter, whether straight-ahead driving is
+/// stable, and each edge's `δ` and kind (`LP`, `H`, `BP`, `BT`, `bracketed`, `window_end`; empty when
+/// straight-ahead is unstable).
+pub fn write_region(path: &Path, region: &StabilityRegion) -> Result<(), ReportError> {
+    use skidpad_report::Value;
+    let edge = |e: &Option<skidpad_analysis::Edge>| match e {
+        Some(e) => (Value::Num(e.delta()), Value::Text(e.kind().to_string())),
+        None => (Value::Missing, Value::Text(String::new())),
+    };
+    let table = region.rows.iter().map(|r| {
+        let (ld, lk) = edge(&r.lower);
+        let (ud, uk) = edge(&r.upper);
+        vec![
+            Value::Num(r.value),
+            Value::Bool(r.straight_stable),
+            ld,
+            lk,
+            ud,
+            uk,
+        ]
+    });
+    skidpad_report::write_table(
+        path,
+        &[
+            region.second.as_str(),
+            "straight_ahead_stable",
+            "delta_lower",
+            "lower_kind",
+            "delta_upper",
+            "upper_kind",
+        ],
+        table,
+    )
 }

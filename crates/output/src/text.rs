@@ -88,6 +88,97 @@ pub fn special_points(b: &Branch, title: &str) -> String {
     s
 }
 
+/// One line per Hopf curve: points, stop reasons and work.
+pub fn hopf_curves(curves: &[skidpad_cont::HopfCurve]) -> String {
+    let mut s = String::new();
+    for (i, c) in curves.iter().enumerate() {
+        let st = &c.branch.stats;
+        let _ = writeln!(
+            s,
+            "Hopf curve {} in ({}, {}): {} points; {}; {} Newton iterations, {:.3} ms",
+            i + 1,
+            c.param_names[0],
+            c.param_names[1],
+            c.points.len(),
+            c.branch.stop_summary(),
+            st.newton_iterations,
+            st.wall_time_s * 1e3
+        );
+    }
+    s
+}
+
+/// The stability region's grid as a table: per value of the second parameter, whether
+/// straight-ahead driving is stable and where (and at what kind of point) the stable steady turn
+/// ends on either side; a closing line says what bounds it, or why the map is empty.
+pub fn region(r: &skidpad_analysis::StabilityRegion) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "stability region of the steady turn from straight ahead, in (delta, {}):",
+        r.second.as_str()
+    );
+    let _ = writeln!(
+        s,
+        "{:>10}  {:<8} {:>19} {:<9} {:>19} {:<9}",
+        r.second.as_str(),
+        "straight",
+        "delta lower",
+        "kind",
+        "delta upper",
+        "kind"
+    );
+    for row in &r.rows {
+        let e = |e: &Option<skidpad_analysis::Edge>| match e {
+            Some(e) => (format!("{:.15}", e.delta()), e.kind().to_string()),
+            None => ("-".into(), "-".into()),
+        };
+        let (ld, lk) = e(&row.lower);
+        let (ud, uk) = e(&row.upper);
+        let _ = writeln!(
+            s,
+            "{:>10.4}  {:<8} {ld:>19} {lk:<9} {ud:>19} {uk:<9}",
+            row.value,
+            if row.straight_stable {
+                "stable"
+            } else {
+                "unstable"
+            },
+        );
+    }
+    let labels = r.boundary_labels();
+    if r.is_empty() {
+        let _ = writeln!(
+            s,
+            "empty: straight-ahead driving is unstable at every {} of the grid, so no steady turn connected to it is stable",
+            r.second.as_str()
+        );
+    } else if labels.is_empty() {
+        let _ = writeln!(
+            s,
+            "no boundary inside the delta window {}..{}: the steady turn stays stable up to its ends",
+            r.delta_window.0, r.delta_window.1
+        );
+    } else {
+        let names: Vec<&str> = labels.iter().map(|l| l.as_str()).collect();
+        let _ = writeln!(s, "bounded by: {}", names.join(", "));
+    }
+    let (pts, newton, wall) = r.rows.iter().fold((0, 0, 0.0), |a, row| {
+        (
+            a.0 + row.stats.points,
+            a.1 + row.stats.newton_iterations,
+            a.2 + row.stats.wall_time_s,
+        )
+    });
+    let _ = writeln!(
+        s,
+        "{} branches, {pts} points, {newton} Newton iterations, {:.3} ms of engine time",
+        r.rows.len(),
+        wall * 1e3
+    );
+    s
+}
+
 /// `text` wrapped at `width` columns, continuation lines indented by `indent` spaces.
 fn wrap(text: &str, width: usize, indent: usize) -> String {
     let mut out = String::new();

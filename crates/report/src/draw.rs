@@ -748,6 +748,14 @@ fn draw_key<DB: DrawingBackend>(
         Sample::Marker { shape, color: c } => {
             draw_marker(area, shape, color(c), ((lx0 + lx1) / 2.0, cy), s)?;
         }
+        Sample::Patch { color: c, alpha } => {
+            let h = 0.45 * LEGEND_PX * s;
+            area.draw(&Rectangle::new(
+                [(lx0 as i32, (cy - h) as i32), (lx1 as i32, (cy + h) as i32)],
+                color(c).mix(alpha.clamp(0.0, 1.0)).filled(),
+            ))
+            .map_err(DrawError::of)?;
+        }
     }
     let w = rich(
         area,

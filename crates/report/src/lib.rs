@@ -370,6 +370,13 @@ pub enum Sample {
         /// Palette colour.
         color: usize,
     },
+    /// A filled patch, the sample of shaded [`Cell`]s.
+    Patch {
+        /// Palette colour.
+        color: usize,
+        /// Opacity in `[0, 1]`.
+        alpha: f64,
+    },
 }
 
 impl Key {
@@ -381,6 +388,14 @@ impl Key {
                 color: style.color,
                 dashed: style.dashed,
             },
+        }
+    }
+
+    /// A shaded-area entry (for [`Cell`]s of the same colour and opacity).
+    pub fn patch(label: impl Into<String>, color: usize, alpha: f64) -> Key {
+        Key {
+            label: label.into(),
+            sample: Sample::Patch { color, alpha },
         }
     }
 

@@ -97,17 +97,23 @@ impl<'a, M: System> Palc<'a, M> {
         &mut self,
         z: &[f64],
         tau: &[f64],
+        y: &[f64],
         s1: f64,
         phi_a: f64,
         phi_b: f64,
     ) -> Option<(f64, SpecialPoint, Point)> {
-        let OnBranch {
+        let Some(OnBranch {
             z: yz,
             tangent: t,
             point: pt,
             iterations: it,
             located,
-        } = self.locate_on_branch(z, tau, s1, phi_a, phi_b, |t| t.hopf.unwrap_or(0.0))?;
+        }) = self.locate_on_branch(z, tau, s1, phi_a, phi_b, |t| t.hopf.unwrap_or(0.0))
+        else {
+            // The corrector failed inside the step: near a branch point it works against a
+            // singular `F_z`. The extended BP system, regular there, may still find it.
+            return self.bp_from_ends(z, tau, y, s1);
+        };
         // Tell a Hopf point from a neutral saddle: the pair whose sum vanishes must be complex.
         let ev = &pt.eigenvalues;
         let mut best = (f64::INFINITY, 0.0);
@@ -119,15 +125,17 @@ impl<'a, M: System> Palc<'a, M> {
                 }
             }
         }
-        let scale = ev.iter().map(|e| e.re.hypot(e.im)).fold(1e-300, f64::max);
-        if best.1 <= 1e-8 * scale {
-            return None; // neutral saddle: real pair λ, −λ
-        }
+        // Where the pair meets at zero it is not a Hopf point (nor a neutral saddle, whose pair
+        // is ±λ ≠ 0) but a double zero (BT), and the BP test need not change sign within the
+        // step there (two nearly equal determinants either side). If the extended BP system
+        // converges from here, inside the step, the point is a branch point: refined, its
+        // crossing branch looked for, labelled BT where the zero eigenvalue is double.
         let a = state_block(&self.jac, self.n);
-        if double_zero(&a, ev, self.n) {
-            // The pair meets at zero: not a Hopf point but a double zero (BT), where the BP
-            // test may not change sign within the step (the step can cross the point between
-            // its evaluations of two nearly equal determinants): treated as a branch point.
+        let small_pair = best.1 <= 0.1 * a.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+        let is_bp = small_pair
+            && crate::bp::locate_bp(&mut self.ev, &yz, 1e-13, 25, 2.0 * s1.abs())
+                .is_some_and(|lb| between(z, tau, s1, &lb.z));
+        if is_bp {
             let b = OnBranch {
                 z: yz,
                 tangent: t,
@@ -135,10 +143,12 @@ impl<'a, M: System> Palc<'a, M> {
                 iterations: it,
                 located,
             };
-            let mut out = self.branch_point(z, tau, s1, b);
-            out.1.label = Label::Bt;
-            out.2.label = Some(Label::Bt);
-            return Some(out);
+            return Some(self.branch_point(z, tau, s1, b));
+        }
+        self.ev.f_jac(&yz, &mut self.f, &mut self.jac);
+        let scale = ev.iter().map(|e| e.re.hypot(e.im)).fold(1e-300, f64::max);
+        if best.1 <= 1e-8 * scale {
+            return None; // neutral saddle: real pair λ, −λ
         }
         let mut sp = self.special_from(Label::Hopf, &yz, pt, it, t, located);
         sp.1.frequency = Some(best.1);
@@ -148,16 +158,24 @@ impl<'a, M: System> Palc<'a, M> {
         Some(sp)
     }
 
+    #[allow(clippy::too_many_arguments)]
     pub(super) fn locate_generic(
         &mut self,
         z: &[f64],
         tau: &[f64],
+        y: &[f64],
         s1: f64,
         phi_a: f64,
         phi_b: f64,
         label: Label,
     ) -> Option<(f64, SpecialPoint, Point)> {
-        let b = self.locate_on_branch(z, tau, s1, phi_a, phi_b, |t| t.bp)?;
+        let Some(b) = self.locate_on_branch(z, tau, s1, phi_a, phi_b, |t| t.bp) else {
+            return if label == Label::Bp {
+                self.bp_from_ends(z, tau, y, s1)
+            } else {
+                None
+            };
+        };
         if label != Label::Bp {
             return Some(self.special_from(
                 label,
@@ -169,6 +187,34 @@ impl<'a, M: System> Palc<'a, M> {
             ));
         }
         Some(self.branch_point(z, tau, s1, b))
+    }
+
+    /// A branch point in the step from `z` to `y`, by the extended BP system started from either
+    /// end, when the location along the branch failed.
+    fn bp_from_ends(
+        &mut self,
+        z: &[f64],
+        tau: &[f64],
+        y: &[f64],
+        s1: f64,
+    ) -> Option<(f64, SpecialPoint, Point)> {
+        for start in [z, y] {
+            let found = crate::bp::locate_bp(&mut self.ev, start, 1e-13, 25, 2.0 * s1.abs())
+                .filter(|lb| between(z, tau, s1, &lb.z));
+            if let Some(lb) = found {
+                self.ev.f_jac(&lb.z, &mut self.f, &mut self.jac);
+                let (point, _) = self.analyse(&lb.z, tau, 0.0)?;
+                let b = OnBranch {
+                    z: lb.z,
+                    tangent: tau.to_vec(),
+                    point,
+                    iterations: 0,
+                    located: true,
+                };
+                return Some(self.branch_point(z, tau, s1, b));
+            }
+        }
+        None
     }
 
     /// A zero of the BP test (or an H point with a double zero eigenvalue) found along the

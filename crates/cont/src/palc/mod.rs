@@ -312,7 +312,7 @@ impl<'a, M: System> Palc<'a, M> {
         if self.par.detect_hopf {
             if let (Some(ha), Some(hb)) = (prev_tests.hopf, tests.hopf) {
                 if ha * hb < 0.0 {
-                    if let Some(sp) = self.locate_hopf(&z, &tau, s_new, ha, hb) {
+                    if let Some(sp) = self.locate_hopf(&z, &tau, &y, s_new, ha, hb) {
                         found.push(sp);
                     }
                 }
@@ -320,7 +320,7 @@ impl<'a, M: System> Palc<'a, M> {
         }
         if self.par.detect_bp && prev_tests.bp * tests.bp < 0.0 {
             if let Some(sp) =
-                self.locate_generic(&z, &tau, s_new, prev_tests.bp, tests.bp, Label::Bp)
+                self.locate_generic(&z, &tau, &y, s_new, prev_tests.bp, tests.bp, Label::Bp)
             {
                 found.push(sp);
             }
