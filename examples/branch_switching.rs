@@ -54,7 +54,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         ..Default::default()
     };
     // The prey-only branch (x = K, y = 0) in d, from d = 0.9.
-    let prey_only = continuation(&Problem::new(PredatorPrey, vec![0.9, k], 0), &[k, 0.0], &par)?;
+    let prey_only = continuation(
+        &Problem::new(PredatorPrey, vec![0.9, k], 0),
+        &[k, 0.0],
+        &par,
+    )?;
     let bp = prey_only
         .special(Label::Bp)
         .next()

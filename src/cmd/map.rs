@@ -129,9 +129,11 @@ pub fn run_map(a: &MapArgs) -> Result<(), CliError> {
     }
     let (mut car, _) = a.car.load()?;
     match second {
-        Param::Speed if a.op.speed.is_some() => return Err(usage!(
+        Param::Speed if a.op.speed.is_some() => {
+            return Err(usage!(
             "--speed with --params delta,speed: speed is mapped; set its window with --min/--max"
-        )),
+        ))
+        }
         Param::Mu if a.op.mu.is_some() => {
             return Err(usage!(
                 "--mu with --params delta,mu: mu is mapped; set its window with --min/--max"

@@ -50,8 +50,7 @@ pub fn special_points(b: &Branch, title: &str) -> String {
         };
         // A special point is non-hyperbolic by definition (a zero or imaginary eigenvalue): what
         // the table states is the stability on either side of it along the branch.
-        let (before, after) = b.sides(sp);
-        let stab = format!("{} → {}", side(before), side(after));
+        let stab = stability_change(b, sp);
         let _ = writeln!(s, "  {:<44} {:<21} {nf}", ev.join(", "), stab);
     }
     if b.special_points.is_empty() {
@@ -196,6 +195,12 @@ fn wrap(text: &str, width: usize, indent: usize) -> String {
         col += w.chars().count();
     }
     out
+}
+
+/// The stability on either side of `sp` along `b`, e.g. `stable → saddle`.
+pub fn stability_change(b: &Branch, sp: &skidpad_cont::SpecialPoint) -> String {
+    let (before, after) = b.sides(sp);
+    format!("{} → {}", side(before), side(after))
 }
 
 /// Stability of a regular point next to a special point: `stable`, `saddle` (one unstable

@@ -266,7 +266,8 @@ fn report_md(paper: &Paper, rows: &[(&str, &str, &Branch)]) -> String {
     let _ = writeln!(s);
     let _ = writeln!(s, "## Special points\n");
     let _ = writeln!(s, "Limit points (LP) located by Newton on the minimally augmented fold system; `a` is the fold normal-form coefficient (MATCONT convention, null vector oriented with its largest component positive).\n");
-    let _ = writeln!(s, "| road | model | label | δ [rad] | state | eigenvalues | a | paper |\n|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(s, "| road | model | label | δ [rad] | state | eigenvalues | a | stability along the branch | paper |\n|---|---|---|---|---|---|---|---|---|");
+    let mut labels = Vec::new();
     for (road, model, b) in rows {
         for sp in &b.special_points {
             let state: Vec<String> = b
@@ -287,16 +288,25 @@ fn report_md(paper: &Paper, rows: &[(&str, &str, &Branch)]) -> String {
             };
             let _ = writeln!(
                 s,
-                "| {road} | {model} | {} | {:+.12} | {} | {} | {} | {paper} |",
+                "| {road} | {model} | {} | {:+.12} | {} | {} | {} | {} | {paper} |",
                 sp.label,
                 sp.param,
                 state.join(", "),
                 ev.join(", "),
                 sp.normal_form
                     .map(|a| format!("{a:.4}"))
-                    .unwrap_or_default()
+                    .unwrap_or_default(),
+                skidpad_output::text::stability_change(b, sp),
             );
+            let m = skidpad_output::text::meaning(sp);
+            if !labels.iter().any(|(_, x)| *x == m) {
+                labels.push((sp.label, m));
+            }
         }
+    }
+    let _ = writeln!(s);
+    for (label, m) in labels {
+        let _ = writeln!(s, "- **{label}** — {m}.");
     }
     let _ = writeln!(s, "\n## Comparison with the paper\n");
     if let Some((_, _, lfr)) = rows.first() {
