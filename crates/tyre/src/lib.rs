@@ -22,6 +22,12 @@
 //! assert!(front.force(0.3, 1.0) <= front.d);
 //! ```
 
+pub mod mf;
+pub mod tir;
+
+pub use mf::{AlphaStar, MfLateral, MfVersion};
+pub use tir::{TirError, TirFile};
+
 use num_dual::DualNum;
 use serde::{Deserialize, Serialize};
 
