@@ -35,13 +35,27 @@ fn peak_slip(b: f64, c: f64, e: f64) -> f64 {
 /// `tan(−α_r) = tan β − a_r r/(V cos β)` ⇒ `β = asin(a_r r cos α_r/V) − α_r`,
 /// `δ = α_f + atan(tan β + a_f r/(V cos β))`.
 fn both_at_peak(car: &Car, v: f64) -> (f64, f64, f64) {
-    let (t, veh) = (&car.tyres, &car.vehicle);
+    let veh = &car.vehicle;
+    let t = formulas(car);
     let af = peak_slip(t.front.b, t.front.c, t.front.e);
     let ar = peak_slip(t.rear.b, t.rear.c, t.rear.e);
     let r = (t.front.d + t.rear.d) * car.mu / (veh.mass * v);
     let beta = (veh.a_r * r * ar.cos() / v).asin() - ar;
     let delta = af + (beta.tan() + veh.a_f * r / (v * beta.cos())).atan();
     (delta, beta, r)
+}
+
+/// The compact car's axles are the paper's formula.
+struct Axles {
+    front: skidpad_vehicle::MagicFormula,
+    rear: skidpad_vehicle::MagicFormula,
+}
+
+fn formulas(car: &Car) -> Axles {
+    Axles {
+        front: *car.tyres.front.formula().unwrap(),
+        rear: *car.tyres.rear.formula().unwrap(),
+    }
 }
 
 fn slips(car: &Car, v: f64, beta: f64, r: f64, delta: f64) -> (f64, f64) {
@@ -91,7 +105,7 @@ fn the_compact_car_loses_stability_at_a_double_zero_where_a_second_branch_crosse
         );
         // The second branch: near the point one axle is past its peak and the other below it.
         let second = switch(&spec, &b, 2).unwrap();
-        let t = &car.tyres;
+        let t = formulas(&car);
         let (pf, pr) = (
             peak_slip(t.front.b, t.front.c, t.front.e),
             peak_slip(t.rear.b, t.rear.c, t.rear.e),

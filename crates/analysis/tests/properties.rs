@@ -61,7 +61,7 @@ proptest! {
     /// that field and its line; made another valid value: the car holds exactly that value.
     #[test]
     fn toml_errors_name_the_field_and_line(field in 0usize..100, kind in 0usize..5, scale in 0.1f64..10.0) {
-        let text = Car::paper(Road::Low).to_toml_string("x");
+        let text = Car::paper(Road::Low).to_toml_string("x").unwrap();
         let lines: Vec<&str> = text.lines().collect();
         // (line index, dotted field name) of every number that must be positive.
         let mut table = String::new();
@@ -92,7 +92,7 @@ proptest! {
         prop_assert!(e.starts_with(&format!("x.toml:{}:", i + 1)), "{}: {}", name, e);
         // A valid value is taken as given.
         let good = Car::from_toml_str(&set(&format!("{scale:?}")), "x.toml").unwrap();
-        let back = good.to_toml_string("x");
+        let back = good.to_toml_string("x").unwrap();
         let line = back.lines().nth(*i).unwrap();
         let value: f64 = line.split('=').nth(1).unwrap().split('#').next().unwrap().trim().parse().unwrap();
         prop_assert_eq!(value, scale);

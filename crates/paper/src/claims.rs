@@ -68,7 +68,7 @@ fn held(r: &CarRun) -> bool {
 /// `r = F_r l/(m a_f V) ≤ μ D_r l/(m a_f V)` — for plant (1)–(3) and for plant (10) alike.
 pub fn rear_axle_yaw_rate_bound(car: &Car) -> f64 {
     let v = &car.vehicle;
-    car.mu * car.tyres.rear.d * v.wheelbase() / (v.mass * v.a_f * v.speed)
+    car.mu * car.peak_forces().1 * v.wheelbase() / (v.mass * v.a_f * v.speed)
 }
 
 /// Every claim of the paper, figure by figure, with the measured values.
@@ -98,8 +98,8 @@ pub fn claims(p: &Paper) -> Vec<Claim> {
         why: "located on the same continuation with exact Jacobians.".into(),
     });
     let peak_ok = Road::ALL.into_iter().enumerate().all(|(k, road)| {
-        let t = road.tyres();
-        [t.front.d, t.rear.d].iter().enumerate().all(|(axle, d)| {
+        let t = road.formulas();
+        [t[0].d, t[1].d].iter().enumerate().all(|(axle, d)| {
             let m = p.fig4.force[k][axle].iter().fold(0.0_f64, |a, b| a.max(*b));
             (m - d).abs() < 1e-3 * d
         })

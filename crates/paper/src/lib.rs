@@ -311,8 +311,8 @@ pub fn fig4() -> Fig4 {
     let alpha: Vec<f64> = (0..=500).map(|i| i as f64 * 1e-3).collect();
     let curve = |mf: skidpad_tyre::MagicFormula| alpha.iter().map(|&a| mf.force(a, 1.0)).collect();
     let axle = |road: Road| {
-        let t = road.tyres();
-        [curve(t.front), curve(t.rear)]
+        let [front, rear] = road.formulas();
+        [curve(front), curve(rear)]
     };
     Fig4 {
         force: [axle(Road::Low), axle(Road::High)],

@@ -467,7 +467,8 @@ fn closed_loop_figures(
     {
         let car = Car::paper(Road::Low);
         let bound = rear_axle_yaw_rate_bound(&car);
-        let loose = (car.tyres.front.d + car.tyres.rear.d) / car.vehicle.mass / car.vehicle.speed;
+        let (pf, pr) = car.peak_forces();
+        let loose = (pf + pr) / car.vehicle.mass / car.vehicle.speed;
         let r_hfr = rows6[0].run.final_r();
         let r_mcs = rows6[2].run.final_r();
         let _ = writeln!(report, "\nThe uncontrolled low-friction car spins (|β| reaches π/2) at t = {}, so the runs of this figure last 6 s (the paper plots paths without a time axis). With MCS the low-friction car does not spin and holds a steady turn, **but it does not follow the high-friction car's path** as the paper's Fig. 6 suggests: that path needs r = {r_hfr:.4} rad/s. In a steady turn the yaw balance a_f F_f = a_r F_r and the lateral balance m V r = F_f + F_r give r = F_r l/(m a_f V) ≤ μ D_r l/(m a_f V) = **{bound:.4} rad/s** for the low-friction car — the rear axle binds, for the real plant and for plant (10) alike (the looser bound (D_f + D_r)/(m V) = {loose:.4} rad/s never binds). The controlled car settles at r = {r_mcs:.4} rad/s, {:.1} % below that bound, on a wider circle. This is a physical limit of Table 2's low-friction tyres, not a shortfall of the controller.\n",

@@ -128,7 +128,7 @@ fn lost_control_time_agrees_with_a_finely_sampled_run() {
 #[test]
 fn actuator_section_of_a_car_file() {
     let base = skidpad_vehicle::Car::paper(Road::Low);
-    let text = base.to_toml_string("x");
+    let text = base.to_toml_string("x").unwrap();
     assert!(text.contains("[actuator]"));
     assert_eq!(
         skidpad_vehicle::Car::from_toml_str(&text, "x.toml").unwrap(),

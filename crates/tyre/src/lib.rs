@@ -14,7 +14,7 @@
 //! ```
 //! use skidpad_tyre::Road;
 //!
-//! let front = Road::Low.tyres().front;
+//! let [front, _rear] = Road::Low.formulas();
 //! // Slope at the origin: the cornering stiffness B·C·D.
 //! let h = 1e-7_f64;
 //! let slope = (front.force(h, 1.0) - front.force(-h, 1.0)) / (2.0 * h);
@@ -113,13 +113,126 @@ impl MagicFormula {
     }
 }
 
+skidpad_core::named_enum! {
+    /// How a friction scale `μ` acts on a `.tir` axle (the paper's `B, C, D, E` axles always
+    /// scale the whole force: `μ` multiplies `D`, `B`, `C`, `E` kept).
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, Default)]
+    pub enum MuScaling: "mu scaling" {
+        /// `μ` multiplies the whole force (the peak and the cornering stiffness), as `μ` on `D`
+        /// does for the paper's tyres.
+        #[default]
+        Force = "force",
+        /// `μ` multiplies `LMUY` (the peak friction only; the cornering stiffness `Kyα` is kept),
+        /// as a friction scaling factor of MF-Tyre does.
+        Peak = "peak",
+    }
+}
+
+/// Two tyres of one axle from a `.tir` model, each at half the axle's load.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct TirAxle {
+    /// The tyre.
+    pub model: MfLateral,
+    /// How `μ` acts.
+    pub scaling: MuScaling,
+}
+
+/// The lateral force law of one axle.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+// The `.tir` variant is ~300 bytes beside 32: kept inline so that a `Car` stays `Copy` (it is
+// copied into each model and sweep run, never in a hot loop).
+#[allow(clippy::large_enum_variant)]
+pub enum AxleTyre {
+    /// The paper's lumped axle, Eq. (2): `F = μD sin(C atan(B(1 − E)α + E atan(Bα)))`, no
+    /// load dependence.
+    Formula(MagicFormula),
+    /// Two `.tir` tyres (MF 5.2/6.1/6.2), each at half the axle load, in the model's convention
+    /// (positive slip angle, positive force: an ISO-W file's `Fy` is negated).
+    Tir(TirAxle),
+}
+
+impl AxleTyre {
+    /// Lateral axle force at slip angle `alpha` \[rad\], friction scale `mu` and static axle
+    /// load `axle_load` \[N\] (unused by [`AxleTyre::Formula`]).
+    #[inline]
+    pub fn force<S: DualNum<Primitive = f64> + Copy>(&self, alpha: S, mu: S, axle_load: f64) -> S {
+        match self {
+            AxleTyre::Formula(mf) => mf.force(alpha, mu),
+            AxleTyre::Tir(t) => {
+                let sign = if t.model.iso_w() { -2.0 } else { 2.0 };
+                let fz = 0.5 * axle_load;
+                match t.scaling {
+                    MuScaling::Force => t.model.force(alpha, fz, S::one()) * mu * sign,
+                    MuScaling::Peak => t.model.force(alpha, fz, mu) * sign,
+                }
+            }
+        }
+    }
+
+    /// Cornering stiffness `∂F/∂α` at `α = 0`, `μ = 1` \[N/rad\] (for a `.tir` axle the exact
+    /// derivative by a dual number; with offsets it differs from `Kyα`, the slope at `αy = 0`).
+    pub fn cornering_stiffness(&self, axle_load: f64) -> f64 {
+        match self {
+            AxleTyre::Formula(mf) => mf.cornering_stiffness(),
+            AxleTyre::Tir(_) => {
+                let f = self.force(
+                    num_dual::Dual64::new(0.0, 1.0),
+                    num_dual::Dual64::from(1.0),
+                    axle_load,
+                );
+                f.eps
+            }
+        }
+    }
+
+    /// The slope of the linearised axle, `∂F/∂α` at `α = 0` with friction scale `mu`: the
+    /// cornering stiffness times `μ`, except for a `.tir` axle with [`MuScaling::Peak`], whose
+    /// stiffness `μ` does not change.
+    pub fn linear_slope<S: DualNum<Primitive = f64> + Copy>(&self, mu: S, axle_load: f64) -> S {
+        let c0 = self.cornering_stiffness(axle_load);
+        match self {
+            AxleTyre::Tir(TirAxle {
+                scaling: MuScaling::Peak,
+                ..
+            }) => S::from(c0),
+            _ => mu * c0,
+        }
+    }
+
+    /// The largest lateral force at `μ = 1` \[N\]: `D`, or twice `|Dy| + |SVy|` of a `.tir` tyre
+    /// at half the axle load.
+    pub fn peak_force(&self, axle_load: f64) -> f64 {
+        match self {
+            AxleTyre::Formula(mf) => mf.d,
+            AxleTyre::Tir(t) => 2.0 * t.model.peak(0.5 * axle_load),
+        }
+    }
+
+    /// The coefficients when this is the paper's formula.
+    pub fn formula(&self) -> Option<&MagicFormula> {
+        match self {
+            AxleTyre::Formula(mf) => Some(mf),
+            AxleTyre::Tir(_) => None,
+        }
+    }
+
+    /// Checks the coefficients (a `.tir` model was checked when it was read).
+    pub fn validate(&self, prefix: &str) -> Result<(), TyreError> {
+        match self {
+            AxleTyre::Formula(mf) => mf.validate(prefix),
+            AxleTyre::Tir(_) => Ok(()),
+        }
+    }
+}
+
 /// The tyres of both axles.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct AxleTyres {
     /// Front axle.
-    pub front: MagicFormula,
+    pub front: AxleTyre,
     /// Rear axle.
-    pub rear: MagicFormula,
+    pub rear: AxleTyre,
 }
 
 impl AxleTyres {
@@ -143,17 +256,26 @@ skidpad_core::named_enum! {
 }
 
 impl Road {
-    /// Magic Formula coefficients of Table 2 for this road.
-    pub const fn tyres(self) -> AxleTyres {
+    /// Magic Formula coefficients of Table 2 for this road, `[front, rear]`.
+    pub const fn formulas(self) -> [MagicFormula; 2] {
         match self {
-            Road::Low => AxleTyres {
-                front: MagicFormula::new(11.275, 1.56, 2574.7, -1.999),
-                rear: MagicFormula::new(18.631, 1.56, 1749.7, -1.7908),
-            },
-            Road::High => AxleTyres {
-                front: MagicFormula::new(6.7651, 1.3, 6436.8, -1.999),
-                rear: MagicFormula::new(9.0051, 1.3, 5430.0, -1.7908),
-            },
+            Road::Low => [
+                MagicFormula::new(11.275, 1.56, 2574.7, -1.999),
+                MagicFormula::new(18.631, 1.56, 1749.7, -1.7908),
+            ],
+            Road::High => [
+                MagicFormula::new(6.7651, 1.3, 6436.8, -1.999),
+                MagicFormula::new(9.0051, 1.3, 5430.0, -1.7908),
+            ],
+        }
+    }
+
+    /// The axles of Table 2 for this road.
+    pub const fn tyres(self) -> AxleTyres {
+        let [front, rear] = self.formulas();
+        AxleTyres {
+            front: AxleTyre::Formula(front),
+            rear: AxleTyre::Formula(rear),
         }
     }
 
@@ -174,7 +296,7 @@ mod tests {
     #[test]
     fn derivative_matches_cornering_stiffness() {
         for road in Road::ALL {
-            for mf in [road.tyres().front, road.tyres().rear] {
+            for mf in road.formulas() {
                 let f = mf.force(Dual64::new(0.0, 1.0), Dual64::from(1.0));
                 assert!((f.eps - mf.cornering_stiffness()).abs() < 1e-9 * mf.cornering_stiffness());
                 // μ scales the stiffness
@@ -186,7 +308,7 @@ mod tests {
 
     #[test]
     fn force_is_odd_and_bounded_by_peak() {
-        let mf = Road::Low.tyres().front;
+        let mf = Road::Low.formulas()[0];
         for i in 0..=400 {
             let a = -1.0 + 0.005 * i as f64;
             let f = mf.force(a, 1.0);
@@ -197,7 +319,7 @@ mod tests {
 
     #[test]
     fn dual_value_equals_f64() {
-        let mf = Road::High.tyres().rear;
+        let mf = Road::High.formulas()[1];
         let a = 0.0731;
         let d = mf.force(Dual64::new(a, 1.0), Dual64::from(0.8));
         assert_eq!(d.re, mf.force(a, 0.8));
@@ -208,13 +330,21 @@ mod tests {
 
     #[test]
     fn validation_names_field() {
-        let mut t = Road::Low.tyres();
-        t.rear.d = -1.0;
-        let e = t.validate().unwrap_err().to_string();
+        let mut f = Road::Low.formulas();
+        let axles = |f: [MagicFormula; 2]| AxleTyres {
+            front: AxleTyre::Formula(f[0]),
+            rear: AxleTyre::Formula(f[1]),
+        };
+        f[1].d = -1.0;
+        let e = axles(f).validate().unwrap_err().to_string();
         assert!(e.contains("rear.D"), "{e}");
-        t.rear.d = 1.0;
-        t.front.e = f64::NAN;
-        assert!(t.validate().unwrap_err().to_string().contains("front.E"));
+        f[1].d = 1.0;
+        f[0].e = f64::NAN;
+        assert!(axles(f)
+            .validate()
+            .unwrap_err()
+            .to_string()
+            .contains("front.E"));
     }
 }
 

@@ -21,7 +21,7 @@ use crate::tir::{TirError, TirFile};
 use num_dual::DualNum;
 
 /// Which Magic Formula the file holds.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum MfVersion {
     /// MF 5.2 / PAC2002 (no pressure terms).
     Mf52,
@@ -43,7 +43,7 @@ impl MfVersion {
 }
 
 /// The slip quantity the formula takes.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 pub enum AlphaStar {
     /// `α* = α` (MFeval's default, useMode 111).
     #[default]
@@ -53,7 +53,7 @@ pub enum AlphaStar {
 }
 
 /// The pure lateral force model of one tyre, from a `.tir` file.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct MfLateral {
     /// The formula's version.
     pub version: MfVersion,
@@ -72,7 +72,7 @@ pub struct MfLateral {
     c: Coefficients,
 }
 
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 struct Coefficients {
     pcy1: f64,
     pdy1: f64,
@@ -299,6 +299,24 @@ impl MfLateral {
             * (1.0 + c.ppy1 * dpi)
             * (c.pky4 * (fz / (c.pky2 * (1.0 + c.ppy2 * dpi) * fz0)).atan()).sin()
             * c.lky
+    }
+
+    /// `|Dy| + |SVy|` at load `fz`, `μ = 1`: a bound of `|Fy|` reached near the peak.
+    pub fn peak(&self, fz: f64) -> f64 {
+        let c = &self.c;
+        let fz0 = self.fnomin * c.lfzo;
+        let dfz = (fz - fz0) / fz0;
+        let dpi = if self.version == MfVersion::Mf52 || self.nompres <= 0.0 {
+            0.0
+        } else {
+            (self.pressure - self.nompres) / self.nompres
+        };
+        let lp = match self.version {
+            MfVersion::Mf52 => c.lmuy,
+            _ => 10.0 * c.lmuy / (1.0 + 9.0 * c.lmuy),
+        };
+        let muy = (c.pdy1 + c.pdy2 * dfz) * (1.0 + c.ppy3 * dpi + c.ppy4 * dpi * dpi) * c.lmuy;
+        (muy * fz).abs() + (fz * (c.pvy1 + c.pvy2 * dfz) * c.lvy * lp).abs()
     }
 
     /// `SHy` at load `fz` (where `αy = 0`).

@@ -41,8 +41,7 @@ const REFERENCE: [(Road, usize, f64, f64, f64); 4] = [
 #[test]
 fn table_2_tyres_give_the_hand_computed_forces_and_peaks() {
     for (road, axle, f05, f20, peak) in REFERENCE {
-        let t = road.tyres();
-        let mf = if axle == 0 { t.front } else { t.rear };
+        let mf = road.formulas()[axle];
         let rel = |a: f64, b: f64| (a - b).abs() / b.abs();
         assert!(rel(mf.force(0.05, 1.0), f05) < 1e-12, "{road:?} {axle}");
         assert!(rel(mf.force(0.2, 1.0), f20) < 1e-12, "{road:?} {axle}");

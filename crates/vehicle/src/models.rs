@@ -184,11 +184,12 @@ impl SingleTrack {
     #[inline]
     fn forces_at<S: Scalar>(&self, af: S, ar: S, mu: S) -> (S, S) {
         let t = &self.car.tyres;
+        let (lf, lr) = self.car.vehicle.static_axle_loads();
         let ff = match self.front {
-            FrontTyre::MagicFormula => t.front.force(af, mu),
-            FrontTyre::Linear => af * mu * t.front.cornering_stiffness(),
+            FrontTyre::MagicFormula => t.front.force(af, mu, lf),
+            FrontTyre::Linear => af * t.front.linear_slope(mu, lf),
         };
-        (ff, t.rear.force(ar, mu))
+        (ff, t.rear.force(ar, mu, lr))
     }
 }
 
@@ -238,7 +239,11 @@ impl Canonical {
     /// `f(x) = −c F_r(x1) − (l x2/(m a_f V)) F_r'(x1)`, at speed `v` and friction `mu`.
     pub fn coefficients(&self, v: f64, mu: f64) -> (f64, f64, f64, f64) {
         let veh = &self.car.vehicle;
-        let cf = self.car.tyres.front.cornering_stiffness() * mu * self.car.mu;
+        let cf = self
+            .car
+            .tyres
+            .front
+            .linear_slope(mu * self.car.mu, veh.static_axle_loads().0);
         let l = veh.wheelbase();
         let j = veh.ideal_yaw_inertia();
         let m = veh.mass;
@@ -253,14 +258,22 @@ impl Canonical {
     pub fn from_single_track<S: Scalar>(&self, beta: S, r: S, v: S, mu: S) -> (S, S) {
         let veh = &self.car.vehicle;
         let ar = -beta + r * veh.a_r / v;
-        let fr = self.car.tyres.rear.force(ar, mu * self.car.mu);
+        let fr = self
+            .car
+            .tyres
+            .rear
+            .force(ar, mu * self.car.mu, veh.static_axle_loads().1);
         (ar, r - fr * veh.wheelbase() / (v * veh.mass * veh.a_f))
     }
 
     /// Inverse map: `r = α_r' + l F_r(α_r)/(m a_f V)`, `β = a_r r/V − α_r`.
     pub fn to_single_track<S: Scalar>(&self, x1: S, x2: S, v: S, mu: S) -> (S, S) {
         let veh = &self.car.vehicle;
-        let fr = self.car.tyres.rear.force(x1, mu * self.car.mu);
+        let fr = self
+            .car
+            .tyres
+            .rear
+            .force(x1, mu * self.car.mu, veh.static_axle_loads().1);
         let r = x2 + fr * veh.wheelbase() / (v * veh.mass * veh.a_f);
         (r * veh.a_r / v - x1, r)
     }
@@ -287,13 +300,14 @@ impl System for Canonical {
         let m = veh.mass;
         let l = veh.wheelbase();
         let j = veh.ideal_yaw_inertia();
-        let cf = mu * self.car.tyres.front.cornering_stiffness();
+        let (lf, lr) = veh.static_axle_loads();
+        let cf = self.car.tyres.front.linear_slope(mu, lf);
         // F_r and its slope F_r' by a nested dual number: exact for any outer scalar type.
         let fr_d = self
             .car
             .tyres
             .rear
-            .force(Dual::new(x1, S::one()), Dual::from_re(mu));
+            .force(Dual::new(x1, S::one()), Dual::from_re(mu), lr);
         let (fr, dfr) = (fr_d.re, fr_d.eps);
         let a1 = cf / (m * veh.a_r);
         let a2 = -(cf * l) / (v * m * veh.a_r);

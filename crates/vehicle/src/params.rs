@@ -2,7 +2,9 @@
 
 use crate::actuator::{Actuator, ActuatorModel};
 use serde::{Deserialize, Serialize};
-use skidpad_tyre::{AxleTyres, MagicFormula, Road, TyreError};
+use skidpad_tyre::{
+    AxleTyre, AxleTyres, MagicFormula, MfLateral, MuScaling, Road, TirAxle, TyreError,
+};
 use std::path::Path;
 
 /// The largest car file read (64 KiB; the example files are under 1 KiB): a bound on the memory
@@ -56,6 +58,18 @@ pub enum VehicleError {
         /// OS message.
         message: String,
     },
+    /// A tyre file (`.tir`) named by the car file cannot be read or used.
+    #[error("{location}tyres.{axle}.file `{file}`: {message}")]
+    TyreFile {
+        /// `front` or `rear`.
+        axle: String,
+        /// The path as written (resolved against the car file's folder).
+        file: String,
+        /// What is wrong (with the `.tir` file's line where there is one).
+        message: String,
+        /// `car file:line: ` prefix.
+        location: String,
+    },
 }
 
 /// Rigid-body and kinematic parameters of the single-track car (Table 1).
@@ -84,6 +98,13 @@ impl Vehicle {
         a_r: 1.3,
         speed: 20.0,
     };
+
+    /// Static axle loads `(m g a_r/l, m g a_f/l)` \[N\] with `g` = [`GRAVITY`]: the loads a
+    /// load-dependent (`.tir`) axle is evaluated at.
+    pub fn static_axle_loads(&self) -> (f64, f64) {
+        let w = self.mass * GRAVITY / self.wheelbase();
+        (w * self.a_r, w * self.a_f)
+    }
 
     /// Wheelbase `l = a_f + a_r`.
     pub fn wheelbase(&self) -> f64 {
@@ -132,6 +153,9 @@ fn check_positive(field: &str, v: f64, location: String) -> Result<(), VehicleEr
     Ok(())
 }
 
+/// Standard gravity \[m/s²\] for the static axle loads.
+pub const GRAVITY: f64 = 9.81;
+
 /// A car: vehicle parameters, the tyres of both axles and the friction scale `μ`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Car {
@@ -170,21 +194,52 @@ struct ActuatorFile {
 #[serde(deny_unknown_fields)]
 struct TyresFile {
     mu: Option<f64>,
-    front: MagicFormulaFile,
-    rear: MagicFormulaFile,
+    /// How `μ` acts on `.tir` axles (`force`, the default, or `peak`).
+    mu_scaling: Option<MuScaling>,
+    /// Remove the `.tir` tyres' offsets (PHY, PVY, PEY3): mirror-symmetric axles.
+    symmetrise: Option<bool>,
+    front: AxleFile,
+    rear: AxleFile,
 }
 
+/// `[tyres.front]` / `[tyres.rear]`: the four coefficients of Eq. (2), or a `.tir` file.
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct MagicFormulaFile {
+struct AxleFile {
     #[serde(rename = "B")]
-    b: f64,
+    b: Option<f64>,
     #[serde(rename = "C")]
-    c: f64,
+    c: Option<f64>,
     #[serde(rename = "D")]
-    d: f64,
+    d: Option<f64>,
     #[serde(rename = "E")]
-    e: f64,
+    e: Option<f64>,
+    /// A `.tir` file, relative to the car file's folder.
+    file: Option<String>,
+}
+
+/// The largest `.tir` file read (real ones are 10–30 kB).
+pub const MAX_TIR_BYTES: u64 = 1 << 20;
+
+/// Reads the `.tir` file `file` (relative to the folder of the car file `car_path`).
+pub fn read_tir(car_path: &str, file: &str) -> Result<MfLateral, String> {
+    let base = Path::new(car_path).parent().unwrap_or(Path::new(""));
+    let p = base.join(file);
+    let f = std::fs::File::open(&p).map_err(|e| format!("cannot open `{}`: {e}", p.display()))?;
+    let mut bytes = Vec::new();
+    std::io::Read::read_to_end(&mut std::io::Read::take(f, MAX_TIR_BYTES + 1), &mut bytes)
+        .map_err(|e| format!("cannot read `{}`: {e}", p.display()))?;
+    if bytes.len() as u64 > MAX_TIR_BYTES {
+        return Err(format!(
+            "larger than {MAX_TIR_BYTES} bytes: not a tyre file"
+        ));
+    }
+    // Real files are ASCII, some with Latin-1 comments: those bytes are kept as characters.
+    let text: String = match String::from_utf8(bytes) {
+        Ok(t) => t,
+        Err(e) => e.into_bytes().iter().map(|&b| b as char).collect(),
+    };
+    MfLateral::from_tir_str(&text).map_err(|e| e.to_string())
 }
 
 impl Car {
@@ -212,37 +267,88 @@ impl Car {
 
     /// Front cornering stiffness `C_f* = B C μD` [N/rad].
     pub fn front_stiffness(&self) -> f64 {
-        self.tyres.front.cornering_stiffness() * self.mu
+        self.tyres
+            .front
+            .linear_slope(self.mu, self.vehicle.static_axle_loads().0)
     }
 
     /// Rear cornering stiffness `C_r* = B C μD` [N/rad].
     pub fn rear_stiffness(&self) -> f64 {
-        self.tyres.rear.cornering_stiffness() * self.mu
+        self.tyres
+            .rear
+            .linear_slope(self.mu, self.vehicle.static_axle_loads().1)
     }
 
-    /// Parses a car from TOML text; `path` is used in messages only.
+    /// The largest lateral force of each axle at `μ = 1` \[N\]: `D` of the paper's formula,
+    /// or the `.tir` tyres' peak at the static axle load.
+    pub fn peak_forces(&self) -> (f64, f64) {
+        let (lf, lr) = self.vehicle.static_axle_loads();
+        (
+            self.tyres.front.peak_force(lf),
+            self.tyres.rear.peak_force(lr),
+        )
+    }
+
+    /// Parses a car from TOML text; `path` names the file in messages and is the folder a
+    /// tyre file (`file = "…"`) is read from.
     pub fn from_toml_str(text: &str, path: &str) -> Result<Car, VehicleError> {
         let f: CarFile = toml::from_str(text).map_err(|e| VehicleError::Parse {
             path: path.into(),
             // The parser echoes the offending line: cut, so a huge line stays a short message.
             message: skidpad_core::validate::cut_lines(e.to_string().trim_end(), 160),
         })?;
+        let loc = |table: &str, key: &str| match key_line(text, table, key) {
+            Some(l) => format!("{path}:{l}: "),
+            None => format!("{path}: "),
+        };
+        let scaling = f.tyres.mu_scaling.unwrap_or_default();
+        let symmetrise = f.tyres.symmetrise.unwrap_or(false);
+        let axle = |name: &str, a: &AxleFile| -> Result<AxleTyre, VehicleError> {
+            let table = format!("tyres.{name}");
+            match (&a.file, a.b, a.c, a.d, a.e) {
+                (Some(file), None, None, None, None) => {
+                    let model = read_tir(path, file).map_err(|message| VehicleError::TyreFile {
+                        axle: name.into(),
+                        file: file.clone(),
+                        message,
+                        location: loc(&table, "file"),
+                    })?;
+                    let model = if symmetrise { model.symmetrised() } else { model };
+                    Ok(AxleTyre::Tir(TirAxle { model, scaling }))
+                }
+                (None, Some(b), Some(c), Some(d), Some(e)) => {
+                    Ok(AxleTyre::Formula(MagicFormula::new(b, c, d, e)))
+                }
+                _ => Err(VehicleError::Parse {
+                    path: path.into(),
+                    message: format!(
+                        "[{table}]: expected either `file = \"TYRE.tir\"` or all four of B, C, D, E (not both)"
+                    ),
+                }),
+            }
+        };
+        let tyres = AxleTyres {
+            front: axle("front", &f.tyres.front)?,
+            rear: axle("rear", &f.tyres.rear)?,
+        };
+        let tir = matches!(tyres.front, AxleTyre::Tir(_)) || matches!(tyres.rear, AxleTyre::Tir(_));
+        for (key, given) in [
+            ("mu_scaling", f.tyres.mu_scaling.is_some()),
+            ("symmetrise", f.tyres.symmetrise.is_some()),
+        ] {
+            if given && !tir {
+                return Err(VehicleError::Parse {
+                    path: path.into(),
+                    message: format!(
+                        "{}tyres.{key} acts on .tir tyres only, and neither axle has a `file`",
+                        loc("tyres", key)
+                    ),
+                });
+            }
+        }
         let car = Car {
             vehicle: f.vehicle,
-            tyres: AxleTyres {
-                front: MagicFormula::new(
-                    f.tyres.front.b,
-                    f.tyres.front.c,
-                    f.tyres.front.d,
-                    f.tyres.front.e,
-                ),
-                rear: MagicFormula::new(
-                    f.tyres.rear.b,
-                    f.tyres.rear.c,
-                    f.tyres.rear.d,
-                    f.tyres.rear.e,
-                ),
-            },
+            tyres,
             mu: f.tyres.mu.unwrap_or(1.0),
             actuator: match &f.actuator {
                 None => Actuator::DEFAULT,
@@ -255,10 +361,6 @@ impl Car {
             },
         };
         // Validate with file and line in the message.
-        let loc = |table: &str, key: &str| match key_line(text, table, key) {
-            Some(l) => format!("{path}:{l}: "),
-            None => format!("{path}: "),
-        };
         for (name, v) in car.vehicle.fields() {
             check_positive(&format!("vehicle.{name}"), v, loc("vehicle", name))?;
         }
@@ -306,20 +408,23 @@ impl Car {
         Car::from_toml_str(&text, &p)
     }
 
-    /// The car as TOML text in the file layout (round-trips through [`Car::from_toml_str`]).
-    pub fn to_toml_string(&self, name: &str) -> String {
+    /// The car as TOML text in the file layout (round-trips through [`Car::from_toml_str`]);
+    /// `None` for a car with `.tir` tyres (a car file names its tyre files, which the car does
+    /// not keep).
+    pub fn to_toml_string(&self, name: &str) -> Option<String> {
         let v = &self.vehicle;
+        let (front, rear) = (self.tyres.front.formula()?, self.tyres.rear.formula()?);
         let mf = |m: &MagicFormula| {
             format!(
                 "B = {:?}\nC = {:?}\nD = {:?}\nE = {:?}\n",
                 m.b, m.c, m.d, m.e
             )
         };
-        format!(
+        Some(format!(
             "name = {name:?}\n\n[vehicle]\nmass = {:?}          # m [kg]\nyaw_inertia = {:?}   # J [kg m^2]\na_f = {:?}             # CoG to front axle [m]\na_r = {:?}             # CoG to rear axle [m]\nspeed = {:?}          # V [m/s]\n\n[tyres]\nmu = {:?}              # friction scale, multiplies D of both axles\n\n[tyres.front]          # Magic Formula F = D sin(C atan(B(1-E)a + E atan(B a)))\n{}\n[tyres.rear]\n{}\n[actuator]             # front-wheel steering actuator (used by controllers)\nmodel = {:?}       # limited or ideal (no limits)\nmax_angle = {:?}        # road-wheel angle limit [rad]\nmax_rate = {:?}         # rate limit [rad/s]\ntime_constant = {:?}   # servo lag [s]\n",
-            v.mass, v.yaw_inertia, v.a_f, v.a_r, v.speed, self.mu, mf(&self.tyres.front), mf(&self.tyres.rear),
+            v.mass, v.yaw_inertia, v.a_f, v.a_r, v.speed, self.mu, mf(front), mf(rear),
             self.actuator.model.as_str(), self.actuator.max_angle, self.actuator.max_rate, self.actuator.time_constant
-        )
+        ))
     }
 }
 
@@ -373,7 +478,7 @@ mod tests {
     #[test]
     fn toml_round_trip_and_errors() {
         let car = Car::paper(Road::Low);
-        let text = car.to_toml_string("paper LFR");
+        let text = car.to_toml_string("paper LFR").unwrap();
         assert_eq!(Car::from_toml_str(&text, "x.toml").unwrap(), car);
 
         let bad = text.replace("mass = 1500.0", "mass = -3.0");
