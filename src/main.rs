@@ -14,10 +14,11 @@ mod cmd {
     pub mod portrait;
     pub mod simulate;
     pub mod sweep;
+    pub mod tire;
 }
 
 use clap::{Parser, Subcommand};
-use cmd::{bench, continue_, map, paper, portrait, simulate, sweep};
+use cmd::{bench, continue_, map, paper, portrait, simulate, sweep, tire};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -47,12 +48,9 @@ enum Command {
     Portrait(portrait::PortraitArgs),
     /// Stability boundary: fold curves in (delta, speed) or (delta, mu).
     Map(map::MapArgs),
-    /// Draw the Magic Formula tyre characteristics (paper Fig. 4).
-    Tire {
-        /// Output folder.
-        #[arg(long, default_value = "out/tire")]
-        out: PathBuf,
-    },
+    /// Tyre characteristics: a .tir file on a grid (--tir), a car's axles (--vehicle), or the
+    /// paper's Fig. 4.
+    Tire(tire::TireArgs),
     /// Reproduce the paper's figures and write a report.
     Paper {
         /// Output folder.
@@ -116,7 +114,7 @@ fn main() -> ExitCode {
         Command::Portrait(args) => portrait::run_portrait(&args),
         Command::Sweep(args) => sweep::run_sweep(&args),
         Command::Bench(args) => bench::run_bench(&args),
-        Command::Tire { out } => paper::run_tire(&out),
+        Command::Tire(args) => tire::run_tire(&args),
         Command::Paper { out } => paper::run_paper(&out),
     };
     match result {

@@ -1,6 +1,6 @@
 //! `skidpad paper` and `skidpad tire`.
 
-use crate::cli::{note, prepare_out_dir, CliError};
+use crate::cli::{prepare_out_dir, CliError};
 use std::path::Path;
 
 /// `skidpad paper`: every figure of the paper and the report.
@@ -11,13 +11,5 @@ pub fn run_paper(out: &Path) -> Result<(), CliError> {
     for f in files {
         crate::cli::out(&format!("{}\n", f.display()))?;
     }
-    Ok(())
-}
-
-/// `skidpad tire`: Fig. 4 alone.
-pub fn run_tire(out: &Path) -> Result<(), CliError> {
-    prepare_out_dir(out)?;
-    skidpad_paper::render_fig4(out).map_err(CliError::runtime)?;
-    note(&format!("skidpad tire: wrote fig4 to {}", out.display()));
     Ok(())
 }

@@ -23,6 +23,7 @@ mod map;
 mod portrait;
 mod run;
 pub mod text;
+mod tyre;
 
 pub use branch::{axis_label, branch_csv, branch_series, diagram_figure, write_branch_csv};
 pub use map::{
@@ -31,6 +32,7 @@ pub use map::{
 };
 pub use portrait::{portrait_figure, write_separatrices};
 pub use run::{run_figure, write_run};
+pub use tyre::{axle_figure, tir_figure, tir_points, write_tir_points};
 
 /// A JSON object of named values (`{"beta": …, "r": …}`).
 pub fn named(names: &[String], values: &[f64]) -> serde_json::Value {

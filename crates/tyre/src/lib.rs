@@ -117,6 +117,7 @@ skidpad_core::named_enum! {
     /// How a friction scale `μ` acts on a `.tir` axle (the paper's `B, C, D, E` axles always
     /// scale the whole force: `μ` multiplies `D`, `B`, `C`, `E` kept).
     #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, Default)]
+    #[serde(rename_all = "lowercase")]
     pub enum MuScaling: "mu scaling" {
         /// `μ` multiplies the whole force (the peak and the cornering stiffness), as `μ` on `D`
         /// does for the paper's tyres.
