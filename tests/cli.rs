@@ -907,11 +907,11 @@ fn one_exit_code_rule_across_commands() {
     let out = skidpad(&["continue", "--param", "speed", "--delta", "0.05"]);
     assert_eq!(out.status.code(), Some(1));
     // A long step past the window bound lands on it rather than leaving the model's domain.
-    let out = skidpad(&["continue", "--param", "speed", "--min", "1", "--max", "300"]);
+    let out = skidpad(&["continue", "--param", "speed", "--min", "1", "--max", "150"]);
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{err}");
     assert!(
-        err.contains("at speed = 300") && err.contains("at speed = 1"),
+        err.contains("at speed = 150") && err.contains("at speed = 1"),
         "{err}"
     );
 }

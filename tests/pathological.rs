@@ -140,7 +140,7 @@ fn almost_no_friction() {
         "--controller",
         "mcs",
     ]);
-    check_continue(&["--param", "mu", "--min", "0.0001", "--max", "100"]);
+    check_continue(&["--param", "mu", "--min", "0.0001", "--max", "10"]);
     // zero friction itself is a validation error naming the field
     let z = car_file("zerofric", "mu = 1.0 ", "mu = 0.0 ");
     let (code, _, err) = run(&["continue", "--vehicle", z.to_str().unwrap()]);

@@ -47,9 +47,16 @@ impl CliError {
         match e {
             D::Continuation(C::StartNotConverged { .. } | C::StartTangent)
             | D::Unreachable { .. }
+            | D::StartFrom { .. }
             | D::Settle { .. } => CliError::runtime(e),
             _ => CliError::usage(e),
         }
+    }
+
+    /// The same error with `what` (an option) named in front of its message.
+    pub fn context(mut self, what: &str) -> Self {
+        self.error = self.error.context(what.to_string());
+        self
     }
 
     /// Exit status of a command whose output pipe was closed (128 + SIGPIPE, as a shell reports

@@ -5,6 +5,7 @@ use crate::usage;
 use clap::Args;
 use skidpad_analysis::{diagram, DiagramSpec, Start};
 use skidpad_cont::ContinuationPar;
+use skidpad_core::validate::short;
 use skidpad_output::{diagram_figure, json, text, write_branch_csv};
 use skidpad_vehicle::{ModelKind, Param};
 use std::path::{Path, PathBuf};
@@ -97,6 +98,47 @@ pub fn run_continue(a: &ContinueArgs) -> Result<(), CliError> {
             a.max_points
         ));
     }
+    // The same plausible ranges as every other command's --speed and --mu.
+    if let Some(v) = a.speed {
+        if !(v.is_finite() && v > 0.0 && v <= 150.0) {
+            return Err(usage!("--speed {v}: expected a speed in (0, 150] m/s"));
+        }
+    }
+    if !(a.mu.is_finite() && a.mu > 0.0 && a.mu <= 10.0) {
+        return Err(usage!(
+            "--mu {}: expected a friction scale in (0, 10]",
+            a.mu
+        ));
+    }
+    let (cap, what) = match a.param {
+        Param::Speed => (150.0, "speed in (0, 150] m/s"),
+        Param::Mu => (10.0, "friction scale in (0, 10]"),
+        Param::Delta => (f64::INFINITY, ""),
+    };
+    if a.param != Param::Delta && (window.0 <= 0.0 || window.1 > cap) {
+        return Err(usage!(
+            "--min {} / --max {}: expected a window of {what}",
+            window.0,
+            window.1
+        ));
+    }
+    if a.start.is_none() {
+        let p0 = match a.param {
+            Param::Delta => 0.0,
+            Param::Speed => a.speed.unwrap_or(car.vehicle.speed),
+            Param::Mu => 1.0,
+        };
+        if p0 < window.0 || p0 > window.1 {
+            return Err(usage!(
+                "--min {} / --max {}: the branch starts at {} = {} (straight-ahead driving{}), outside the window; widen it, or start elsewhere with --start BETA,R --at VALUE",
+                window.0,
+                window.1,
+                a.param.as_str(),
+                p0,
+                if a.param == Param::Delta { "" } else { ", the car's value" }
+            ));
+        }
+    }
     if let Some(dir) = &a.out {
         prepare_out_dir(dir)?;
     }
@@ -141,16 +183,56 @@ pub fn run_continue(a: &ContinueArgs) -> Result<(), CliError> {
         }
         (None, None, None) => {}
     }
-    let branch = diagram(&spec).map_err(CliError::from_diagram)?;
-    let title = format!("{car_name}, model {}", a.model.as_str());
+    let branch = diagram(&spec).map_err(|e| {
+        let e = CliError::from_diagram(e);
+        match (&a.start, a.settle) {
+            (None, _) => e,
+            (Some(_), None) => e.context("--start"),
+            (Some(_), Some(_)) => e.context("--start/--settle"),
+        }
+    })?;
+    if a.start.is_some() {
+        if let Some(p0) = branch.points.iter().find(|p| p.arclength == 0.0) {
+            note(&format!(
+                "skidpad continue: started at the equilibrium beta = {}, r = {} ({} = {})",
+                p0.state[0],
+                p0.state[1],
+                a.param.as_str(),
+                p0.param
+            ));
+        }
+    }
+    let fixed = match a.param {
+        Param::Delta => format!("V = {} m/s, μ = {}", short(spec.speed), short(spec.mu)),
+        Param::Speed => format!("δ = {} rad, μ = {}", short(spec.delta), short(spec.mu)),
+        Param::Mu => format!(
+            "δ = {} rad, V = {} m/s",
+            short(spec.delta),
+            short(spec.speed)
+        ),
+    };
+    let title = format!("{car_name}, model {}, {fixed}", a.model.as_str());
     let second = match a.switch {
         None => None,
-        Some(k) => {
-            Some(skidpad_analysis::switch(&spec, &branch, k).map_err(CliError::from_diagram)?)
+        Some(k) if k == 0 || k > branch.special_points.len() => {
+            return Err(usage!(
+                "--switch {k}: expected the number of a special point of the table, 1..={}",
+                branch.special_points.len()
+            ))
         }
+        Some(k) => Some(
+            skidpad_analysis::switch(&spec, &branch, k)
+                .map_err(|e| CliError::from_diagram(e).context(&format!("--switch {k}")))?,
+        ),
     };
     if a.json {
         let mut doc = json::branch(&branch, &car_name, a.model);
+        doc["fixed"] = serde_json::json!({
+            "delta": (a.param != Param::Delta).then_some(spec.delta),
+            "speed": (a.param != Param::Speed).then_some(spec.speed),
+            "mu": (a.param != Param::Mu).then_some(spec.mu),
+        });
+        doc["switched_at"] = serde_json::json!(a.switch);
         if let Some(b2) = &second {
             doc["switched"] = json::branch(b2, &car_name, a.model);
         }

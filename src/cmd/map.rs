@@ -39,9 +39,10 @@ pub struct MapArgs {
     /// The fixed one of speed and friction (the other is mapped).
     #[command(flatten)]
     pub op: crate::cli::OperatingPoint,
-    /// Values of the second parameter on which the stability region is computed (2..=400).
-    #[arg(long, default_value_t = 41)]
-    pub grid: usize,
+    /// Values of the second parameter on which the stability region (open loop, default 41) or
+    /// the closed-loop scan (--controller mcs, default 12) is computed (2..=400).
+    #[arg(long)]
+    pub grid: Option<usize>,
     /// Controller: none (open-loop fold curves) or mcs (closed-loop steady states scanned for
     /// folds at 12 values of the second parameter).
     #[arg(long, default_value = "none")]
@@ -115,7 +116,7 @@ fn car_window(car: &Car, second: Param) -> (f64, f64) {
     match second {
         Param::Speed => {
             let v = car.vehicle.speed;
-            ((0.5 * v).min(5.0), (2.0 * v).max(60.0))
+            ((0.5 * v).min(5.0), (2.0 * v).clamp(60.0, 150.0))
         }
         _ => second.default_window(),
     }
@@ -142,8 +143,9 @@ pub fn run_map(a: &MapArgs) -> Result<(), CliError> {
         _ => {}
     }
     a.op.apply(&mut car)?;
-    if !(2..=400).contains(&a.grid) {
-        return Err(usage!("--grid {}: expected 2..=400 values", a.grid));
+    let grid = a.grid.unwrap_or(41);
+    if !(2..=400).contains(&grid) {
+        return Err(usage!("--grid {grid}: expected 2..=400 values"));
     }
     // δ: the road-wheel angles the actuator can reach (0.5 rad unless the car file says).
     let half = car.actuator.max_angle;
@@ -162,11 +164,13 @@ pub fn run_map(a: &MapArgs) -> Result<(), CliError> {
             second.as_str()
         ));
     }
+    let defaults = a.min.is_none() && a.max.is_none();
+    let widened = second == Param::Speed && (lo.1 < 5.0 || hi.1 > 60.0);
     note(&format!(
         "skidpad map: delta {}..{} rad{}, {} {}..{}{}",
         lo.0,
         hi.0,
-        if a.min.is_none() && a.max.is_none() {
+        if defaults {
             " (the actuator's angle limit)"
         } else {
             ""
@@ -174,23 +178,55 @@ pub fn run_map(a: &MapArgs) -> Result<(), CliError> {
         second.as_str(),
         lo.1,
         hi.1,
-        if a.min.is_none() && a.max.is_none() {
-            match second {
-                Param::Speed => " m/s (5..60 m/s, widened to half and twice the car's speed)",
-                _ => " (the default)",
-            }
-        } else {
-            ""
+        match (defaults, second, widened) {
+            (false, _, _) => "",
+            (true, Param::Speed, true) =>
+                " m/s (5..60 m/s widened to hold half and twice the car's speed)",
+            (true, Param::Speed, false) => " m/s (the default)",
+            (true, _, _) => " (the default)",
         }
     ));
     if let Some(dir) = &a.out {
         prepare_out_dir(dir)?;
     }
     let (dwin, swin) = ((lo.0, hi.0), (lo.1, hi.1));
-    let curves = compute(&car, a.model, second, dwin, swin)?;
-    let hopfs = hopf_curves(&car, a.model, second, swin, dwin).map_err(CliError::from_diagram)?;
-    let region = stability_region(&car, a.model, second, swin, dwin, a.grid)
+    let region = stability_region(&car, a.model, second, swin, dwin, grid)
         .map_err(CliError::from_diagram)?;
+    // Fold and Hopf curves start from the special points of the diagram at the car's own speed
+    // and friction; when that diagram has none (straight ahead unstable there, say), from the
+    // first grid value whose region edge is one.
+    let start_car = |kind: &str| -> Option<Car> {
+        region
+            .rows
+            .iter()
+            .find(|r| {
+                [&r.lower, &r.upper]
+                    .into_iter()
+                    .flatten()
+                    .any(|e| e.kind() == kind)
+            })
+            .map(|r| {
+                let mut c = car;
+                match second {
+                    Param::Speed => c.vehicle.speed = r.value,
+                    _ => c.mu *= r.value,
+                }
+                c
+            })
+    };
+    let mut curves = compute(&car, a.model, second, dwin, swin)?;
+    if curves.is_empty() {
+        if let Some(c) = start_car("LP") {
+            curves = compute(&c, a.model, second, dwin, swin)?;
+        }
+    }
+    let mut hopfs =
+        hopf_curves(&car, a.model, second, swin, dwin).map_err(CliError::from_diagram)?;
+    if hopfs.is_empty() {
+        if let Some(c) = start_car("H") {
+            hopfs = hopf_curves(&c, a.model, second, swin, dwin).map_err(CliError::from_diagram)?;
+        }
+    }
     if a.json {
         print_json(&json!({
             "params": ["delta", second.as_str()],
@@ -225,9 +261,16 @@ pub fn run_map(a: &MapArgs) -> Result<(), CliError> {
             .map_err(CliError::runtime)?;
         let fig = region_map_figure(
             &format!(
-                "Stability map in (δ, {}), {}",
+                "Stability map in (δ, {}), {}, {}",
                 symbol(second),
-                a.car.short_title()
+                a.car.short_title(),
+                match second {
+                    Param::Speed => format!("μ = {}", skidpad_core::validate::short(car.mu)),
+                    _ => format!(
+                        "V = {} m/s",
+                        skidpad_core::validate::short(car.vehicle.speed)
+                    ),
+                }
             ),
             &region,
             &curves,
@@ -265,8 +308,12 @@ fn run_closed_loop_map(a: &MapArgs, second: Param) -> Result<(), CliError> {
     if let Some(dir) = &a.out {
         prepare_out_dir(dir)?;
     }
+    let grid = a.grid.unwrap_or(12);
+    if !(2..=400).contains(&grid) {
+        return Err(usage!("--grid {grid}: expected 2..=400 values"));
+    }
     let rows =
-        closed_loop_fold_scan(&base, second, (lo.1, hi.1), w, 12).map_err(CliError::runtime)?;
+        closed_loop_fold_scan(&base, second, (lo.1, hi.1), w, grid).map_err(CliError::runtime)?;
     if a.json {
         print_json(&json::closed_loop_scan(&rows, second))?;
     } else {

@@ -61,7 +61,12 @@ pub fn run_portrait(a: &PortraitArgs) -> Result<(), CliError> {
     }
     let (mut car, _) = a.car.load()?;
     a.op.apply(&mut car)?;
-    let name = a.car.title();
+    let name = format!(
+        "{}, V = {} m/s, μ = {}",
+        a.car.short_title(),
+        skidpad_core::validate::short(car.vehicle.speed),
+        skidpad_core::validate::short(car.mu)
+    );
     let w = [window(&a.beta, "beta")?, window(&a.r, "r")?];
     if !a.delta.is_finite() {
         return Err(usage!("--delta {}: expected a finite angle", a.delta));
@@ -105,8 +110,8 @@ pub fn run_portrait(a: &PortraitArgs) -> Result<(), CliError> {
     } else {
         out(&text::portrait(&pt))?;
     }
-    if pt.separatrices.is_empty() {
-        note("skidpad portrait: no saddle lies in the window, so there are no separatrices (portrait_separatrices.csv holds only its header)");
+    if pt.separatrices.is_empty() && a.out.is_some() {
+        note("skidpad portrait: portrait_separatrices.csv holds only its header (no saddle in the window)");
     }
     if let Some(dir) = &a.out {
         write_separatrices(&pt, &dir.join("portrait_separatrices.csv"))

@@ -129,6 +129,14 @@ pub enum DiagramError {
         /// What was given.
         got: Vec<f64>,
     },
+    /// Newton's method from a given start state (or a settled one) found no equilibrium there.
+    #[error("no equilibrium found from {from}: {reason}")]
+    StartFrom {
+        /// Which start.
+        from: String,
+        /// The engine's reason.
+        reason: String,
+    },
     /// The settling simulation of [`Start::Settle`] did not complete.
     #[error("the settling simulation from the start state did not complete: {status}")]
     Settle {
@@ -184,15 +192,27 @@ pub fn diagram(spec: &DiagramSpec) -> Result<Branch, DiagramError> {
             params[DELTA] = spec.delta;
             params[spec.free.index()] = *at;
             let mut x0 = state.clone();
-            if let Start::Settle { time, .. } = &spec.start {
+            let settled = if let Start::Settle { time, .. } = &spec.start {
                 finite_positive("settle time", *time)?;
                 x0 = settle(&model, &params, &x0, *time)?;
-            }
-            return Ok(continuation(
-                &Problem::new(model, params, spec.free.index()),
-                &x0,
-                &par,
-            )?);
+                true
+            } else {
+                false
+            };
+            return continuation(&Problem::new(model, params, spec.free.index()), &x0, &par)
+                .map_err(|e| match e {
+                    ContError::StartNotConverged { .. }
+                    | ContError::StartOutsideDomain
+                    | ContError::StartTangent => DiagramError::StartFrom {
+                        from: if settled {
+                            format!("the settled state ({}, {})", x0[0], x0[1])
+                        } else {
+                            "the start state".to_string()
+                        },
+                        reason: e.to_string(),
+                    },
+                    other => other.into(),
+                });
         }
     }
     let mut x0 = vec![0.0, 0.0];

@@ -145,8 +145,10 @@ impl Event for Leave {
     }
 }
 
-/// The car's equilibria at steering `delta` inside `window`: the crossings of its branch in `δ`
-/// from straight-ahead driving (over `|δ| ≤ 1`) with `δ`, polished by Newton.
+/// The car's equilibria at steering `delta` inside `window`: Newton from the crossings of its
+/// branch in `δ` from straight-ahead driving (over `|δ| ≤ 1`) with `δ`, and from a 16 × 16 grid
+/// of starts over the window — so that equilibria on other branches (a branch crossing at a BP
+/// or BT, an isolated family) are found too.
 pub fn car_equilibria(
     model: &VehicleModel,
     delta: f64,
@@ -157,19 +159,29 @@ pub fn car_equilibria(
         p_max: 1.0,
         ..Default::default()
     };
-    let Ok(b) = continuation(
+    let b = continuation(
         &Problem::new(*model, model.default_params(0.0), DELTA),
         &[0.0, 0.0],
         &par,
-    ) else {
-        return Vec::new();
-    };
-    let guesses = skidpad_core::interp::crossings(&b.points, |p| p.param, delta)
+    )
+    .map(|b| b.points)
+    .unwrap_or_default();
+    let mut guesses = skidpad_core::interp::crossings(&b, |p| p.param, delta)
         .map(|(i, s)| {
-            let (p, q) = (&b.points[i].state, &b.points[i + 1].state);
+            let (p, q) = (&b[i].state, &b[i + 1].state);
             [p[0] + s * (q[0] - p[0]), p[1] + s * (q[1] - p[1])]
         })
         .collect::<Vec<_>>();
+    let n = 16;
+    let [(b0, b1), (r0, r1)] = window;
+    for i in 0..n {
+        for j in 0..n {
+            guesses.push([
+                b0 + (i as f64 + 0.5) * (b1 - b0) / n as f64,
+                r0 + (j as f64 + 0.5) * (r1 - r0) / n as f64,
+            ]);
+        }
+    }
     equilibria(model, &model.default_params(delta), &guesses, window)
 }
 
@@ -337,12 +349,24 @@ pub fn portrait_with_progress<M: System + Sync, E: Event + Sync>(
     let stable_index = eqs
         .iter()
         .position(|e| matches!(e.kind, EqType::StableNode | EqType::StableFocus));
+    // A weakly damped stable state needs longer than `t_end` to be reached to the basin's
+    // tolerance: its cells run for ten time constants of its slowest mode (at most 600 s).
+    let basin_t = stable_index
+        .map(|i| {
+            let slow = eqs[i]
+                .eigenvalues
+                .iter()
+                .map(|e| e.re.abs())
+                .fold(f64::INFINITY, f64::min);
+            t_end.max((10.0 / slow).min(600.0))
+        })
+        .unwrap_or(t_end);
     let basin = basin_grid_with_progress(
         system,
         &p,
         window,
         spec.grid,
-        t_end,
+        basin_t,
         stable_index.map(|i| eqs[i].state),
         stop,
         progress,

@@ -130,21 +130,31 @@ pub fn crossing<M: System>(
     let nh = norm(hint);
     let u: Vec<f64> = hint.iter().map(|v| v / nh).collect();
     let sin_angle = (1.0 - dot(&t, &u).powi(2)).max(0.0).sqrt();
-    let guess: Vec<f64> = z0.iter().zip(&t).map(|(a, b)| a + h * b).collect();
-    let z = project_on_curve(ev, &guess, &t, tol, 30)?;
-    let d: Vec<f64> = z.iter().zip(z0).map(|(a, b)| a - b).collect();
-    let along = dot(&d, &u);
-    let off: f64 = d
-        .iter()
-        .zip(&u)
-        .map(|(a, b)| (a - along * b).powi(2))
-        .sum::<f64>()
-        .sqrt();
-    (off >= 0.5 * h * sin_angle && norm(&d) <= 2.0 * h).then_some(Crossing {
-        tangent: t,
-        point: z,
-        h,
-    })
+    // The predictor is tried at h, then at h/4 and h/16: a strongly curved second branch (a
+    // pitchfork's parabola) is reached by the corrector only from close by.
+    for k in 0..3 {
+        let h = h / 4f64.powi(k);
+        let guess: Vec<f64> = z0.iter().zip(&t).map(|(a, b)| a + h * b).collect();
+        let Some(z) = project_on_curve(ev, &guess, &t, tol, 30) else {
+            continue;
+        };
+        let d: Vec<f64> = z.iter().zip(z0).map(|(a, b)| a - b).collect();
+        let along = dot(&d, &u);
+        let off: f64 = d
+            .iter()
+            .zip(&u)
+            .map(|(a, b)| (a - along * b).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        if off >= 0.5 * h * sin_angle && norm(&d) <= 2.0 * h {
+            return Some(Crossing {
+                tangent: t,
+                point: z,
+                h,
+            });
+        }
+    }
+    None
 }
 
 /// Continues the second branch through the branch point `sp` of `branch` (a BP, or a BT that is
@@ -190,11 +200,11 @@ pub fn switch_branch<M: System>(
 }
 
 /// The step from a branch point to the first point of its second branch: a tenth of the largest
-/// step, between 10⁻⁴ and 10⁻² of `1 + ‖z₀‖` (far beyond the location error of the point, small
+/// step, between 10⁻⁵ and 10⁻³ of `1 + ‖z₀‖` (far beyond the location error of the point, small
 /// against the curvature of the branches).
 pub(crate) fn crossing_step(par: &ContinuationPar, z0: &[f64]) -> f64 {
     let s = 1.0 + norm(z0);
-    (0.1 * par.ds_max).clamp(1e-4 * s, 1e-2 * s)
+    (0.1 * par.ds_max).clamp(1e-5 * s, 1e-3 * s)
 }
 
 /// The branch's tangent at `sp`: the chord between its neighbours on the branch (robust at the

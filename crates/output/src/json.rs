@@ -43,6 +43,11 @@ pub const OPTIONAL_FIELDS: &[&str] = &[
     "unstable_after",
     "lower",
     "upper",
+    "switched_at",
+    // `fixed` of `continue --json`: the free parameter's entry is null.
+    "delta",
+    "speed",
+    "mu",
 ];
 
 /// Checks that `doc` holds no `null` but in an [`OPTIONAL_FIELDS`] field.

@@ -211,8 +211,10 @@ fn second_unit(second: Param) -> &'static str {
 }
 
 /// The open-loop stability map of `skidpad map`: the region where the steady turn connected to
-/// straight-ahead driving is stable (shaded, from the grid of [`StabilityRegion`], its edges
-/// marked at the grid values), the fold curves (LP) and Hopf curves (H) over it.
+/// straight-ahead driving is stable (shaded from the grid of [`StabilityRegion`]: between two
+/// grid values only what is stable at both, so the shading never claims more than was computed;
+/// grid values where straight-ahead driving itself is unstable shaded grey), the edges marked
+/// at the grid values, the fold curves (LP) and Hopf curves (H) over it.
 pub fn region_map_figure(
     title: &str,
     region: &StabilityRegion,
@@ -221,6 +223,7 @@ pub fn region_map_figure(
 ) -> Figure {
     use skidpad_report::{Cell, Key, MarkerShape};
     const SHADE: f64 = 0.2;
+    const GREY: usize = 6; // black, drawn at 25 % opacity: grey
     let mut panel = Panel {
         x_label: second_unit(region.second).into(),
         y_label: "δ [rad]".into(),
@@ -231,68 +234,111 @@ pub fn region_map_figure(
         (Some(a), Some(b)) if r.straight_stable => Some((a.delta(), b.delta())),
         _ => None,
     };
-    // Shading: each interval between two stable grid values in 8 strips, the edges
-    // interpolated linearly between the values.
-    for w in rows.windows(2) {
-        if let (Some(a), Some(b)) = (edges(w[0]), edges(w[1])) {
-            let k = 8;
-            for j in 0..k {
-                let (t0, t1) = (j as f64 / k as f64, (j + 1) as f64 / k as f64);
-                let tm = 0.5 * (t0 + t1);
-                let v = |t: f64| w[0].value + t * (w[1].value - w[0].value);
-                let lo = a.0 + tm * (b.0 - a.0);
-                let hi = a.1 + tm * (b.1 - a.1);
+    let w = region.delta_window;
+    let mut any_unstable = false;
+    for (i, r) in rows.iter().enumerate() {
+        // Each grid value owns the interval to the midpoints of its neighbours.
+        let left = if i == 0 {
+            r.value
+        } else {
+            0.5 * (rows[i - 1].value + r.value)
+        };
+        let right = if i + 1 == rows.len() {
+            r.value
+        } else {
+            0.5 * (rows[i + 1].value + r.value)
+        };
+        match edges(r) {
+            Some(e) => {
+                // Conservative: towards a neighbour, only what both values have stable.
+                for (from, to, nb) in [
+                    (left, r.value, i.checked_sub(1).map(|k| rows[k])),
+                    (r.value, right, rows.get(i + 1).copied()),
+                ] {
+                    if to <= from {
+                        continue;
+                    }
+                    let (lo, hi) = match nb.and_then(&edges) {
+                        Some(o) => (e.0.max(o.0), e.1.min(o.1)),
+                        None => e,
+                    };
+                    if hi > lo {
+                        panel.cells.push(Cell {
+                            from: (from, lo),
+                            to: (to, hi),
+                            color: 0,
+                            alpha: SHADE,
+                        });
+                    }
+                }
+            }
+            None if !r.straight_stable && right > left => {
+                any_unstable = true;
                 panel.cells.push(Cell {
-                    from: (v(t0), lo),
-                    to: (v(t1), hi),
-                    color: 0,
-                    alpha: SHADE,
+                    from: (left, w.0),
+                    to: (right, w.1),
+                    color: GREY,
+                    alpha: 0.25,
                 });
             }
+            None => {}
         }
     }
     let mut kinds: Vec<String> = Vec::new();
+    let mut any_end = false;
+    let (mut dmin, mut dmax) = (f64::INFINITY, f64::NEG_INFINITY);
     for r in &rows {
         for e in [&r.lower, &r.upper].into_iter().flatten() {
-            if r.straight_stable {
+            if !r.straight_stable {
+                continue;
+            }
+            let d = e.delta();
+            dmin = dmin.min(d);
+            dmax = dmax.max(d);
+            if e.kind() == "window_end" {
+                any_end = true;
                 panel.markers.push(
-                    Marker::new((r.value, e.delta()), "", 3)
-                        .shape(MarkerShape::Open)
-                        .sized(0.7),
+                    Marker::new((r.value, d), "", 3)
+                        .shape(MarkerShape::Square)
+                        .sized(0.5),
                 );
-                let k = e.kind().replace('_', " ");
-                if !kinds.contains(&k) {
-                    kinds.push(k);
-                }
+                continue;
+            }
+            panel.markers.push(
+                Marker::new((r.value, d), "", 3)
+                    .shape(MarkerShape::Open)
+                    .sized(0.7),
+            );
+            let k = e.kind().replace('_', " ");
+            if !kinds.contains(&k) {
+                kinds.push(k);
             }
         }
     }
-    // The grid edges as lines where no exact curve draws them (not at folds).
+    // The grid edges as lines where no exact curve draws them (not at folds, not at the
+    // window's ends).
     for side in [0, 1] {
         let mut run: Vec<(f64, f64)> = Vec::new();
+        let flush = |run: &mut Vec<(f64, f64)>, panel: &mut Panel| {
+            if run.len() > 1 {
+                panel.series.push(Series {
+                    label: None,
+                    points: std::mem::take(run),
+                    style: LineStyle::dashed(3),
+                });
+            }
+            run.clear();
+        };
         for r in &rows {
             let e = if side == 0 { &r.lower } else { &r.upper };
             match e {
-                Some(e) if r.straight_stable && e.kind() != "LP" => run.push((r.value, e.delta())),
-                _ => {
-                    if run.len() > 1 {
-                        panel.series.push(Series {
-                            label: None,
-                            points: std::mem::take(&mut run),
-                            style: LineStyle::dashed(3),
-                        });
-                    }
-                    run.clear();
+                Some(e) if r.straight_stable && e.kind() != "LP" && e.kind() != "window_end" => {
+                    run.push((r.value, e.delta()))
                 }
+                _ => flush(&mut run, &mut panel),
             }
         }
-        if run.len() > 1 {
-            panel.series.push(Series {
-                label: None,
-                points: run,
-                style: LineStyle::dashed(3),
-            });
-        }
+        flush(&mut run, &mut panel);
     }
     for c in folds {
         panel.series.push(fold_curve_series(c, LineStyle::solid(1)));
@@ -308,17 +354,35 @@ pub fn region_map_figure(
             style: LineStyle::solid(2),
         });
     }
-    let w = region.delta_window;
-    panel.y_range = Some((w.0, w.1));
+    if let (Some(f), Some(l)) = (rows.first(), rows.last()) {
+        panel.x_range = Some((f.value, l.value));
+    }
+    // The δ range the edges span (not the whole window, which would squeeze a narrow region).
+    if dmin.is_finite() && dmax > dmin {
+        let pad = 0.1 * (dmax - dmin);
+        panel.y_range = Some(((dmin - pad).max(w.0), (dmax + pad).min(w.1)));
+    } else {
+        panel.y_range = Some(w);
+    }
     let mut key = vec![Key::patch(
         "stable steady turn from straight ahead",
         0,
         SHADE,
     )];
+    if any_unstable {
+        key.push(Key::patch("straight-ahead driving unstable", GREY, 0.25));
+    }
     if !kinds.is_empty() {
         key.push(Key::marker(
             format!("its edge on the grid ({})", kinds.join(", ")),
             MarkerShape::Open,
+            3,
+        ));
+    }
+    if any_end {
+        key.push(Key::marker(
+            "stable up to the δ window's end",
+            MarkerShape::Square,
             3,
         ));
     }
@@ -332,7 +396,7 @@ pub fn region_map_figure(
         title: title.into(),
         panels: vec![panel],
         columns: 1,
-        size: (SINGLE_COLUMN, 480),
+        size: (SINGLE_COLUMN, 500),
         key,
     }
 }

@@ -15,10 +15,13 @@ pub fn portrait_figure<M: System>(pt: &Portrait, system: &M, delta: f64, name: &
     let [(b0, b1), (r0, r1)] = pt.window;
     let n = pt.basin.grid;
     let mut panel = Panel {
-        title: format!(
-            "δ = {delta} rad, basin {:.1} % of the window",
-            100.0 * pt.basin.fraction
-        ),
+        title: match pt.stable_index {
+            Some(_) => format!(
+                "δ = {delta} rad, basin {:.1} % of the window",
+                100.0 * pt.basin.fraction
+            ),
+            None => format!("δ = {delta} rad, no stable equilibrium in the window"),
+        },
         x_label: "β [rad]".into(),
         y_label: "r [rad/s]".into(),
         x_range: Some((b0, b1)),
@@ -124,7 +127,7 @@ pub fn portrait_figure<M: System>(pt: &Portrait, system: &M, delta: f64, name: &
         }
     }
     Figure {
-        title: format!("Phase portrait, {name}, real plant"),
+        title: format!("Phase portrait, {name}"),
         panels: vec![panel],
         columns: 1,
         size: (SINGLE_COLUMN, 560),

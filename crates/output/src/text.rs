@@ -16,9 +16,27 @@ pub fn special_points(b: &Branch, title: &str) -> String {
     for n in &b.state_names {
         let _ = write!(s, " {n:>19}");
     }
+    let fmt_ev = |sp: &skidpad_cont::SpecialPoint| -> String {
+        sp.eigenvalues
+            .iter()
+            .map(|e| {
+                if e.im == 0.0 {
+                    format!("{:.6e}", e.re)
+                } else {
+                    format!("{:.6e}{:+.6e}i", e.re, e.im)
+                }
+            })
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let ew = b
+        .special_points
+        .iter()
+        .map(|sp| fmt_ev(sp).chars().count())
+        .fold(44, usize::max);
     let _ = writeln!(
         s,
-        "  {:<44} {:<21} normal form",
+        "  {:<ew$} {:<21} normal form",
         "eigenvalues", "stability change"
     );
     for sp in &b.special_points {
@@ -31,17 +49,7 @@ pub fn special_points(b: &Branch, title: &str) -> String {
         for v in &sp.state {
             let _ = write!(s, " {v:>19.15}");
         }
-        let ev: Vec<String> = sp
-            .eigenvalues
-            .iter()
-            .map(|e| {
-                if e.im == 0.0 {
-                    format!("{:.6e}", e.re)
-                } else {
-                    format!("{:.6e}{:+.6e}i", e.re, e.im)
-                }
-            })
-            .collect();
+        let ev = fmt_ev(sp);
         let nf = match (sp.normal_form, sp.frequency) {
             (Some(l1), Some(w)) => format!("l1 = {l1:.6e}, omega = {w:.6e}"),
             (Some(a), None) => format!("a = {a:.6e}"),
@@ -51,7 +59,7 @@ pub fn special_points(b: &Branch, title: &str) -> String {
         // A special point is non-hyperbolic by definition (a zero or imaginary eigenvalue): what
         // the table states is the stability on either side of it along the branch.
         let stab = stability_change(b, sp);
-        let _ = writeln!(s, "  {:<44} {:<21} {nf}", ev.join(", "), stab);
+        let _ = writeln!(s, "  {ev:<ew$} {stab:<21} {nf}");
     }
     if b.special_points.is_empty() {
         let _ = writeln!(s, "(no special points)");
@@ -161,6 +169,12 @@ pub fn region(r: &skidpad_analysis::StabilityRegion) -> String {
     } else {
         let names: Vec<&str> = labels.iter().map(|l| l.as_str()).collect();
         let _ = writeln!(s, "bounded by: {}", names.join(", "));
+        if labels.contains(&Label::Bt) {
+            let _ = writeln!(
+                s,
+                "at a BT where a second family of steady turns crosses, the stability can pass to that family (one axle past its peak) instead of being lost: `skidpad continue --switch N` follows it"
+            );
+        }
     }
     let (pts, newton, wall) = r.rows.iter().fold((0, 0, 0.0), |a, row| {
         (
@@ -225,7 +239,7 @@ pub fn meaning(sp: &skidpad_cont::SpecialPoint) -> &'static str {
             "Hopf point: the steady turn changes stability through an oscillation; a yaw–sideslip oscillation (limit cycle) is born or ends here"
         }
         (Label::Bp, true) => {
-            "branch point: two families of steady turns cross and exchange stability; `skidpad continue --switch` follows the other one"
+            "branch point: two families of steady states cross here (straight-ahead driving at the critical speed, where a pair of turning states is born); the stability change column says how stability passes; `skidpad continue --switch N` follows the other family"
         }
         (Label::Bp, false) => {
             "unconfirmed branch point: the branch-point test changed sign but no second branch was found there; treat with care"
@@ -324,14 +338,30 @@ pub fn portrait(pt: &Portrait) -> String {
         );
     }
     let b = &pt.basin;
-    let _ = writeln!(
-        s,
-        "basin of the stable equilibrium: {:.2} % of the window, area {:.5} rad²/s ({}×{} cells)",
-        100.0 * b.fraction,
-        b.area,
-        b.grid,
-        b.grid
-    );
+    if pt.equilibria.is_empty() {
+        let _ = writeln!(s, "no equilibrium in the window");
+    }
+    match pt.stable_index {
+        None => {
+            let _ = writeln!(
+                s,
+                "no stable equilibrium in the window: there is no basin to draw"
+            );
+        }
+        Some(_) => {
+            let _ = writeln!(
+                s,
+                "basin of the stable equilibrium: {:.2} % of the window, area {:.5} rad²/s ({}×{} cells)",
+                100.0 * b.fraction,
+                b.area,
+                b.grid,
+                b.grid
+            );
+        }
+    }
+    if pt.separatrices.is_empty() {
+        let _ = writeln!(s, "no saddle in the window: no separatrices");
+    }
     s
 }
 
