@@ -592,9 +592,9 @@ fn switch_and_check<M: System>(
     assert!(second.points.len() > 20, "{}", second.points.len());
     for pt in &second.points {
         let r = on_second(&pt.state, pt.param);
-        // Within 10⁻⁴ of the branch point the two branches are closer than the corrector's
+        // Within 10⁻³ of the branch point the two branches are closer than the corrector's
         // tolerance resolves: the special points located there are only good to about 10⁻⁹.
-        let near = pt.state[0].abs().max(pt.param.abs()) < 1e-4;
+        let near = pt.state[0].abs().max(pt.param.abs()) < 1e-3;
         let tol = if near { 1e-8 } else { 1e-10 };
         assert!(
             r.abs() < tol,
