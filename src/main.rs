@@ -14,11 +14,12 @@ mod cmd {
     pub mod portrait;
     pub mod simulate;
     pub mod sweep;
+    pub mod test;
     pub mod tire;
 }
 
 use clap::{Parser, Subcommand};
-use cmd::{bench, continue_, map, paper, portrait, simulate, sweep, tire};
+use cmd::{bench, continue_, map, paper, portrait, simulate, sweep, test, tire};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -51,6 +52,8 @@ enum Command {
     /// Tyre characteristics: a .tir file on a grid (--tir), a car's axles (--vehicle), or the
     /// paper's Fig. 4.
     Tire(tire::TireArgs),
+    /// Standard vehicle tests from the model (iso4138: steady-state circular driving).
+    Test(test::TestArgs),
     /// Reproduce the paper's figures and write a report.
     Paper {
         /// Output folder.
@@ -115,6 +118,7 @@ fn main() -> ExitCode {
         Command::Sweep(args) => sweep::run_sweep(&args),
         Command::Bench(args) => bench::run_bench(&args),
         Command::Tire(args) => tire::run_tire(&args),
+        Command::Test(args) => test::run_test(&args),
         Command::Paper { out } => paper::run_paper(&out),
     };
     match result {

@@ -1380,3 +1380,27 @@ fn review_findings_are_errors_or_act() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn iso4138_prints_the_understeer_gradient_of_both_paper_cars() {
+    for road in ["lfr", "hfr"] {
+        let v = json(&["test", "iso4138", "--road", road, "--json"]);
+        let k = v["understeer_gradient"]["rad_per_m_s2"].as_f64().unwrap();
+        let lin = v["understeer_gradient"]["linear_formula_rad_per_m_s2"]
+            .as_f64()
+            .unwrap();
+        assert!((k - lin).abs() <= 1e-6 * lin.abs(), "{road}: {k} vs {lin}");
+        assert!(v["characteristic_speed"].as_f64().unwrap() > 0.0);
+        assert!(v["critical_speed"].is_null());
+        // The last stable turn is the fold: its steering-angle gradient vanishes.
+        let turns = v["turns"].as_array().unwrap();
+        let last = turns.last().unwrap()["steer_gradient"].as_f64().unwrap();
+        assert!(last.abs() < 1e-9, "{road}: {last}");
+    }
+    let dir = tmpdir("iso4138");
+    let out = skidpad(&["test", "iso4138", "--out", dir.to_str().unwrap()]);
+    assert!(out.status.success());
+    assert!(dir.join("iso4138.csv").is_file() && dir.join("iso4138.png").is_file());
+    let out = skidpad(&["test", "iso4138", "--max-steer", "2"]);
+    assert_eq!(out.status.code(), Some(2));
+}

@@ -25,10 +25,12 @@
 pub mod diagram;
 pub mod portrait;
 
+pub mod iso4138;
 pub mod region;
 pub use diagram::{
     diagram, fold_curves, hopf_curves, step_defaults, switch, DiagramError, DiagramSpec, Start,
 };
+pub use iso4138::{iso4138, steer_gradient_at_folds, Iso4138, SteadyTurn};
 pub use portrait::{
     car_portrait, car_portrait_with_progress, Basin, EqType, Equilibrium, Portrait, PortraitSpec,
 };

@@ -44,6 +44,8 @@ pub const OPTIONAL_FIELDS: &[&str] = &[
     "lower",
     "upper",
     "switched_at",
+    "characteristic_speed",
+    "critical_speed",
     // `fixed` of `continue --json`: the free parameter's entry is null.
     "delta",
     "speed",

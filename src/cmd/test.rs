@@ -1,0 +1,243 @@
+//! `skidpad test`: standard vehicle tests computed from the model. `iso4138`: steady-state
+//! circular driving (constant speed, increasing steer) from the equilibrium branch.
+
+use crate::cli::{note, out, prepare_out_dir, print_json, CarArgs, CliError, OperatingPoint};
+use clap::{Args, Subcommand};
+use serde_json::json;
+use skidpad_analysis::{iso4138, Iso4138};
+use skidpad_report::{render, write_csv, Figure, LineStyle, Panel, Series, DOUBLE_COLUMN};
+use skidpad_vehicle::{ModelKind, GRAVITY};
+use std::path::PathBuf;
+
+/// Arguments of `skidpad test`.
+#[derive(Debug, Args)]
+pub struct TestArgs {
+    /// Which test.
+    #[command(subcommand)]
+    pub test: Test,
+}
+
+/// The standard tests.
+#[derive(Debug, Subcommand)]
+pub enum Test {
+    /// ISO 4138 steady-state circular driving: understeer gradient, characteristic or critical
+    /// speed, steering-angle and sideslip gradients, the handling diagram.
+    Iso4138(Iso4138Args),
+}
+
+/// Arguments of `skidpad test iso4138`.
+#[derive(Debug, Args)]
+pub struct Iso4138Args {
+    /// The car.
+    #[command(flatten)]
+    pub car: CarArgs,
+    /// Its speed and friction.
+    #[command(flatten)]
+    pub op: OperatingPoint,
+    /// Largest road-wheel angle of the steer sweep [rad] (default: the actuator's angle limit).
+    #[arg(long, allow_hyphen_values = true)]
+    pub max_steer: Option<f64>,
+    /// Print one JSON document.
+    #[arg(long)]
+    pub json: bool,
+    /// Write `iso4138.csv` and the handling diagram (SVG, PNG) into this folder.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+/// `skidpad test`.
+pub fn run_test(a: &TestArgs) -> Result<(), CliError> {
+    match &a.test {
+        Test::Iso4138(t) => run_iso4138(t),
+    }
+}
+
+fn run_iso4138(a: &Iso4138Args) -> Result<(), CliError> {
+    let (mut car, name) = a.car.load()?;
+    a.op.apply(&mut car)?;
+    let w = a.max_steer.unwrap_or(car.actuator.max_angle);
+    if !(w.is_finite() && w > 0.0 && w < std::f64::consts::FRAC_PI_2) {
+        return Err(crate::usage!(
+            "--max-steer {w}: expected a road-wheel angle in (0, pi/2) rad"
+        ));
+    }
+    if let Some(dir) = &a.out {
+        prepare_out_dir(dir)?;
+    }
+    let r = iso4138(&car, ModelKind::Full, (-w, w)).map_err(CliError::from_diagram)?;
+    if a.json {
+        print_json(&document(&r, &name))?;
+    } else {
+        out(&table(&r, &name))?;
+    }
+    let st = &r.branch.stats;
+    note(&format!(
+        "skidpad test iso4138: {} branch points, {} Newton iterations, {} Jacobians, {:.3} ms; {}",
+        st.points,
+        st.newton_iterations,
+        st.evals.jacobian_evals,
+        st.wall_time_s * 1e3,
+        r.branch.stop_summary()
+    ));
+    if let Some(dir) = &a.out {
+        let rows: Vec<Vec<f64>> = r
+            .turns
+            .iter()
+            .map(|t| {
+                vec![
+                    t.a_y,
+                    t.delta,
+                    t.beta,
+                    t.r,
+                    t.steer_gradient,
+                    t.understeer,
+                    Iso4138::deg_per_g(t.understeer),
+                    t.sideslip_gradient,
+                ]
+            })
+            .collect();
+        write_csv(
+            &dir.join("iso4138.csv"),
+            &[
+                "a_y_m_s2",
+                "delta_rad",
+                "beta_rad",
+                "r_rad_s",
+                "steer_gradient_rad_per_m_s2",
+                "understeer_rad_per_m_s2",
+                "understeer_deg_per_g",
+                "sideslip_gradient_rad_per_m_s2",
+            ],
+            &rows,
+        )
+        .map_err(CliError::runtime)?;
+        render(&figure(&r, &a.car.short_title()), &dir.join("iso4138"))
+            .map_err(CliError::runtime)?;
+    }
+    Ok(())
+}
+
+fn speeds(r: &Iso4138) -> String {
+    match (r.characteristic_speed, r.critical_speed) {
+        (Some(v), _) => format!("characteristic speed {v:.3} m/s ({:.1} km/h)", v * 3.6),
+        (_, Some(v)) => format!("critical speed {v:.3} m/s ({:.1} km/h)", v * 3.6),
+        _ => "neutral steer (K = 0)".into(),
+    }
+}
+
+fn table(r: &Iso4138, name: &str) -> String {
+    let mut s = format!(
+        "ISO 4138 steady-state circular driving, {name}, V = {} m/s (road-wheel angle)\n",
+        r.speed
+    );
+    s += &format!(
+        "understeer gradient at a_y -> 0: K = {:.9e} rad/(m/s²) = {:.6} deg/g (linear single-track formula (m/l)(a_r/C_f - a_f/C_r): {:.9e}); {}\n",
+        r.k0,
+        Iso4138::deg_per_g(r.k0),
+        r.k0_linear,
+        speeds(r)
+    );
+    s += &format!(
+        "stable steady turns from straight ahead up to a_y = {:.4} m/s² ({:.3} g)\n",
+        r.max_a_y,
+        r.max_a_y / GRAVITY
+    );
+    s += &format!(
+        "{:>10} {:>12} {:>12} {:>14} {:>12} {:>16}\n",
+        "a_y [g]", "delta [rad]", "beta [rad]", "K [deg/g]", "ddelta/da_y", "dbeta/da_y"
+    );
+    // About twelve rows, evenly in a_y.
+    let step = (r.max_a_y / 12.0).max(1e-9);
+    let mut next = 0.0;
+    for t in &r.turns {
+        if t.a_y + 1e-12 >= next || std::ptr::eq(t, r.turns.last().unwrap_or(t)) {
+            s += &format!(
+                "{:>10.4} {:>12.6} {:>12.6} {:>14.6} {:>12.4e} {:>16.4e}\n",
+                t.a_y / GRAVITY,
+                t.delta,
+                t.beta,
+                Iso4138::deg_per_g(t.understeer),
+                t.steer_gradient,
+                t.sideslip_gradient
+            );
+            next = t.a_y + step;
+        }
+    }
+    s
+}
+
+fn document(r: &Iso4138, name: &str) -> serde_json::Value {
+    json!({
+        "car": name,
+        "speed": r.speed,
+        "wheelbase": r.wheelbase,
+        "understeer_gradient": {"rad_per_m_s2": r.k0, "deg_per_g": Iso4138::deg_per_g(r.k0), "linear_formula_rad_per_m_s2": r.k0_linear},
+        "characteristic_speed": r.characteristic_speed,
+        "critical_speed": r.critical_speed,
+        "max_a_y": r.max_a_y,
+        "turns": r.turns.iter().map(|t| json!({
+            "a_y": t.a_y, "delta": t.delta, "beta": t.beta, "r": t.r,
+            "steer_gradient": t.steer_gradient, "understeer_gradient": t.understeer,
+            "sideslip_gradient": t.sideslip_gradient,
+        })).collect::<Vec<_>>(),
+        "stats": r.branch.stats,
+    })
+}
+
+/// The handling diagram (steering angle against lateral acceleration, with the neutral-steer
+/// line `l/R = l a_y/V²`) and the understeer gradient against lateral acceleration.
+fn figure(r: &Iso4138, name: &str) -> Figure {
+    let g = GRAVITY;
+    let mut left = Panel {
+        title: "steering angle against lateral acceleration".into(),
+        x_label: "a_y [g]".into(),
+        y_label: "road-wheel angle δ [deg]".into(),
+        ..Default::default()
+    };
+    left.series.push(Series {
+        label: Some("steady turns (stable)".into()),
+        points: r
+            .turns
+            .iter()
+            .map(|t| (t.a_y / g, t.delta.to_degrees()))
+            .collect(),
+        style: LineStyle::solid(0),
+    });
+    let amax = r.max_a_y;
+    left.series.push(Series {
+        label: Some("neutral steer, l a_y/V²".into()),
+        points: vec![
+            (0.0, 0.0),
+            (
+                amax / g,
+                (r.wheelbase * amax / (r.speed * r.speed)).to_degrees(),
+            ),
+        ],
+        style: LineStyle::dashed(1),
+    });
+    let mut right = Panel {
+        title: "understeer gradient".into(),
+        x_label: "a_y [g]".into(),
+        y_label: "K [deg/g]".into(),
+        ..Default::default()
+    };
+    right.series.push(Series {
+        label: None,
+        points: r
+            .turns
+            .iter()
+            .map(|t| (t.a_y / g, Iso4138::deg_per_g(t.understeer)))
+            .collect(),
+        style: LineStyle::solid(0),
+    });
+    Figure {
+        title: format!(
+            "ISO 4138 steady-state circular driving, {name}, V = {} m/s",
+            r.speed
+        ),
+        panels: vec![left, right],
+        columns: 2,
+        size: (DOUBLE_COLUMN, 470),
+        key: Vec::new(),
+    }
+}
