@@ -1404,3 +1404,27 @@ fn iso4138_prints_the_understeer_gradient_of_both_paper_cars() {
     let out = skidpad(&["test", "iso4138", "--max-steer", "2"]);
     assert_eq!(out.status.code(), Some(2));
 }
+
+#[test]
+fn angles_take_deg_and_speeds_kph_and_implausible_angles_warn() {
+    let a = json(&["simulate", "--steer", "step:2deg", "--t-end", "1", "--json"]);
+    let b = json(&[
+        "simulate",
+        "--steer",
+        &format!("step:{}", 2f64.to_radians()),
+        "--t-end",
+        "1",
+        "--json",
+    ]);
+    assert_eq!(a["final_state"], b["final_state"]);
+    let a = json(&["continue", "--speed", "72kph", "--json"]);
+    let b = json(&["continue", "--speed", "20", "--json"]);
+    assert_eq!(a["special_points"], b["special_points"]);
+    let out = skidpad(&["simulate", "--steer", "step:2", "--t-end", "0.2"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("warning") && err.contains("deg"), "{err}");
+    let out = skidpad(&["simulate", "--steer", "step:2deg", "--t-end", "0.2"]);
+    assert!(!String::from_utf8_lossy(&out.stderr).contains("warning"));
+    let out = skidpad(&["continue", "--speed", "90mph"]);
+    assert_eq!(out.status.code(), Some(2));
+}

@@ -147,8 +147,8 @@ impl CarArgs {
 /// the car's (the car file's `speed`, friction scale 1).
 #[derive(Debug, Args)]
 pub struct OperatingPoint {
-    /// Forward speed V [m/s] instead of the car's.
-    #[arg(long, allow_hyphen_values = true)]
+    /// Forward speed V [m/s] instead of the car's (`90kph` for km/h).
+    #[arg(long, allow_hyphen_values = true, value_parser = parse_speed)]
     pub speed: Option<f64>,
     /// Friction scale: multiplies the tyres' peak forces D (on top of the car file's `mu`).
     #[arg(long, allow_hyphen_values = true)]
@@ -172,6 +172,32 @@ impl OperatingPoint {
         }
         Ok(())
     }
+}
+
+/// An angle: rad, or degrees with a `deg` suffix (`2deg`).
+pub fn parse_angle(s: &str) -> Result<f64, String> {
+    let t = s.trim();
+    let (num, deg) = match t.strip_suffix("deg") {
+        Some(n) => (n.trim(), true),
+        None => (t, false),
+    };
+    num.parse::<f64>()
+        .map(|v| if deg { v.to_radians() } else { v })
+        .map_err(|_| {
+            format!("`{s}`: expected an angle in rad, or in degrees with a `deg` suffix (2deg)")
+        })
+}
+
+/// A speed: m/s, or km/h with a `kph` suffix (`90kph`).
+pub fn parse_speed(s: &str) -> Result<f64, String> {
+    let t = s.trim();
+    let (num, factor) = match t.strip_suffix("kph") {
+        Some(n) => (n.trim(), 1.0 / 3.6),
+        None => (t, 1.0),
+    };
+    num.parse::<f64>().map(|v| v * factor).map_err(|_| {
+        format!("`{s}`: expected a speed in m/s, or in km/h with a `kph` suffix (90kph)")
+    })
 }
 
 /// Parses `lo,hi`-style pairs of finite numbers for the option `--what`.

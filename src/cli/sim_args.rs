@@ -22,7 +22,8 @@ pub struct SimulateArgs {
     /// Its speed and friction.
     #[command(flatten)]
     pub op: super::OperatingPoint,
-    /// Driver's steering: step:A[@T], ramp:A,D[@T], sine:A,F[@T] or file:PATH.csv (rad, s, Hz).
+    /// Driver's steering: step:A[@T], ramp:A,D[@T], sine:A,F[@T] or file:PATH.csv (A in rad, or
+    /// degrees with a `deg` suffix: step:2deg; s, Hz).
     #[arg(long, allow_hyphen_values = true)]
     pub steer: String,
     /// Controller: none or mcs.
@@ -106,6 +107,9 @@ fn parse_c_e(s: &str) -> Result<Vec<f64>, CliError> {
     }
 }
 
+/// The largest road-wheel angle taken without a warning \[rad\] (about 34°, a passenger car's lock).
+pub const PLAUSIBLE_WHEEL_ANGLE: f64 = 0.6;
+
 /// Builds the spec from the arguments.
 pub fn spec_from(a: &SimulateArgs) -> Result<SimSpec, CliError> {
     let (car, _) = a.car.load()?;
@@ -137,6 +141,17 @@ pub fn spec_from(a: &SimulateArgs) -> Result<SimSpec, CliError> {
             "--rtol {} / --atol {}: expected rtol ≤ 0.1 and atol ≤ 1 (looser tolerances do not resolve the car's dynamics)",
             short(a.rtol),
             short(a.atol)
+        ));
+    }
+    // A road-wheel angle past ~34° is beyond the lock of a passenger car: most likely degrees
+    // given without their `deg` suffix. A warning, not an error (a test rig may do it).
+    let peak = steering.peak(a.t_end);
+    if peak > PLAUSIBLE_WHEEL_ANGLE {
+        super::note(&format!(
+            "warning: --steer reaches |delta| = {} rad ({:.1} deg), beyond a plausible road-wheel angle ({PLAUSIBLE_WHEEL_ANGLE} rad = {:.0} deg); angles are in rad unless suffixed `deg` (e.g. step:2deg)",
+            short(peak),
+            peak.to_degrees(),
+            PLAUSIBLE_WHEEL_ANGLE.to_degrees()
         ));
     }
     if a.t_end > 3600.0 {

@@ -28,11 +28,11 @@ pub struct ContinueArgs {
     /// Upper end of the parameter window (default: delta 0.1, speed 60, mu 1.5).
     #[arg(long, allow_hyphen_values = true)]
     pub max: Option<f64>,
-    /// Fixed steering angle [rad] when delta is not free.
-    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    /// Fixed road-wheel steering angle [rad] when delta is not free (`2deg` for degrees).
+    #[arg(long, default_value = "0", allow_hyphen_values = true, value_parser = crate::cli::parse_angle)]
     pub delta: f64,
-    /// Fixed speed [m/s] when speed is not free (default: the car's).
-    #[arg(long, allow_hyphen_values = true)]
+    /// Fixed speed [m/s] when speed is not free (default: the car's; `90kph` for km/h).
+    #[arg(long, allow_hyphen_values = true, value_parser = crate::cli::parse_speed)]
     pub speed: Option<f64>,
     /// Fixed friction scale when mu is not free.
     #[arg(long, default_value_t = 1.0, allow_hyphen_values = true)]

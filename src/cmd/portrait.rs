@@ -19,8 +19,8 @@ pub struct PortraitArgs {
     /// Its speed and friction.
     #[command(flatten)]
     pub op: crate::cli::OperatingPoint,
-    /// Steering angle [rad].
-    #[arg(long, default_value_t = 0.01, allow_hyphen_values = true)]
+    /// Road-wheel steering angle [rad] (`2deg` for degrees).
+    #[arg(long, default_value = "0.01", allow_hyphen_values = true, value_parser = crate::cli::parse_angle)]
     pub delta: f64,
     /// β window `lo,hi` [rad].
     #[arg(long, default_value = "-0.3,0.3", allow_hyphen_values = true)]

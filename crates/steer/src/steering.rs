@@ -167,9 +167,19 @@ fn num(spec: &str, what: &str, s: &str) -> Result<f64, SteeringError> {
     Ok(v)
 }
 
+/// An angle of a spec: radians, or degrees with a `deg` suffix (`2deg`).
+fn angle(spec: &str, what: &str, s: &str) -> Result<f64, SteeringError> {
+    let t = s.trim();
+    match t.strip_suffix("deg") {
+        Some(d) => num(spec, what, d).map(f64::to_radians),
+        None => num(spec, what, t),
+    }
+}
+
 impl Steering {
-    /// Parses a program spec such as `step:0.03`, `step:0.03@0.5`, `sine:0.02,0.7` (no I/O; a
-    /// `file:` spec is an error here: see [`SteeringSpec`]).
+    /// Parses a program spec such as `step:0.03`, `step:2deg@0.5`, `sine:0.02,0.7` (angles in
+    /// rad, or in degrees with a `deg` suffix; no I/O; a `file:` spec is an error here: see
+    /// [`SteeringSpec`]).
     pub fn parse(spec: &str) -> Result<Steering, SteeringError> {
         let err = |m: &str| SteeringError::Spec {
             spec: spec.into(),
@@ -201,7 +211,7 @@ impl Steering {
             "step" => {
                 need(1)?;
                 Ok(Steering::Step {
-                    amplitude: num(spec, "amplitude", parts[0])?,
+                    amplitude: angle(spec, "amplitude", parts[0])?,
                     at,
                 })
             }
@@ -212,7 +222,7 @@ impl Steering {
                     return Err(err("ramp duration must be positive"));
                 }
                 Ok(Steering::Ramp {
-                    amplitude: num(spec, "amplitude", parts[0])?,
+                    amplitude: angle(spec, "amplitude", parts[0])?,
                     duration,
                     at,
                 })
@@ -226,7 +236,7 @@ impl Steering {
                     return Err(err("sine frequency must be positive and at most 1e6 Hz"));
                 }
                 Ok(Steering::Sine {
-                    amplitude: num(spec, "amplitude", parts[0])?,
+                    amplitude: angle(spec, "amplitude", parts[0])?,
                     frequency,
                     at,
                 })
