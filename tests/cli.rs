@@ -1428,3 +1428,45 @@ fn angles_take_deg_and_speeds_kph_and_implausible_angles_warn() {
     let out = skidpad(&["continue", "--speed", "90mph"]);
     assert_eq!(out.status.code(), Some(2));
 }
+
+#[test]
+fn iso7401_small_step_has_the_linear_models_yaw_rate_gain() {
+    for road in ["lfr", "hfr"] {
+        let iso = json(&["test", "iso4138", "--road", road, "--json"]);
+        let k = iso["understeer_gradient"]["linear_formula_rad_per_m_s2"]
+            .as_f64()
+            .unwrap();
+        let (v, l) = (
+            iso["speed"].as_f64().unwrap(),
+            iso["wheelbase"].as_f64().unwrap(),
+        );
+        let m = json(&[
+            "test",
+            "iso7401",
+            "--road",
+            road,
+            "--amplitude",
+            "0.0005",
+            "--t-end",
+            "20",
+            "--json",
+        ]);
+        let gain = m["metrics"]["yaw_rate_gain"].as_f64().unwrap();
+        // Steady state of the linear single-track model: r/δ = V/(l + K V²).
+        let want = v / (l + k * v * v);
+        assert!(
+            (gain - want).abs() <= 1e-4 * want,
+            "{road}: {gain} vs {want}"
+        );
+        let ay = m["metrics"]["a_y_gain"].as_f64().unwrap();
+        assert!(
+            (ay - v * want).abs() <= 1e-4 * v * want,
+            "{road}: a_y gain {ay}"
+        );
+        assert!(m["metrics"]["yaw_rate_response_time"].as_f64().unwrap() > 0.0);
+    }
+    // The low-friction car cannot reach ISO 7401's 4 m/s² in a stable steady turn: said so.
+    let out = skidpad(&["test", "iso7401", "--road", "lfr"]);
+    assert!(out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("cannot reach 4 m/s²"));
+}

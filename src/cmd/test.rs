@@ -23,6 +23,34 @@ pub enum Test {
     /// ISO 4138 steady-state circular driving: understeer gradient, characteristic or critical
     /// speed, steering-angle and sideslip gradients, the handling diagram.
     Iso4138(Iso4138Args),
+    /// ISO 7401 step steer: steady-state gains, response times to 90 % of the steady yaw rate
+    /// and lateral acceleration, yaw-rate peak response time and overshoot.
+    Iso7401(Iso7401Args),
+}
+
+/// Arguments of `skidpad test iso7401`.
+#[derive(Debug, Args)]
+pub struct Iso7401Args {
+    /// The car.
+    #[command(flatten)]
+    pub car: CarArgs,
+    /// Its speed and friction.
+    #[command(flatten)]
+    pub op: OperatingPoint,
+    /// Final road-wheel angle [rad] (`2deg` for degrees). Default: the angle of the steady turn
+    /// at a_y = 4 m/s² (ISO 7401's level), or at half the largest stable a_y when the car
+    /// cannot reach 4 m/s² in a stable steady turn (stated).
+    #[arg(long, allow_hyphen_values = true, value_parser = crate::cli::parse_angle)]
+    pub amplitude: Option<f64>,
+    /// Duration of the steering ramp [s] (ISO 7401: as fast as possible; 0.1 s default).
+    #[arg(long, default_value_t = 0.1)]
+    pub ramp: f64,
+    /// Simulated time [s] (the yaw rate must settle to 1e-3 over the last second).
+    #[arg(long, default_value_t = 8.0)]
+    pub t_end: f64,
+    /// Print one JSON document.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// Arguments of `skidpad test iso4138`.
@@ -49,6 +77,7 @@ pub struct Iso4138Args {
 pub fn run_test(a: &TestArgs) -> Result<(), CliError> {
     match &a.test {
         Test::Iso4138(t) => run_iso4138(t),
+        Test::Iso7401(t) => run_iso7401(t),
     }
 }
 
@@ -113,6 +142,118 @@ fn run_iso4138(a: &Iso4138Args) -> Result<(), CliError> {
         .map_err(CliError::runtime)?;
         render(&figure(&r, &a.car.short_title()), &dir.join("iso4138"))
             .map_err(CliError::runtime)?;
+    }
+    Ok(())
+}
+
+fn run_iso7401(a: &Iso7401Args) -> Result<(), CliError> {
+    use skidpad_steer::{iso7401::step_metrics, run, SimSpec, Steering};
+    let (mut car, name) = a.car.load()?;
+    a.op.apply(&mut car)?;
+    if !(a.ramp.is_finite() && a.ramp > 0.0 && a.ramp <= 2.0) {
+        return Err(crate::usage!(
+            "--ramp {}: expected a duration in (0, 2] s",
+            a.ramp
+        ));
+    }
+    if !(a.t_end.is_finite() && a.t_end > a.ramp + 2.0 && a.t_end <= 600.0) {
+        return Err(crate::usage!(
+            "--t-end {}: expected more than --ramp + 2 s and at most 600 s",
+            a.t_end
+        ));
+    }
+    let (amplitude, how) = match a.amplitude {
+        Some(d) if d.is_finite() && d != 0.0 && d.abs() < 0.6 => (d, "given".to_string()),
+        Some(d) => {
+            return Err(crate::usage!(
+                "--amplitude {d}: expected a non-zero road-wheel angle below 0.6 rad"
+            ))
+        }
+        None => {
+            let s = iso4138(&car, ModelKind::Full, (-0.5, 0.5)).map_err(CliError::from_diagram)?;
+            let target = if s.max_a_y > 4.0 {
+                4.0
+            } else {
+                0.5 * s.max_a_y
+            };
+            let d = s
+                .turns
+                .windows(2)
+                .find(|w| w[0].a_y <= target && w[1].a_y >= target)
+                .map(|w| {
+                    let f = (target - w[0].a_y) / (w[1].a_y - w[0].a_y);
+                    w[0].delta + f * (w[1].delta - w[0].delta)
+                })
+                .ok_or_else(|| {
+                    CliError::runtime(anyhow::anyhow!(
+                        "no stable steady turn reaches a_y = {target} m/s²"
+                    ))
+                })?;
+            let how = if target == 4.0 {
+                "the steady turn at a_y = 4 m/s² (ISO 7401's level)".to_string()
+            } else {
+                format!(
+                    "the steady turn at a_y = {target:.3} m/s²: half the largest stable a_y, since the car cannot reach 4 m/s² in a stable steady turn (largest {:.3} m/s²)",
+                    s.max_a_y
+                )
+            };
+            (d, how)
+        }
+    };
+    let mut spec = SimSpec::new(
+        a.car.road,
+        Steering::Ramp {
+            amplitude,
+            duration: a.ramp,
+            at: 0.5,
+        },
+    );
+    spec.car = car;
+    spec.t_end = a.t_end;
+    spec.options.output = skidpad_sim::Output::Every(0.001);
+    let r = run(&spec).map_err(CliError::runtime)?;
+    let m = step_metrics(&r).map_err(CliError::runtime)?;
+    note(&format!(
+        "skidpad test iso7401: amplitude {} rad: {how}; {} RHS evaluations, {} steps",
+        amplitude, r.stats.rhs_evals, r.stats.accepted_steps
+    ));
+    if a.json {
+        print_json(&json!({
+            "car": name,
+            "speed": car.vehicle.speed,
+            "amplitude": amplitude,
+            "amplitude_from": how,
+            "ramp": a.ramp,
+            "metrics": m,
+            "stats": r.stats,
+        }))?;
+    } else {
+        out(&format!(
+            "ISO 7401 step steer, {name}, V = {} m/s, road-wheel angle {:.6} rad ({:.3} deg) over {} s\n\
+             time origin (50 % of the input)      {:.4} s\n\
+             steady yaw rate / gain               {:.6} rad/s, {:.6} 1/s\n\
+             steady lateral acceleration / gain   {:.6} m/s² ({:.4} g), {:.6} m/s²/rad\n\
+             response time, yaw rate (90 %)       {:.4} s\n\
+             response time, lateral acc. (90 %)   {:.4} s\n\
+             peak response time, yaw rate         {}\n\
+             yaw-rate overshoot                   {:.2} %\n",
+            car.vehicle.speed,
+            amplitude,
+            amplitude.to_degrees(),
+            a.ramp,
+            m.t0,
+            m.r_steady,
+            m.yaw_rate_gain,
+            m.a_y_steady,
+            m.a_y_steady / GRAVITY,
+            m.a_y_gain,
+            m.yaw_rate_response_time,
+            m.a_y_response_time,
+            m.yaw_rate_peak_time
+                .map(|t| format!("{t:.4} s"))
+                .unwrap_or_else(|| "none (the yaw rate rises monotonically)".into()),
+            100.0 * m.yaw_rate_overshoot
+        ))?;
     }
     Ok(())
 }

@@ -44,6 +44,7 @@ pub const OPTIONAL_FIELDS: &[&str] = &[
     "lower",
     "upper",
     "switched_at",
+    "yaw_rate_peak_time",
     "characteristic_speed",
     "critical_speed",
     // `fixed` of `continue --json`: the free parameter's entry is null.

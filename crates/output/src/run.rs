@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 pub fn write_run(dir: &Path, stem: &str, r: &CarRun) -> Result<PathBuf, ReportError> {
     let s = &r.series;
     let controlled = !s.k1.is_empty();
-    let mut header = vec!["t", "beta", "r", "delta", "delta_f", "X", "Y"];
+    let mut header = vec!["t", "beta", "r", "delta", "delta_f", "X", "Y", "a_y"];
     if controlled {
         header.extend(["beta_ref", "r_ref", "k1", "k2", "k_r"]);
     }
@@ -25,6 +25,7 @@ pub fn write_run(dir: &Path, stem: &str, r: &CarRun) -> Result<PathBuf, ReportEr
                 s.delta_f[i],
                 s.x[i],
                 s.y[i],
+                s.a_y.get(i).copied().unwrap_or(0.0),
             ];
             if controlled {
                 v.extend([s.beta_ref[i], s.r_ref[i], s.k1[i], s.k2[i], s.k_r[i]]);

@@ -18,6 +18,7 @@
 //! ```
 
 pub mod closed_loop;
+pub mod iso7401;
 pub mod optimise;
 pub mod steady;
 pub mod steering;
@@ -334,6 +335,9 @@ pub struct Series {
     pub delta: Vec<f64>,
     /// Applied steering `δ_f` \[rad\].
     pub delta_f: Vec<f64>,
+    /// Lateral acceleration `a_y = V(β' + r) = (F_f + F_r)/m` [m/s²] of the single-track car
+    /// at the sample's `(β, r, δ_f)` (exact kinematics, the car's tyres).
+    pub a_y: Vec<f64>,
     /// Ground-plane position X \[m\].
     #[serde(rename = "X")]
     pub x: Vec<f64>,
@@ -561,6 +565,7 @@ pub fn run(spec: &SimSpec) -> Result<CarRun, SteerError> {
         },
     };
     let mut s = Series::default();
+    let body = skidpad_vehicle::SingleTrack::new(spec.car, skidpad_vehicle::ModelKind::Full);
     let mut peak: f64 = 0.0;
     let mut peak_rate: f64 = 0.0;
     let mut saturated_time = 0.0;
@@ -576,6 +581,10 @@ pub fn run(spec: &SimSpec) -> Result<CarRun, SteerError> {
         s.r.push(r);
         s.delta.push(rho);
         s.delta_f.push(df);
+        if let Some(st) = &body {
+            let (ff, fr) = st.forces(beta, r, df, v, spec.car.mu);
+            s.a_y.push((ff + fr) / spec.car.vehicle.mass);
+        }
         s.x.push(y[layout::X]);
         s.y.push(y[layout::Y]);
         peak = peak.max(df.abs());
