@@ -1470,3 +1470,44 @@ fn iso7401_small_step_has_the_linear_models_yaw_rate_gain() {
     assert!(out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("cannot reach 4 m/s²"));
 }
+
+#[test]
+fn sine_with_dwell_on_the_paper_cars_and_a_tir_car() {
+    let v = json(&["test", "sine-dwell", "--road", "hfr", "--json"]);
+    let a = v["benchmark"]["a"]
+        .as_f64()
+        .expect("the HFR car reaches 0.3 g");
+    assert!(a > 0.0 && a < 1.0, "A = {a} rad of handwheel");
+    let runs = v["runs"].as_array().unwrap();
+    assert!(runs.len() >= 22, "{}", runs.len());
+    // Left and right runs of the mirror-symmetric paper car are mirror images.
+    for pair in runs.chunks(2) {
+        assert_eq!(pair[0]["status"], pair[1]["status"]);
+        for k in ["ratio_1_0", "ratio_1_75", "lateral_displacement"] {
+            if let (Some(x), Some(y)) = (pair[0][k].as_f64(), pair[1][k].as_f64()) {
+                assert!((x - y).abs() <= 1e-9 * x.abs().max(1.0), "{k}: {x} vs {y}");
+            }
+        }
+    }
+    // The first runs (1.5A) are held; a run that spins fails.
+    assert_eq!(runs[0]["pass"], true);
+    for r in runs {
+        if r["status"] == "spun" {
+            assert_eq!(r["pass"], false);
+        }
+    }
+    // The low-friction car cannot reach 0.3 g: no benchmark, no runs.
+    let v = json(&["test", "sine-dwell", "--road", "lfr", "--json"]);
+    assert!(v["benchmark"]["a"].is_null() && v["runs"].as_array().unwrap().is_empty());
+    let out = skidpad(&["test", "sine-dwell", "--road", "lfr"]);
+    assert!(String::from_utf8_lossy(&out.stdout).contains("cannot reach 0.3 g"));
+    let car = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("examples/vehicles/coupe-tir.toml");
+    let v = json(&[
+        "test",
+        "sine-dwell",
+        "--vehicle",
+        car.to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(v["benchmark"]["a"].is_f64() && !v["runs"].as_array().unwrap().is_empty());
+}

@@ -26,6 +26,24 @@ pub enum Test {
     /// ISO 7401 step steer: steady-state gains, response times to 90 % of the steady yaw rate
     /// and lateral acceleration, yaw-rate peak response time and overshoot.
     Iso7401(Iso7401Args),
+    /// Sine with dwell (FMVSS 126 / UN R140) at 80 km/h, open loop: the benchmark handwheel
+    /// angle at 0.3 g, the amplitude series and each run's yaw-rate ratios and lateral
+    /// displacement against their limits.
+    SineDwell(SineDwellArgs),
+}
+
+/// Arguments of `skidpad test sine-dwell`.
+#[derive(Debug, Args)]
+pub struct SineDwellArgs {
+    /// The car (its `[steering] ratio`, default 16).
+    #[command(flatten)]
+    pub car: CarArgs,
+    /// Friction scale (the test speed is 80 km/h).
+    #[arg(long, allow_hyphen_values = true)]
+    pub mu: Option<f64>,
+    /// Print one JSON document.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// Arguments of `skidpad test iso7401`.
@@ -78,6 +96,7 @@ pub fn run_test(a: &TestArgs) -> Result<(), CliError> {
     match &a.test {
         Test::Iso4138(t) => run_iso4138(t),
         Test::Iso7401(t) => run_iso7401(t),
+        Test::SineDwell(t) => run_sine_dwell(t),
     }
 }
 
@@ -256,6 +275,82 @@ fn run_iso7401(a: &Iso7401Args) -> Result<(), CliError> {
         ))?;
     }
     Ok(())
+}
+
+fn run_sine_dwell(a: &SineDwellArgs) -> Result<(), CliError> {
+    use skidpad_steer::{swd, SimSpec, Steering};
+    let (mut car, name) = a.car.load()?;
+    OperatingPoint {
+        speed: None,
+        mu: a.mu,
+    }
+    .apply(&mut car)?;
+    let base = SimSpec::new(
+        a.car.road,
+        Steering::Step {
+            amplitude: 0.0,
+            at: 0.0,
+        },
+    );
+    let t = swd::sine_with_dwell(&car, &base).map_err(CliError::runtime)?;
+    if a.json {
+        print_json(&json!({
+            "car": name,
+            "speed": swd::SPEED,
+            "steering_ratio": car.steering_ratio,
+            "benchmark": t.benchmark,
+            "runs": t.runs,
+            "pass": !t.runs.is_empty() && t.runs.iter().all(|r| r.pass),
+        }))?;
+        return Ok(());
+    }
+    let mut s = format!(
+        "Sine with dwell (FMVSS 126 / UN R140), {name}, 80 km/h, open loop, steering ratio {}\n",
+        car.steering_ratio
+    );
+    match t.benchmark.a {
+        None => {
+            s += &format!(
+                "the slowly increasing steer reaches {:.3} g at most ({}): the car cannot reach 0.3 g, so the benchmark angle A and the test do not exist for it\n",
+                t.benchmark.max_a_y / GRAVITY,
+                t.benchmark.status
+            );
+        }
+        Some(aa) => {
+            s += &format!(
+                "benchmark A = {:.2} deg of handwheel at 0.3 g (regression over 0.1-0.375 g, {} samples)\n",
+                aa.to_degrees(),
+                t.benchmark.samples
+            );
+            s += &format!(
+                "{:>7} {:>11} {:>12} {:>10} {:>10} {:>12} {:>6}\n",
+                "A", "hw [deg]", "status", "r(1.0)/pk", "r(1.75)/pk", "Y(1.07) [m]", "pass"
+            );
+            let f = |v: Option<f64>, pct: bool| match v {
+                Some(x) if pct => format!("{:.1} %", 100.0 * x),
+                Some(x) => format!("{x:.3}"),
+                None => "-".into(),
+            };
+            for r in &t.runs {
+                s += &format!(
+                    "{:>7.2} {:>11.1} {:>12} {:>10} {:>10} {:>12} {:>6}\n",
+                    r.multiple * r.amplitude.signum(),
+                    r.amplitude.to_degrees(),
+                    r.status,
+                    f(r.ratio_1_0, true),
+                    f(r.ratio_1_75, true),
+                    f(r.lateral_displacement, false),
+                    if r.pass { "yes" } else { "no" }
+                );
+            }
+            let all = t.runs.iter().all(|r| r.pass);
+            s += &format!(
+                "limits: yaw-rate ratio at 1.0 s after completion of steer ≤ 35 %, at 1.75 s ≤ 20 %; lateral displacement at 1.07 s ≥ 1.83 m for runs of 5A and more\nresult: {}\n",
+                if all { "pass" } else { "fail" }
+            );
+        }
+    }
+    out(&s)
 }
 
 fn speeds(r: &Iso4138) -> String {

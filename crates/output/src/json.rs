@@ -45,6 +45,10 @@ pub const OPTIONAL_FIELDS: &[&str] = &[
     "upper",
     "switched_at",
     "yaw_rate_peak_time",
+    "a",
+    "ratio_1_0",
+    "ratio_1_75",
+    "lateral_displacement",
     "characteristic_speed",
     "critical_speed",
     // `fixed` of `continue --json`: the free parameter's entry is null.

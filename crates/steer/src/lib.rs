@@ -22,6 +22,7 @@ pub mod iso7401;
 pub mod optimise;
 pub mod steady;
 pub mod steering;
+pub mod swd;
 
 use closed_loop::{layout, linear_canonical_reference, linear_single_track_reference, CarSystem};
 use serde::{Deserialize, Serialize};

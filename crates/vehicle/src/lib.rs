@@ -26,7 +26,7 @@ pub mod params;
 
 pub use actuator::{Actuator, ActuatorModel, Saturation};
 pub use models::{Canonical, FrontTyre, ModelKind, Param, SingleTrack, Slip, VehicleModel};
-pub use params::{read_tir, Car, Vehicle, VehicleError, GRAVITY};
+pub use params::{read_tir, Car, Vehicle, VehicleError, DEFAULT_STEERING_RATIO, GRAVITY};
 pub use skidpad_tyre::{
     AlphaStar, AxleTyre, AxleTyres, MagicFormula, MfLateral, MfVersion, MuScaling, Road, TirAxle,
 };

@@ -167,7 +167,14 @@ pub struct Car {
     pub mu: f64,
     /// The front-wheel steering actuator a controller acts through.
     pub actuator: Actuator,
+    /// Steering ratio, handwheel angle over road-wheel angle (`[steering] ratio`; default
+    /// [`DEFAULT_STEERING_RATIO`]).
+    pub steering_ratio: f64,
 }
+
+/// The steering ratio of a car whose file gives none, and of the paper's car (the paper gives
+/// none): 16, a typical passenger car's.
+pub const DEFAULT_STEERING_RATIO: f64 = 16.0;
 
 /// The TOML layout of a car file. Keys explain themselves; see `examples/vehicles/`.
 #[derive(Debug, Deserialize)]
@@ -178,6 +185,14 @@ struct CarFile {
     vehicle: Vehicle,
     tyres: TyresFile,
     actuator: Option<ActuatorFile>,
+    steering: Option<SteeringFile>,
+}
+
+/// `[steering]`: the steering ratio (handwheel over road-wheel angle).
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SteeringFile {
+    ratio: Option<f64>,
 }
 
 /// `[actuator]`: every key optional, defaults of [`Actuator::DEFAULT`].
@@ -250,6 +265,7 @@ impl Car {
             tyres: road.tyres(),
             mu: 1.0,
             actuator: Actuator::DEFAULT,
+            steering_ratio: DEFAULT_STEERING_RATIO,
         }
     }
 
@@ -257,6 +273,7 @@ impl Car {
     pub fn validate(&self) -> Result<(), VehicleError> {
         self.vehicle.validate()?;
         check_positive("tyres.mu", self.mu, String::new())?;
+        check_positive("steering.ratio", self.steering_ratio, String::new())?;
         for (name, v) in self.actuator.fields() {
             check_positive(&format!("actuator.{name}"), v, String::new())?;
         }
@@ -359,7 +376,17 @@ impl Car {
                     time_constant: a.time_constant.unwrap_or(Actuator::DEFAULT.time_constant),
                 },
             },
+            steering_ratio: f
+                .steering
+                .as_ref()
+                .and_then(|s| s.ratio)
+                .unwrap_or(DEFAULT_STEERING_RATIO),
         };
+        check_positive(
+            "steering.ratio",
+            car.steering_ratio,
+            loc("steering", "ratio"),
+        )?;
         // Validate with file and line in the message.
         for (name, v) in car.vehicle.fields() {
             check_positive(&format!("vehicle.{name}"), v, loc("vehicle", name))?;
@@ -421,9 +448,10 @@ impl Car {
             )
         };
         Some(format!(
-            "name = {name:?}\n\n[vehicle]\nmass = {:?}          # m [kg]\nyaw_inertia = {:?}   # J [kg m^2]\na_f = {:?}             # CoG to front axle [m]\na_r = {:?}             # CoG to rear axle [m]\nspeed = {:?}          # V [m/s]\n\n[tyres]\nmu = {:?}              # friction scale, multiplies D of both axles\n\n[tyres.front]          # Magic Formula F = D sin(C atan(B(1-E)a + E atan(B a)))\n{}\n[tyres.rear]\n{}\n[actuator]             # front-wheel steering actuator (used by controllers)\nmodel = {:?}       # limited or ideal (no limits)\nmax_angle = {:?}        # road-wheel angle limit [rad]\nmax_rate = {:?}         # rate limit [rad/s]\ntime_constant = {:?}   # servo lag [s]\n",
+            "name = {name:?}\n\n[vehicle]\nmass = {:?}          # m [kg]\nyaw_inertia = {:?}   # J [kg m^2]\na_f = {:?}             # CoG to front axle [m]\na_r = {:?}             # CoG to rear axle [m]\nspeed = {:?}          # V [m/s]\n\n[tyres]\nmu = {:?}              # friction scale, multiplies D of both axles\n\n[tyres.front]          # Magic Formula F = D sin(C atan(B(1-E)a + E atan(B a)))\n{}\n[tyres.rear]\n{}\n[actuator]             # front-wheel steering actuator (used by controllers)\nmodel = {:?}       # limited or ideal (no limits)\nmax_angle = {:?}        # road-wheel angle limit [rad]\nmax_rate = {:?}         # rate limit [rad/s]\ntime_constant = {:?}   # servo lag [s]\n\n[steering]\nratio = {:?}            # handwheel over road-wheel angle\n",
             v.mass, v.yaw_inertia, v.a_f, v.a_r, v.speed, self.mu, mf(front), mf(rear),
-            self.actuator.model.as_str(), self.actuator.max_angle, self.actuator.max_rate, self.actuator.time_constant
+            self.actuator.model.as_str(), self.actuator.max_angle, self.actuator.max_rate, self.actuator.time_constant,
+            self.steering_ratio
         ))
     }
 }
