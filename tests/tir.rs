@@ -48,6 +48,27 @@ fn ok_json(args: &[&str]) -> Value {
     serde_json::from_slice(&out.stdout).expect("one JSON document")
 }
 
+/// The δ of the LPs of `continue --vehicle car` over ±0.2 rad.
+fn folds(car: &str) -> Vec<f64> {
+    let b = ok_json(&[
+        "continue",
+        "--vehicle",
+        car,
+        "--min",
+        "-0.2",
+        "--max",
+        "0.2",
+        "--json",
+    ]);
+    b["special_points"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|s| s["label"] == "LP")
+        .map(|s| s["param"].as_f64().unwrap())
+        .collect()
+}
+
 #[test]
 fn tire_json_matches_mfeval_on_the_tno_file() {
     let text = std::fs::read_to_string(shared("reference_TNO_car205_60R15.json")).unwrap();
@@ -100,23 +121,7 @@ fn a_car_on_tir_tyres_runs_through_continue_map_and_simulate() {
         .join("examples/vehicles/coupe-tir.toml")
         .display()
         .to_string();
-    let b = ok_json(&[
-        "continue",
-        "--vehicle",
-        &car,
-        "--min",
-        "-0.2",
-        "--max",
-        "0.2",
-        "--json",
-    ]);
-    let lp: Vec<f64> = b["special_points"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .filter(|s| s["label"] == "LP")
-        .map(|s| s["param"].as_f64().unwrap())
-        .collect();
+    let lp = folds(&car);
     assert_eq!(lp.len(), 2, "{lp:?}");
     // The tyre's offsets make the folds asymmetric: located separately, no symmetry assumed.
     assert!((lp[0] + lp[1]).abs() > 1e-4, "{lp:?}");
@@ -153,22 +158,7 @@ fn symmetrise_makes_the_folds_mirror_images() {
         );
     let car = dir.join("sym.toml");
     std::fs::write(&car, text).unwrap();
-    let b = ok_json(&[
-        "continue",
-        "--vehicle",
-        car.to_str().unwrap(),
-        "--min",
-        "-0.2",
-        "--max",
-        "0.2",
-        "--json",
-    ]);
-    let lp: Vec<f64> = b["special_points"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|s| s["param"].as_f64().unwrap())
-        .collect();
+    let lp = folds(car.to_str().unwrap());
     assert_eq!(lp.len(), 2);
     assert!((lp[0] + lp[1]).abs() < 1e-12, "{lp:?}");
 }

@@ -330,6 +330,26 @@ pub fn switch(spec: &DiagramSpec, branch: &Branch, index: usize) -> Result<Branc
     )
 }
 
+/// What a two-parameter curve of a car starts from: the branch in `δ` at the car's own speed
+/// and friction, the model, and the options over the second parameter's window.
+fn two_parameter_start(
+    car: &Car,
+    model: ModelKind,
+    second: Param,
+    window: (f64, f64),
+    delta_window: (f64, f64),
+) -> Result<(Branch, VehicleModel, ContinuationPar), DiagramError> {
+    if second == Param::Delta {
+        return Err(DiagramError::SecondParam(second));
+    }
+    let spec = DiagramSpec::new(*car, model, Param::Delta).with_window(delta_window);
+    let branch = diagram(&spec)?;
+    let mut par = step_defaults(window);
+    par.p_min = window.0;
+    par.p_max = window.1;
+    Ok((branch, VehicleModel::new(*car, model), par))
+}
+
 /// The fold (limit-point) curves of a car in `δ` and a second parameter (`speed` or `mu`):
 /// every LP of the one-parameter diagram in `δ` at the car's own speed and `μ = 1` is continued
 /// as a fold curve (Moore–Spence system, AD Jacobians) over `window` of the second parameter,
@@ -342,15 +362,7 @@ pub fn fold_curves(
     window: (f64, f64),
     delta_window: (f64, f64),
 ) -> Result<Vec<FoldCurve>, DiagramError> {
-    if second == Param::Delta {
-        return Err(DiagramError::SecondParam(second));
-    }
-    let spec = DiagramSpec::new(*car, model, Param::Delta).with_window(delta_window);
-    let branch = diagram(&spec)?;
-    let system = VehicleModel::new(*car, model);
-    let mut par = step_defaults(window);
-    par.p_min = window.0;
-    par.p_max = window.1;
+    let (branch, system, par) = two_parameter_start(car, model, second, window, delta_window)?;
     let mut curves = Vec::new();
     for lp in branch.special(Label::Lp) {
         // An LP at an end of the branch has no neighbours to start the curve along.
@@ -381,15 +393,7 @@ pub fn hopf_curves(
     window: (f64, f64),
     delta_window: (f64, f64),
 ) -> Result<Vec<skidpad_cont::HopfCurve>, DiagramError> {
-    if second == Param::Delta {
-        return Err(DiagramError::SecondParam(second));
-    }
-    let spec = DiagramSpec::new(*car, model, Param::Delta).with_window(delta_window);
-    let branch = diagram(&spec)?;
-    let system = VehicleModel::new(*car, model);
-    let mut par = step_defaults(window);
-    par.p_min = window.0;
-    par.p_max = window.1;
+    let (branch, system, par) = two_parameter_start(car, model, second, window, delta_window)?;
     branch
         .special(Label::Hopf)
         .map(|h| {

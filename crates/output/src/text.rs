@@ -40,12 +40,7 @@ pub fn special_points(b: &Branch, title: &str) -> String {
         "eigenvalues", "stability change"
     );
     for sp in &b.special_points {
-        let label = if sp.label == Label::Bp && sp.second_tangent.is_none() {
-            "BP?"
-        } else {
-            sp.label.as_str()
-        };
-        let _ = write!(s, "{label:<5} {:>19.15}", sp.param);
+        let _ = write!(s, "{:<5} {:>19.15}", shown_label(sp), sp.param);
         for v in &sp.state {
             let _ = write!(s, " {v:>19.15}");
         }
@@ -69,12 +64,7 @@ pub fn special_points(b: &Branch, title: &str) -> String {
         for sp in &b.special_points {
             let m = meaning(sp);
             if !seen.contains(&m) {
-                let label = if sp.label == Label::Bp && sp.second_tangent.is_none() {
-                    "BP?"
-                } else {
-                    sp.label.as_str()
-                };
-                let _ = writeln!(s, "  {label:<4} {}", wrap(m, 100, 7));
+                let _ = writeln!(s, "  {:<4} {}", shown_label(sp), wrap(m, 100, 7));
                 seen.push(m);
             }
         }
@@ -209,6 +199,15 @@ fn wrap(text: &str, width: usize, indent: usize) -> String {
         col += w.chars().count();
     }
     out
+}
+
+/// The label as the table shows it: `BP?` for a BP whose second branch was not found.
+fn shown_label(sp: &skidpad_cont::SpecialPoint) -> &'static str {
+    if sp.label == Label::Bp && sp.second_tangent.is_none() {
+        "BP?"
+    } else {
+        sp.label.as_str()
+    }
 }
 
 /// The stability on either side of `sp` along `b`, e.g. `stable → saddle`.

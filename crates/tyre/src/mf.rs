@@ -245,18 +245,23 @@ impl MfLateral {
         self.c.lmuy
     }
 
-    /// Lateral force `Fy` \[N\] in the file's convention at slip angle `alpha` \[rad\] and load
-    /// `fz` \[N\], with `peak` multiplying `LMUY` (a friction scale that changes the peak and
-    /// keeps the cornering stiffness; 1 for the file as it is).
-    pub fn force<S: DualNum<Primitive = f64> + Copy>(&self, alpha: S, fz: f64, peak: S) -> S {
-        let c = &self.c;
-        let fz0 = self.fnomin * c.lfzo;
-        let dfz = (fz - fz0) / fz0;
+    /// `(F'z0, dfz, dpi)` at load `fz`: the nominal load, the load and the pressure increments.
+    fn increments(&self, fz: f64) -> (f64, f64, f64) {
+        let fz0 = self.fnomin * self.c.lfzo;
         let dpi = if self.version == MfVersion::Mf52 || self.nompres <= 0.0 {
             0.0
         } else {
             (self.pressure - self.nompres) / self.nompres
         };
+        (fz0, (fz - fz0) / fz0, dpi)
+    }
+
+    /// Lateral force `Fy` \[N\] in the file's convention at slip angle `alpha` \[rad\] and load
+    /// `fz` \[N\], with `peak` multiplying `LMUY` (a friction scale that changes the peak and
+    /// keeps the cornering stiffness; 1 for the file as it is).
+    pub fn force<S: DualNum<Primitive = f64> + Copy>(&self, alpha: S, fz: f64, peak: S) -> S {
+        let c = &self.c;
+        let (_, dfz, dpi) = self.increments(fz);
         let a_star = match self.alpha_star {
             AlphaStar::Alpha => alpha,
             AlphaStar::Tan => alpha.tan(),
@@ -266,11 +271,7 @@ impl MfLateral {
             MfVersion::Mf52 => lmuy_star,
             _ => lmuy_star * 10.0 / (lmuy_star * 9.0 + 1.0),
         };
-        let kya = c.pky1
-            * fz0
-            * (1.0 + c.ppy1 * dpi)
-            * (c.pky4 * (fz / (c.pky2 * (1.0 + c.ppy2 * dpi) * fz0)).atan()).sin()
-            * c.lky;
+        let kya = self.kya(fz);
         let shy = (c.phy1 + c.phy2 * dfz) * c.lhy;
         let svy = lmuy_prime * (fz * (c.pvy1 + c.pvy2 * dfz) * c.lvy);
         let muy = lmuy_star * ((c.pdy1 + c.pdy2 * dfz) * (1.0 + c.ppy3 * dpi + c.ppy4 * dpi * dpi));
@@ -288,12 +289,7 @@ impl MfLateral {
     /// `Kyα` of the formula at load `fz`: the slope at `αy = 0` (`α = −SHy`), not at `α = 0`.
     pub fn kya(&self, fz: f64) -> f64 {
         let c = &self.c;
-        let fz0 = self.fnomin * c.lfzo;
-        let dpi = if self.version == MfVersion::Mf52 || self.nompres <= 0.0 {
-            0.0
-        } else {
-            (self.pressure - self.nompres) / self.nompres
-        };
+        let (fz0, _, dpi) = self.increments(fz);
         c.pky1
             * fz0
             * (1.0 + c.ppy1 * dpi)
@@ -304,13 +300,7 @@ impl MfLateral {
     /// `|Dy| + |SVy|` at load `fz`, `μ = 1`: a bound of `|Fy|` reached near the peak.
     pub fn peak(&self, fz: f64) -> f64 {
         let c = &self.c;
-        let fz0 = self.fnomin * c.lfzo;
-        let dfz = (fz - fz0) / fz0;
-        let dpi = if self.version == MfVersion::Mf52 || self.nompres <= 0.0 {
-            0.0
-        } else {
-            (self.pressure - self.nompres) / self.nompres
-        };
+        let (_, dfz, dpi) = self.increments(fz);
         let lp = match self.version {
             MfVersion::Mf52 => c.lmuy,
             _ => 10.0 * c.lmuy / (1.0 + 9.0 * c.lmuy),
@@ -321,9 +311,8 @@ impl MfLateral {
 
     /// `SHy` at load `fz` (where `αy = 0`).
     pub fn shy(&self, fz: f64) -> f64 {
-        let c = &self.c;
-        let fz0 = self.fnomin * c.lfzo;
-        (c.phy1 + c.phy2 * (fz - fz0) / fz0) * c.lhy
+        let (_, dfz, _) = self.increments(fz);
+        (self.c.phy1 + self.c.phy2 * dfz) * self.c.lhy
     }
 }
 
