@@ -61,12 +61,15 @@ pub fn run_portrait(a: &PortraitArgs) -> Result<(), CliError> {
     }
     let (mut car, _) = a.car.load()?;
     a.op.apply(&mut car)?;
-    let name = format!(
-        "{}, V = {} m/s, μ = {}",
-        a.car.short_title(),
-        skidpad_core::validate::short(car.vehicle.speed),
-        skidpad_core::validate::short(car.mu)
-    );
+    let name = if car.mu == 1.0 {
+        a.car.short_title()
+    } else {
+        format!(
+            "{}, μ = {}",
+            a.car.short_title(),
+            skidpad_core::validate::short(car.mu)
+        )
+    };
     let w = [window(&a.beta, "beta")?, window(&a.r, "r")?];
     if !a.delta.is_finite() {
         return Err(usage!("--delta {}: expected a finite angle", a.delta));

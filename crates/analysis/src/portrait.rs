@@ -326,10 +326,14 @@ pub fn portrait_with_progress<M: System + Sync, E: Event + Sync>(
                     e.state[1] + sign * eps * v[1],
                 ];
                 let input = Constant(p.clone());
+                // From 1e-6 of the window off the saddle, a slow direction (small |λ|) needs
+                // about 14/|λ| to reach the window's scale: integrate that long (at most 600 s;
+                // leaving the window ends the run).
+                let t_sep = t_end.max((15.0 / lam.abs().max(1e-12)).min(600.0));
                 let tr = if stable {
-                    simulate(&Reversed(system), &input, &y0, 0.0, t_end, &opts, &[&leave])
+                    simulate(&Reversed(system), &input, &y0, 0.0, t_sep, &opts, &[&leave])
                 } else {
-                    simulate(system, &input, &y0, 0.0, t_end, &opts, &[&leave])
+                    simulate(system, &input, &y0, 0.0, t_sep, &opts, &[&leave])
                 };
                 if let Ok(tr) = tr {
                     let mut pts = vec![e.state];

@@ -17,10 +17,14 @@ pub fn portrait_figure<M: System>(pt: &Portrait, system: &M, delta: f64, name: &
     let mut panel = Panel {
         title: match pt.stable_index {
             Some(_) => format!(
-                "δ = {delta} rad, basin {:.1} % of the window",
+                "δ = {delta} rad, V = {} m/s, basin {:.1} %",
+                skidpad_core::validate::short(pt.params[1]),
                 100.0 * pt.basin.fraction
             ),
-            None => format!("δ = {delta} rad, no stable equilibrium in the window"),
+            None => format!(
+                "δ = {delta} rad, V = {} m/s, no stable equilibrium",
+                skidpad_core::validate::short(pt.params[1])
+            ),
         },
         x_label: "β [rad]".into(),
         y_label: "r [rad/s]".into(),
