@@ -804,8 +804,8 @@ fn no_input_of_the_hardening_review_panics_or_hangs() {
                 "--out",
                 out.to_str().unwrap(),
             ],
-            1,
-            "cannot be drawn",
+            2,
+            "below pi/2",
         ),
         (vec!["portrait", "--beta=-1e308,1e308"], 2, "--beta"),
         (vec!["continue", "--vehicle", "/dev/zero"], 2, "larger than"),
@@ -1420,9 +1420,13 @@ fn angles_take_deg_and_speeds_kph_and_implausible_angles_warn() {
     let a = json(&["continue", "--speed", "72kph", "--json"]);
     let b = json(&["continue", "--speed", "20", "--json"]);
     assert_eq!(a["special_points"], b["special_points"]);
-    let out = skidpad(&["simulate", "--steer", "step:2", "--t-end", "0.2"]);
+    let out = skidpad(&["simulate", "--steer", "step:1", "--t-end", "0.2"]);
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("warning") && err.contains("deg"), "{err}");
+    // Past pi/2 it is not a road-wheel angle at all: an error.
+    let out = skidpad(&["simulate", "--steer", "step:2", "--t-end", "0.2"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("below pi/2"));
     let out = skidpad(&["simulate", "--steer", "step:2deg", "--t-end", "0.2"]);
     assert!(!String::from_utf8_lossy(&out.stderr).contains("warning"));
     let out = skidpad(&["continue", "--speed", "90mph"]);

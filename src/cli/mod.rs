@@ -48,6 +48,7 @@ impl CliError {
             D::Continuation(C::StartNotConverged { .. } | C::StartTangent)
             | D::Unreachable { .. }
             | D::StartFrom { .. }
+            | D::StraightUnstable { .. }
             | D::Settle { .. } => CliError::runtime(e),
             _ => CliError::usage(e),
         }
@@ -113,9 +114,11 @@ impl CarArgs {
     /// Loads the car and a name for outputs.
     pub fn load(&self) -> Result<(Car, String), CliError> {
         match &self.vehicle {
-            Some(p) => Car::from_toml_file(p)
-                .map(|c| (c, p.display().to_string()))
-                .map_err(CliError::usage),
+            Some(p) => {
+                let car = Car::from_toml_file(p).map_err(CliError::usage)?;
+                warn_tyre_loads(&car);
+                Ok((car, p.display().to_string()))
+            }
             None => Ok((Car::paper(self.road), self.road.as_str().to_string())),
         }
     }
@@ -139,6 +142,23 @@ impl CarArgs {
         match &self.vehicle {
             Some(p) => format!("car {}", p.display()),
             None => format!("{} car", self.road.as_str().to_uppercase()),
+        }
+    }
+}
+
+/// A warning when a `.tir` axle's static load per tyre lies outside the file's FZMIN..FZMAX:
+/// the formula is then extrapolated.
+pub fn warn_tyre_loads(car: &Car) {
+    let (lf, lr) = car.vehicle.static_axle_loads();
+    for (axle, t, load) in [("front", car.tyres.front, lf), ("rear", car.tyres.rear, lr)] {
+        if let skidpad_vehicle::AxleTyre::Tir(t) = t {
+            let fz = 0.5 * load;
+            let (lo, hi) = t.model.fz_range;
+            if fz < lo || fz > hi {
+                note(&format!(
+                    "warning: the {axle} tyres' static load {fz:.0} N lies outside their file's range {lo}..{hi} N (FZMIN, FZMAX): the Magic Formula is extrapolated"
+                ));
+            }
         }
     }
 }

@@ -146,11 +146,17 @@ pub fn spec_from(a: &SimulateArgs) -> Result<SimSpec, CliError> {
     // A road-wheel angle past ~34° is beyond the lock of a passenger car: most likely degrees
     // given without their `deg` suffix. A warning, not an error (a test rig may do it).
     let peak = steering.peak(a.t_end);
+    if peak >= std::f64::consts::FRAC_PI_2 {
+        return Err(usage!(
+            "--steer reaches |delta| = {} rad: expected a road-wheel angle below pi/2 (angles are in rad unless suffixed `deg`, e.g. step:2deg)",
+            short(peak)
+        ));
+    }
     if peak > PLAUSIBLE_WHEEL_ANGLE {
         super::note(&format!(
-            "warning: --steer reaches |delta| = {} rad ({:.1} deg), beyond a plausible road-wheel angle ({PLAUSIBLE_WHEEL_ANGLE} rad = {:.0} deg); angles are in rad unless suffixed `deg` (e.g. step:2deg)",
+            "warning: --steer reaches |delta| = {} rad ({} deg), beyond a plausible road-wheel angle ({PLAUSIBLE_WHEEL_ANGLE} rad = {:.0} deg); angles are in rad unless suffixed `deg` (e.g. step:2deg)",
             short(peak),
-            peak.to_degrees(),
+            short(peak.to_degrees()),
             PLAUSIBLE_WHEEL_ANGLE.to_degrees()
         ));
     }

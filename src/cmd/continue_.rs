@@ -203,8 +203,16 @@ pub fn run_continue(a: &ContinueArgs) -> Result<(), CliError> {
         }
     }
     let fixed = match a.param {
-        Param::Delta => format!("V = {} m/s, μ = {}", short(spec.speed), short(spec.mu)),
-        Param::Speed => format!("δ = {} rad, μ = {}", short(spec.delta), short(spec.mu)),
+        Param::Delta => format!(
+            "V = {} m/s, μ = {}",
+            short(spec.speed),
+            short(spec.mu * car.mu)
+        ),
+        Param::Speed => format!(
+            "δ = {} rad, μ = {}",
+            short(spec.delta),
+            short(spec.mu * car.mu)
+        ),
         Param::Mu => format!(
             "δ = {} rad, V = {} m/s",
             short(spec.delta),

@@ -61,10 +61,10 @@ pub struct Iso7401Args {
     #[arg(long, allow_hyphen_values = true, value_parser = crate::cli::parse_angle)]
     pub amplitude: Option<f64>,
     /// Duration of the steering ramp [s] (ISO 7401: as fast as possible; 0.1 s default).
-    #[arg(long, default_value_t = 0.1)]
+    #[arg(long, default_value_t = 0.1, allow_hyphen_values = true)]
     pub ramp: f64,
     /// Simulated time [s] (the yaw rate must settle to 1e-3 over the last second).
-    #[arg(long, default_value_t = 8.0)]
+    #[arg(long, default_value_t = 8.0, allow_hyphen_values = true)]
     pub t_end: f64,
     /// Print one JSON document.
     #[arg(long)]
@@ -80,8 +80,9 @@ pub struct Iso4138Args {
     /// Its speed and friction.
     #[command(flatten)]
     pub op: OperatingPoint,
-    /// Largest road-wheel angle of the steer sweep [rad] (default: the actuator's angle limit).
-    #[arg(long, allow_hyphen_values = true)]
+    /// Largest road-wheel angle of the steer sweep [rad, or `deg` suffix] (default: the
+    /// actuator's angle limit).
+    #[arg(long, allow_hyphen_values = true, value_parser = crate::cli::parse_angle)]
     pub max_steer: Option<f64>,
     /// Print one JSON document.
     #[arg(long)]
@@ -296,6 +297,7 @@ fn run_sine_dwell(a: &SineDwellArgs) -> Result<(), CliError> {
     if a.json {
         print_json(&json!({
             "car": name,
+            "units": "handwheel angles (a, amplitude) rad, yaw rate rad/s, lateral displacement m, ratios 1 = 100 %",
             "speed": swd::SPEED,
             "steering_ratio": car.steering_ratio,
             "benchmark": t.benchmark,
@@ -305,7 +307,7 @@ fn run_sine_dwell(a: &SineDwellArgs) -> Result<(), CliError> {
         return Ok(());
     }
     let mut s = format!(
-        "Sine with dwell (FMVSS 126 / UN R140), {name}, 80 km/h, open loop, steering ratio {}\n",
+        "Sine with dwell (FMVSS 126 / UN R140), {name}, 80 km/h (22.22 m/s), open loop, steering ratio {}\n",
         car.steering_ratio
     );
     match t.benchmark.a {
@@ -374,12 +376,17 @@ fn table(r: &Iso4138, name: &str) -> String {
         speeds(r)
     );
     s += &format!(
-        "stable steady turns from straight ahead up to a_y = {:.4} m/s² ({:.3} g)\n",
+        "stable steady turns from straight ahead up to a_y = {:.4} m/s² ({:.3} g){}\n",
         r.max_a_y,
-        r.max_a_y / GRAVITY
+        r.max_a_y / GRAVITY,
+        if r.ends_at_special_point {
+            ", where they end (a fold)"
+        } else {
+            ": the steer sweep ended at --max-steer before they did"
+        }
     );
     s += &format!(
-        "{:>10} {:>12} {:>12} {:>14} {:>12} {:>16}\n",
+        "{:>10} {:>12} {:>12} {:>14} {:>12} {:>16}  (gradients in rad/(m/s²))\n",
         "a_y [g]", "delta [rad]", "beta [rad]", "K [deg/g]", "ddelta/da_y", "dbeta/da_y"
     );
     // About twelve rows, evenly in a_y.
@@ -405,8 +412,10 @@ fn table(r: &Iso4138, name: &str) -> String {
 fn document(r: &Iso4138, name: &str) -> serde_json::Value {
     json!({
         "car": name,
+        "units": "SI: angles rad, rates rad/s, a_y m/s², gradients rad/(m/s²); K also in deg/g",
         "speed": r.speed,
         "wheelbase": r.wheelbase,
+        "ends_at_special_point": r.ends_at_special_point,
         "understeer_gradient": {"rad_per_m_s2": r.k0, "deg_per_g": Iso4138::deg_per_g(r.k0), "linear_formula_rad_per_m_s2": r.k0_linear},
         "characteristic_speed": r.characteristic_speed,
         "critical_speed": r.critical_speed,

@@ -35,8 +35,8 @@ pub struct TireArgs {
     /// Print {"points": [{"alpha", "fz", "fy"}]} (rad, N, N; the file's sign convention).
     #[arg(long)]
     pub json: bool,
-    /// Output folder for the CSV and the figure (with --tir or --vehicle: only when given;
-    /// without either: the paper's Fig. 4, default out/tire).
+    /// Output folder for the CSV and the figure (with --tir or --vehicle: written only when
+    /// given; without either: the paper's Fig. 4, default out/tire).
     #[arg(long)]
     pub out: Option<PathBuf>,
 }
@@ -90,25 +90,53 @@ pub fn run_tire(a: &TireArgs) -> Result<(), CliError> {
             vehicle: a.vehicle.clone(),
         }
         .load()?;
-        let dir = a.out.clone().unwrap_or_else(|| PathBuf::from("out/tire"));
-        prepare_out_dir(&dir)?;
         let name = a
             .vehicle
             .as_ref()
             .and_then(|p| p.file_name())
             .map(|f| f.to_string_lossy().to_string())
             .unwrap_or_default();
-        let fig = axle_figure(&format!("Axle forces, car {name}"), &car, 0.35);
-        render(&fig, &dir.join("axles")).map_err(CliError::runtime)?;
         let (lf, lr) = car.vehicle.static_axle_loads();
+        // The curves at the car's friction (its mu and mu_scaling): their largest value.
+        let n = 2000;
+        let alphas: Vec<f64> = (0..=n).map(|i| -0.5 + i as f64 / n as f64).collect();
+        let peak = |t: &skidpad_vehicle::AxleTyre, load: f64| {
+            alphas
+                .iter()
+                .map(|&x| t.force(x, car.mu, load).abs())
+                .fold(0.0, f64::max)
+        };
         out(&format!(
-            "static axle loads: front {lf:.1} N, rear {lr:.1} N (g = 9.81 m/s²)\ncornering stiffness at the static loads: front {:.1} N/rad, rear {:.1} N/rad\npeak axle force: front {:.1} N, rear {:.1} N\n",
-            car.tyres.front.cornering_stiffness(lf),
-            car.tyres.rear.cornering_stiffness(lr),
-            car.peak_forces().0,
-            car.peak_forces().1,
+            "static axle loads: front {lf:.1} N, rear {lr:.1} N (g = 9.81 m/s²)\ncornering stiffness at the static loads, mu = {}: front {:.1} N/rad, rear {:.1} N/rad\nlargest axle force over |alpha| <= 0.5 rad, mu = {}: front {:.1} N, rear {:.1} N\n",
+            car.mu,
+            car.tyres.front.linear_slope(car.mu, lf),
+            car.tyres.rear.linear_slope(car.mu, lr),
+            car.mu,
+            peak(&car.tyres.front, lf),
+            peak(&car.tyres.rear, lr),
         ))?;
-        note(&format!("skidpad tire: wrote axles to {}", dir.display()));
+        if let Some(dir) = &a.out {
+            prepare_out_dir(dir)?;
+            let fig = axle_figure(&format!("Axle forces, car {name}"), &car, 0.35);
+            render(&fig, &dir.join("axles")).map_err(CliError::runtime)?;
+            let rows: Vec<Vec<f64>> = alphas
+                .iter()
+                .map(|&x| {
+                    vec![
+                        x,
+                        car.tyres.front.force(x, car.mu, lf),
+                        car.tyres.rear.force(x, car.mu, lr),
+                    ]
+                })
+                .collect();
+            skidpad_report::write_csv(
+                &dir.join("axles.csv"),
+                &["alpha_rad", "front_axle_force_n", "rear_axle_force_n"],
+                &rows,
+            )
+            .map_err(CliError::runtime)?;
+            note(&format!("skidpad tire: wrote axles to {}", dir.display()));
+        }
         return Ok(());
     }
     let dir = a.out.clone().unwrap_or_else(|| PathBuf::from("out/tire"));

@@ -137,6 +137,13 @@ pub enum DiagramError {
         /// The engine's reason.
         reason: String,
     },
+    /// Straight-ahead driving is unstable (an oversteering car above its critical speed): no
+    /// stable steady turn to measure from.
+    #[error("straight-ahead driving is unstable at V = {speed} m/s (above the critical speed of an oversteering car): there are no stable steady turns to measure")]
+    StraightUnstable {
+        /// The speed.
+        speed: f64,
+    },
     /// The settling simulation of [`Start::Settle`] did not complete.
     #[error("the settling simulation from the start state did not complete: {status}")]
     Settle {

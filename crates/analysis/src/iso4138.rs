@@ -57,6 +57,9 @@ pub struct Iso4138 {
     pub turns: Vec<SteadyTurn>,
     /// Largest lateral acceleration of a stable steady turn connected to straight ahead \[m/s²\].
     pub max_a_y: f64,
+    /// Whether the stable turns end at a special point (a fold, ...); `false` when the steer
+    /// sweep's window ended first.
+    pub ends_at_special_point: bool,
     /// The branch it came from (with its statistics).
     pub branch: Branch,
 }
@@ -100,6 +103,9 @@ pub fn iso4138(
     // At straight-ahead driving, δ = 0 (x = 0 for a symmetric car; a `.tir` tyre's offsets
     // move it slightly).
     let p0 = &branch.points[start];
+    if !p0.stable {
+        return Err(DiagramError::StraightUnstable { speed: v });
+    }
     let (_, dr0) = tangent(&[p0.state[0], p0.state[1], p0.param]).ok_or(
         DiagramError::Continuation(skidpad_cont::ContError::StartTangent),
     )?;
@@ -145,6 +151,10 @@ pub fn iso4138(
         }
     }
     let max_a_y = turns.iter().map(|t| t.a_y).fold(0.0, f64::max);
+    let ends_at_special_point = turns
+        .last()
+        .map(|t| branch.special_points.iter().any(|s| s.param == t.delta))
+        .unwrap_or(false);
     Ok(Iso4138 {
         speed: v,
         wheelbase: l,
@@ -154,6 +164,7 @@ pub fn iso4138(
         critical_speed: (k0 < 0.0).then(|| (-l / k0).sqrt()),
         turns,
         max_a_y,
+        ends_at_special_point,
         branch,
     })
 }

@@ -69,7 +69,10 @@ pub fn axle_figure(title: &str, car: &Car, alpha_max: f64) -> Figure {
     let (lf, lr) = car.vehicle.static_axle_loads();
     let n = 400;
     let mut p = Panel {
-        title: "axle forces at the static loads, μ = 1".into(),
+        title: format!(
+            "axle forces at the static loads, μ = {}",
+            skidpad_core::validate::short(car.mu)
+        ),
         x_label: "α [deg]".into(),
         y_label: "axle force F [N]".into(),
         ..Default::default()

@@ -104,8 +104,13 @@ pub fn step_metrics(run: &CarRun) -> Result<StepMetrics, StepError> {
         a_y_gain: ay_ss / delta,
         yaw_rate_response_time: tr - t0,
         a_y_response_time: ta - t0,
-        yaw_rate_peak_time: (ipk + 1 < n && pk > r_ss.abs()).then(|| s.t[ipk] - t0),
-        yaw_rate_overshoot: (pk - r_ss.abs()) / r_ss.abs(),
+        // A peak is one that stands out of the settling (0.01 % above the steady value).
+        yaw_rate_peak_time: (ipk + 1 < n && pk > r_ss.abs() * (1.0 + 1e-4)).then(|| s.t[ipk] - t0),
+        yaw_rate_overshoot: if pk > r_ss.abs() * (1.0 + 1e-4) {
+            (pk - r_ss.abs()) / r_ss.abs()
+        } else {
+            0.0
+        },
         settled_to,
     })
 }
