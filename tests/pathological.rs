@@ -121,8 +121,11 @@ fn curvature_factor_above_one() {
 #[test]
 fn huge_steering_angles() {
     check_continue(&["--min", "-3", "--max", "3"]);
-    check_simulate(&["--steer", "step:3"]);
-    check_simulate(&["--steer", "step:3", "--controller", "mcs"]);
+    // Past pi/2 a road-wheel angle is refused; just below it, the run is a result.
+    let (code, _, err) = run(&["simulate", "--steer", "step:3", "--json"]);
+    assert_eq!(code, 2, "{err}");
+    check_simulate(&["--steer", "step:1.5"]);
+    check_simulate(&["--steer", "step:1.5", "--controller", "mcs"]);
     check_simulate(&["--steer", "sine:1.5,5"]);
 }
 
