@@ -1417,6 +1417,13 @@ fn angles_take_deg_and_speeds_kph_and_implausible_angles_warn() {
         "--json",
     ]);
     assert_eq!(a["final_state"], b["final_state"]);
+    // 32° of handwheel through the default steering ratio 16 is 2° of road wheel.
+    let c = json(&["simulate", "--steer", "step:32hw", "--t-end", "1", "--json"]);
+    let (dc, da) = (
+        c["series"]["delta"][1].as_f64().unwrap(),
+        a["series"]["delta"][1].as_f64().unwrap(),
+    );
+    assert!((dc - da).abs() <= 1e-15, "{dc} vs {da}");
     let a = json(&["continue", "--speed", "72kph", "--json"]);
     let b = json(&["continue", "--speed", "20", "--json"]);
     assert_eq!(a["special_points"], b["special_points"]);

@@ -22,8 +22,9 @@ pub struct SimulateArgs {
     /// Its speed and friction.
     #[command(flatten)]
     pub op: super::OperatingPoint,
-    /// Driver's steering: step:A[@T], ramp:A,D[@T], sine:A,F[@T] or file:PATH.csv (A in rad, or
-    /// degrees with a `deg` suffix: step:2deg; s, Hz).
+    /// Driver's steering: step:A[@T], ramp:A,D[@T], sine:A,F[@T] or file:PATH.csv (A in rad,
+    /// degrees with a `deg` suffix, step:2deg, or degrees of handwheel with `hw`, step:30hw,
+    /// through the car's steering ratio; s, Hz).
     #[arg(long, allow_hyphen_values = true)]
     pub steer: String,
     /// Controller: none or mcs.
@@ -113,7 +114,7 @@ pub const PLAUSIBLE_WHEEL_ANGLE: f64 = 0.6;
 /// Builds the spec from the arguments.
 pub fn spec_from(a: &SimulateArgs) -> Result<SimSpec, CliError> {
     let (car, _) = a.car.load()?;
-    let steering = SteeringSpec::parse(&a.steer)
+    let steering = SteeringSpec::parse_with_ratio(&a.steer, Some(car.steering_ratio))
         .and_then(SteeringSpec::load)
         .map_err(|e| usage!("--steer: {e}"))?;
     let pos = |name: &str, v: f64| {

@@ -24,9 +24,15 @@ pub enum SteeringSpec {
 impl SteeringSpec {
     /// Parses a spec such as `step:0.03`, `step:0.03@0.5`, `sine:0.02,0.7`, `file:steer.csv`.
     pub fn parse(spec: &str) -> Result<SteeringSpec, SteeringError> {
+        Self::parse_with_ratio(spec, None)
+    }
+
+    /// [`SteeringSpec::parse`] with the car's steering ratio, so that amplitudes may be given as
+    /// handwheel angles in degrees (`step:30hw`: 30° of handwheel).
+    pub fn parse_with_ratio(spec: &str, ratio: Option<f64>) -> Result<SteeringSpec, SteeringError> {
         match spec.split_once(':') {
             Some(("file", path)) => Ok(SteeringSpec::File(PathBuf::from(path))),
-            _ => Steering::parse(spec).map(SteeringSpec::Program),
+            _ => Steering::parse_with_ratio(spec, ratio).map(SteeringSpec::Program),
         }
     }
 
@@ -167,9 +173,21 @@ fn num(spec: &str, what: &str, s: &str) -> Result<f64, SteeringError> {
     Ok(v)
 }
 
-/// An angle of a spec: radians, or degrees with a `deg` suffix (`2deg`).
-fn angle(spec: &str, what: &str, s: &str) -> Result<f64, SteeringError> {
+/// An angle of a spec: radians, degrees with a `deg` suffix (`2deg`), or degrees of handwheel
+/// with an `hw` suffix (`30hw`, divided by the steering `ratio`, which must be known).
+fn angle(spec: &str, what: &str, s: &str, ratio: Option<f64>) -> Result<f64, SteeringError> {
     let t = s.trim();
+    if let Some(d) = t.strip_suffix("hw") {
+        let Some(r) = ratio else {
+            return Err(SteeringError::Spec {
+                spec: spec.into(),
+                message: format!(
+                    "{what} `{t}`: a handwheel angle (`hw`) needs the car's steering ratio"
+                ),
+            });
+        };
+        return num(spec, what, d).map(|v| v.to_radians() / r);
+    }
     match t.strip_suffix("deg") {
         Some(d) => num(spec, what, d).map(f64::to_radians),
         None => num(spec, what, t),
@@ -181,6 +199,11 @@ impl Steering {
     /// rad, or in degrees with a `deg` suffix; no I/O; a `file:` spec is an error here: see
     /// [`SteeringSpec`]).
     pub fn parse(spec: &str) -> Result<Steering, SteeringError> {
+        Self::parse_with_ratio(spec, None)
+    }
+
+    /// [`Steering::parse`] with the car's steering ratio for handwheel angles (`30hw`).
+    pub fn parse_with_ratio(spec: &str, ratio: Option<f64>) -> Result<Steering, SteeringError> {
         let err = |m: &str| SteeringError::Spec {
             spec: spec.into(),
             message: m.into(),
@@ -211,7 +234,7 @@ impl Steering {
             "step" => {
                 need(1)?;
                 Ok(Steering::Step {
-                    amplitude: angle(spec, "amplitude", parts[0])?,
+                    amplitude: angle(spec, "amplitude", parts[0], ratio)?,
                     at,
                 })
             }
@@ -222,7 +245,7 @@ impl Steering {
                     return Err(err("ramp duration must be positive"));
                 }
                 Ok(Steering::Ramp {
-                    amplitude: angle(spec, "amplitude", parts[0])?,
+                    amplitude: angle(spec, "amplitude", parts[0], ratio)?,
                     duration,
                     at,
                 })
@@ -236,7 +259,7 @@ impl Steering {
                     return Err(err("sine frequency must be positive and at most 1e6 Hz"));
                 }
                 Ok(Steering::Sine {
-                    amplitude: angle(spec, "amplitude", parts[0])?,
+                    amplitude: angle(spec, "amplitude", parts[0], ratio)?,
                     frequency,
                     at,
                 })
@@ -403,6 +426,20 @@ impl Steering {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn handwheel_angles_need_the_steering_ratio() {
+        let e = super::Steering::parse("step:30hw").unwrap_err().to_string();
+        assert!(e.contains("steering ratio"), "{e}");
+        let s = super::Steering::parse_with_ratio("step:30hw", Some(15.0)).unwrap();
+        assert_eq!(
+            s,
+            super::Steering::Step {
+                amplitude: 30f64.to_radians() / 15.0,
+                at: 0.0
+            }
+        );
+    }
+
     use super::*;
 
     #[test]
