@@ -132,10 +132,12 @@ impl<'a, M: System> Palc<'a, M> {
         // crossing branch looked for, labelled BT where the zero eigenvalue is double.
         let a = state_block(&self.jac, self.n);
         let small_pair = best.1 <= 0.1 * a.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
-        let is_bp = small_pair
-            && crate::bp::locate_bp(&mut self.ev, &yz, 1e-13, 25, 2.0 * s1.abs())
-                .is_some_and(|lb| between(z, tau, s1, &lb.z));
-        if is_bp {
+        let refined = if small_pair {
+            self.refine_bp(z, tau, s1, &yz)
+        } else {
+            None
+        };
+        if refined.is_some() {
             let b = OnBranch {
                 z: yz,
                 tangent: t,
@@ -143,7 +145,7 @@ impl<'a, M: System> Palc<'a, M> {
                 iterations: it,
                 located,
             };
-            return Some(self.branch_point(z, tau, s1, b));
+            return Some(self.branch_point(tau, b, refined));
         }
         self.ev.f_jac(&yz, &mut self.f, &mut self.jac);
         let scale = ev.iter().map(|e| e.re.hypot(e.im)).fold(1e-300, f64::max);
@@ -186,7 +188,8 @@ impl<'a, M: System> Palc<'a, M> {
                 b.located,
             ));
         }
-        Some(self.branch_point(z, tau, s1, b))
+        let refined = self.refine_bp(z, tau, s1, &b.z);
+        Some(self.branch_point(tau, b, refined))
     }
 
     /// A branch point in the step from `z` to `y`, by the extended BP system started from either
@@ -199,39 +202,48 @@ impl<'a, M: System> Palc<'a, M> {
         s1: f64,
     ) -> Option<(f64, SpecialPoint, Point)> {
         for start in [z, y] {
-            let found = crate::bp::locate_bp(&mut self.ev, start, 1e-13, 25, 2.0 * s1.abs())
-                .filter(|lb| between(z, tau, s1, &lb.z));
-            if let Some(lb) = found {
+            if let Some(lb) = self.refine_bp(z, tau, s1, start) {
                 self.ev.f_jac(&lb.z, &mut self.f, &mut self.jac);
                 let (point, _) = self.analyse(&lb.z, tau, 0.0)?;
                 let b = OnBranch {
-                    z: lb.z,
+                    z: lb.z.clone(),
                     tangent: tau.to_vec(),
                     point,
                     iterations: 0,
                     located: true,
                 };
-                return Some(self.branch_point(z, tau, s1, b));
+                return Some(self.branch_point(tau, b, Some(lb)));
             }
         }
         None
     }
 
-    /// A zero of the BP test (or an H point with a double zero eigenvalue) found along the
-    /// step from `z` as `b`: refined on the extended BP system — regular at the point, where the
-    /// location along the branch only reaches about `√tol` (the corrector works against a
-    /// singular `F_z`) — confirmed by the second branch (bifurcation equation and one corrector
-    /// step onto it), and labelled BT where `∂F/∂x` has a double zero eigenvalue.
-    pub(super) fn branch_point(
+    /// The extended BP system solved from `from`, kept only when its solution lies on the step
+    /// from `z`.
+    fn refine_bp(
         &mut self,
         z: &[f64],
         tau: &[f64],
         s1: f64,
+        from: &[f64],
+    ) -> Option<crate::bp::LocatedBp> {
+        crate::bp::locate_bp(&mut self.ev, from, 1e-13, 25, 2.0 * s1.abs())
+            .filter(|lb| between(z, tau, s1, &lb.z))
+    }
+
+    /// A zero of the BP test (or an H point with a double zero eigenvalue) found along the
+    /// step with tangent `tau` as `b`, taken at `refined` (its solution of the extended BP system,
+    /// [`Palc::refine_bp`]: regular at the point, where the location along the branch only
+    /// reaches about `√tol` as the corrector works against a singular `F_z`) when there is one;
+    /// confirmed by the second branch (bifurcation equation and one corrector step onto it), and
+    /// labelled BT where `∂F/∂x` has a double zero eigenvalue.
+    pub(super) fn branch_point(
+        &mut self,
+        tau: &[f64],
         b: OnBranch,
+        refined: Option<crate::bp::LocatedBp>,
     ) -> (f64, SpecialPoint, Point) {
         let mut its = b.iterations;
-        let refined = crate::bp::locate_bp(&mut self.ev, &b.z, 1e-13, 25, 2.0 * s1.abs())
-            .filter(|lb| between(z, tau, s1, &lb.z));
         let fallback = |s: &mut Self, b: OnBranch| {
             s.ev.f_jac(&b.z, &mut s.f, &mut s.jac);
             (b.z, b.point, b.tangent, b.located)
