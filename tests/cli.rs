@@ -1522,3 +1522,104 @@ fn sine_with_dwell_on_the_paper_cars_and_a_tir_car() {
     ]);
     assert!(v["benchmark"]["a"].is_f64() && !v["runs"].as_array().unwrap().is_empty());
 }
+
+#[test]
+fn simulate_with_the_baseline_controllers() {
+    for (c, k_r) in [("pi", Some(0.3)), ("lqr", None)] {
+        let doc = json(&[
+            "simulate",
+            "--road",
+            "lfr",
+            "--steer",
+            "step:0.04",
+            "--t-end",
+            "7",
+            "--controller",
+            c,
+            "--json",
+        ]);
+        assert_eq!(doc["status"], "completed", "{c}");
+        assert_eq!(doc["controller"], c);
+        assert_eq!(doc["baseline"]["law"], c);
+        assert_eq!(doc["actuator"]["model"], "limited");
+        assert_eq!(doc["anti_windup"], "conditional");
+        if let Some(k) = k_r {
+            assert_eq!(doc["baseline"]["gains"]["k_r"], k);
+        } else {
+            assert!(doc["baseline"]["riccati_residual"].as_f64().unwrap() < 1e-12);
+        }
+        assert!(doc["peak_delta_f"].as_f64().unwrap() <= 0.5);
+        let s = &doc["series"];
+        assert!(s["r_ref"].as_array().unwrap().len() > 100);
+        assert!(s.get("k1").is_none(), "MCS gains only with MCS");
+    }
+    // Unbounded target: the tracking controller steers the low-friction car into a spin.
+    let doc = json(&[
+        "simulate",
+        "--road",
+        "lfr",
+        "--steer",
+        "step:0.04",
+        "--t-end",
+        "7",
+        "--controller",
+        "pi",
+        "--yaw-limit",
+        "none",
+        "--json",
+    ]);
+    assert_eq!(doc["status"], "spun");
+    let doc = json(&[
+        "test",
+        "iso7401",
+        "--road",
+        "hfr",
+        "--controller",
+        "lqr",
+        "--json",
+    ]);
+    assert_eq!(doc["controller"], "lqr");
+    assert!(doc["metrics"]["yaw_rate_response_time"].as_f64().unwrap() > 0.0);
+}
+
+#[test]
+fn baseline_options_act_or_are_rejected() {
+    let base = ["simulate", "--steer", "step:0.02"];
+    for (extra, needle) in [
+        (vec!["--kp", "1"], "--kp"),
+        (vec!["--controller", "mcs", "--ki", "1"], "--ki"),
+        (vec!["--controller", "pi", "--lqr-r", "1"], "--lqr-r"),
+        (vec!["--controller", "lqr", "--lqr-q", "1,2"], "--lqr-q"),
+        (vec!["--controller", "lqr", "--lqr-q", "1,2,0"], "--lqr-q"),
+        (vec!["--controller", "lqr", "--lqr-r", "0"], "--lqr-r"),
+        (vec!["--controller", "pi", "--kp", "nan"], "--kp"),
+        (
+            vec!["--controller", "pi", "--yaw-limit", "-1"],
+            "--yaw-limit",
+        ),
+        (
+            vec!["--controller", "mcs", "--yaw-limit", "0.8"],
+            "--yaw-limit",
+        ),
+        (
+            vec!["--controller", "pi", "--plant", "canonical"],
+            "--plant",
+        ),
+        (vec!["--controller", "lqr", "--alpha", "1e5"], "--alpha"),
+    ] {
+        let mut args = base.to_vec();
+        args.extend(extra.iter().copied());
+        let out = skidpad(&args);
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        let e = String::from_utf8_lossy(&out.stderr);
+        assert!(e.contains(needle), "{args:?}: {e}");
+    }
+    for args in [
+        vec!["portrait", "--controller", "pi"],
+        vec!["map", "--controller", "lqr"],
+    ] {
+        let out = skidpad(&args);
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        assert!(String::from_utf8_lossy(&out.stderr).contains("--controller"));
+    }
+}

@@ -3,7 +3,7 @@
 
 mod sim_args;
 
-pub use sim_args::{ensure_c_e, spec_from, SimulateArgs};
+pub use sim_args::{default_control, ensure_c_e, spec_from, SimulateArgs};
 
 use anyhow::Context as _;
 use clap::Args;

@@ -6,6 +6,7 @@ use clap::Args;
 use skidpad_core::validate::short;
 use skidpad_mcs::McsWeights;
 use skidpad_sim::{Method, Output};
+use skidpad_steer::baseline::{BaselineConfig, Law, PiGains, DEFAULT_LQR, DEFAULT_PI};
 use skidpad_steer::{
     optimise, AntiWindup, Control, Controller, McsConfig, OpenPlant, Plant, Reference, SimSpec,
     SteeringSpec, DEFAULT_WEIGHTS,
@@ -27,9 +28,29 @@ pub struct SimulateArgs {
     /// through the car's steering ratio; s, Hz).
     #[arg(long, allow_hyphen_values = true)]
     pub steer: String,
-    /// Controller: none or mcs.
+    /// Controller: none, mcs, pi (yaw-rate feedforward + PI) or lqr (LQR with integral
+    /// action); every controller acts through the car's steering actuator.
     #[arg(long, default_value = "none")]
     pub controller: Controller,
+    /// PI proportional gain K_p [s] [default: 0.3]. Only with --controller pi.
+    #[arg(long, allow_hyphen_values = true)]
+    pub kp: Option<f64>,
+    /// PI integral gain K_i [1] [default: 3]. Only with --controller pi.
+    #[arg(long, allow_hyphen_values = true)]
+    pub ki: Option<f64>,
+    /// LQR state weights `q_beta,q_r,q_zeta` on the sideslip error [1/rad^2], the yaw-rate
+    /// error [1/(rad/s)^2] and its integral [1/rad^2] [default: 2500,400,2500]. Only with
+    /// --controller lqr.
+    #[arg(long, allow_hyphen_values = true)]
+    pub lqr_q: Option<String>,
+    /// LQR weight on the steering correction [1/rad^2] [default: 400]. Only with --controller
+    /// lqr.
+    #[arg(long, allow_hyphen_values = true)]
+    pub lqr_r: Option<f64>,
+    /// Friction bound of the PI/LQR yaw-rate target, as a fraction of the design car's steady
+    /// limit a_max/V, or `none` [default: 0.85]. Only with --controller pi or lqr.
+    #[arg(long, allow_hyphen_values = true)]
+    pub yaw_limit: Option<String>,
     /// MCS reference model: linear (the linearised canonical model; the default) or nonlinear
     /// (HFR car). Only with --controller mcs.
     #[arg(long)]
@@ -98,6 +119,30 @@ pub struct SimulateArgs {
     /// Write the series as CSV and the plots as SVG and PNG into this folder.
     #[arg(long)]
     pub out: Option<PathBuf>,
+}
+
+fn parse_lqr_q(s: &str) -> Result<[f64; 3], CliError> {
+    let v: Result<Vec<f64>, _> = s.split(',').map(|x| x.trim().parse::<f64>()).collect();
+    match v {
+        Ok(v) if v.len() == 3 && v.iter().all(|x| x.is_finite() && *x >= 0.0) && v[2] > 0.0 => {
+            Ok([v[0], v[1], v[2]])
+        }
+        _ => Err(usage!(
+            "--lqr-q `{s}`: expected three finite weights `q_beta,q_r,q_zeta`, each ≥ 0 and q_zeta > 0"
+        )),
+    }
+}
+
+fn parse_yaw_limit(s: &str) -> Result<Option<f64>, CliError> {
+    if s == "none" {
+        return Ok(None);
+    }
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 && v <= 10.0 => Ok(Some(v)),
+        _ => Err(usage!(
+            "--yaw-limit `{s}`: expected a fraction of the friction limit in (0, 10] or `none`"
+        )),
+    }
 }
 
 fn parse_c_e(s: &str) -> Result<Vec<f64>, CliError> {
@@ -205,7 +250,7 @@ fn actuator(a: &SimulateArgs, spec: &mut SimSpec) -> Result<(), CliError> {
         ("actuator-lag", a.actuator_lag),
     ];
     let given = |(name, v): &(&'static str, Option<f64>)| v.map(|_| *name);
-    if spec.mcs().is_none() {
+    if !spec.has_controller() {
         let named = limits
             .iter()
             .find_map(given)
@@ -213,7 +258,7 @@ fn actuator(a: &SimulateArgs, spec: &mut SimSpec) -> Result<(), CliError> {
             .or(a.anti_windup.map(|_| "anti-windup"));
         if let Some(name) = named {
             return Err(usage!(
-                "--{name} sets the steering actuator a controller acts through: it needs --controller mcs (without a controller the driver's steering reaches the wheels as given)"
+                "--{name} sets the steering actuator a controller acts through: it needs --controller mcs, pi or lqr (without a controller the driver's steering reaches the wheels as given)"
             ));
         }
         return Ok(());
@@ -245,15 +290,95 @@ fn actuator(a: &SimulateArgs, spec: &mut SimSpec) -> Result<(), CliError> {
     set("max-steer", a.max_steer, &mut act.max_angle)?;
     set("max-steer-rate", a.max_steer_rate, &mut act.max_rate)?;
     set("actuator-lag", a.actuator_lag, &mut act.time_constant)?;
-    if let (Some(aw), Some(m)) = (a.anti_windup, spec.mcs_mut()) {
-        m.anti_windup = aw;
+    if let Some(aw) = a.anti_windup {
+        spec.set_anti_windup(aw);
     }
     Ok(())
 }
 
 /// The controller of the arguments; an MCS option without MCS is an error (it would act on
-/// nothing), as is the untransformed plant without MCS (it is MCS applied in `(β, r)`).
+/// nothing), as is the untransformed plant without MCS (it is MCS applied in `(β, r)`), and
+/// likewise for the options of the baseline controllers.
 fn control(a: &SimulateArgs) -> Result<Control, CliError> {
+    let own: [(&str, bool, &[Controller]); 5] = [
+        ("kp", a.kp.is_some(), &[Controller::Pi]),
+        ("ki", a.ki.is_some(), &[Controller::Pi]),
+        ("lqr-q", a.lqr_q.is_some(), &[Controller::Lqr]),
+        ("lqr-r", a.lqr_r.is_some(), &[Controller::Lqr]),
+        (
+            "yaw-limit",
+            a.yaw_limit.is_some(),
+            &[Controller::Pi, Controller::Lqr],
+        ),
+    ];
+    for (name, given, with) in own {
+        if given && !with.contains(&a.controller) {
+            let names: Vec<&str> = with.iter().map(|c| c.as_str()).collect();
+            return Err(usage!(
+                "--{name} is a setting of --controller {}: it does not act with --controller {}",
+                names.join(" or "),
+                a.controller.as_str()
+            ));
+        }
+    }
+    if matches!(a.controller, Controller::Pi | Controller::Lqr) {
+        for (name, v, positive) in [
+            ("kp", a.kp, false),
+            ("ki", a.ki, false),
+            ("lqr-r", a.lqr_r, true),
+        ] {
+            if let Some(v) = v {
+                if !(v.is_finite() && (v > 0.0 || (!positive && v == 0.0))) {
+                    return Err(usage!(
+                        "--{name} {v}: expected a finite number {}",
+                        if positive { "> 0" } else { "≥ 0" }
+                    ));
+                }
+            }
+        }
+        let mcs_only = [
+            ("reference", a.reference.is_some()),
+            ("alpha", a.alpha.is_some()),
+            ("beta-w", a.beta_w.is_some()),
+            ("sigma", a.sigma.is_some()),
+            ("c-e", a.c_e.is_some()),
+        ];
+        if let Some((name, _)) = mcs_only.iter().find(|(_, given)| *given) {
+            return Err(usage!(
+                "--{name} is an MCS setting: it does not act with --controller {}",
+                a.controller.as_str()
+            ));
+        }
+        if a.plant != Plant::Real {
+            return Err(usage!(
+                "--plant {}: the PI and LQR controllers act on the real plant in (beta, r) (--plant real)",
+                a.plant.as_str()
+            ));
+        }
+        let mut cfg = if a.controller == Controller::Pi {
+            let mut c = BaselineConfig::pi();
+            c.law = Law::Pi(PiGains {
+                kp: a.kp.unwrap_or(DEFAULT_PI.kp),
+                ki: a.ki.unwrap_or(DEFAULT_PI.ki),
+            });
+            c
+        } else {
+            let mut c = BaselineConfig::lqr();
+            let mut w = DEFAULT_LQR;
+            if let Some(q) = &a.lqr_q {
+                w.q = parse_lqr_q(q)?;
+            }
+            if let Some(r) = a.lqr_r {
+                w.r = r;
+            }
+            c.law = Law::Lqr(w);
+            c
+        };
+        if let Some(y) = &a.yaw_limit {
+            cfg.yaw_limit = parse_yaw_limit(y)?;
+        }
+        return Ok(Control::Baseline(Box::new(cfg)));
+    }
     if a.controller == Controller::None {
         let mcs_only = [
             ("reference", a.reference.is_some()),
@@ -285,6 +410,18 @@ fn control(a: &SimulateArgs) -> Result<Control, CliError> {
         m.c_e = Some(parse_c_e(c)?);
     }
     Ok(Control::Mcs(Box::new(m)))
+}
+
+/// A controller with its defaults, on the real plant (what the standard tests run): MCS with
+/// the linear reference and the default weights, PI or LQR with the default gains and friction
+/// bound.
+pub fn default_control(c: Controller) -> Control {
+    match c {
+        Controller::None => Control::Open(OpenPlant::Real),
+        Controller::Mcs => Control::Mcs(Box::new(McsConfig::new(Plant::Real, Reference::Linear))),
+        Controller::Pi => Control::Baseline(Box::new(BaselineConfig::pi())),
+        Controller::Lqr => Control::Baseline(Box::new(BaselineConfig::lqr())),
+    }
 }
 
 /// Tunes `C_e` for an untransformed-plant spec without one (Fig. 11's procedure) and sets it.

@@ -125,8 +125,16 @@ fn car_window(car: &Car, second: Param) -> (f64, f64) {
 /// `skidpad map`.
 pub fn run_map(a: &MapArgs) -> Result<(), CliError> {
     let second = second_param(&a.params)?;
-    if a.controller == Controller::Mcs {
-        return run_closed_loop_map(a, second);
+    match a.controller {
+        Controller::Mcs => return run_closed_loop_map(a, second),
+        Controller::Pi | Controller::Lqr => {
+            return Err(usage!(
+                "--controller {}: closed-loop maps are built for MCS (the PI and LQR loops are compared by simulation: `skidpad simulate --controller {}`)",
+                a.controller.as_str(),
+                a.controller.as_str()
+            ))
+        }
+        Controller::None => {}
     }
     let (mut car, _) = a.car.load()?;
     match second {

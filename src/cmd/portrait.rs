@@ -56,8 +56,10 @@ fn window(s: &str, what: &str) -> Result<(f64, f64), CliError> {
 
 /// `skidpad portrait`.
 pub fn run_portrait(a: &PortraitArgs) -> Result<(), CliError> {
-    if a.controller == Controller::Mcs {
-        return Err(usage!("--controller mcs: the MCS closed loop has 7 dynamic states (plant, reference, gains), so it has no (β, r) phase plane; closed-loop portraits are not built"));
+    match a.controller {
+        Controller::Mcs => return Err(usage!("--controller mcs: the MCS closed loop has 7 dynamic states (plant, reference, gains), so it has no (β, r) phase plane; closed-loop portraits are not built")),
+        Controller::Pi | Controller::Lqr => return Err(usage!("--controller {}: the closed loop has 5 dynamic states (plant, reference, integral), so it has no (β, r) phase plane; closed-loop portraits are not built", a.controller.as_str())),
+        Controller::None => {}
     }
     let (mut car, _) = a.car.load()?;
     a.op.apply(&mut car)?;

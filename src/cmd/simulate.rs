@@ -41,14 +41,19 @@ pub fn run_simulate(a: &SimulateArgs) -> Result<(), CliError> {
     if let Some(dir) = &a.out {
         write_run(dir, "simulation", &r).map_err(CliError::runtime)?;
         let car = a.car.title();
-        let label = match spec.mcs() {
-            None => format!("no controller, {} plant", spec.plant().as_str()),
-            Some(m) => format!(
+        let label = match (spec.mcs(), spec.baseline()) {
+            (Some(m), _) => format!(
                 "MCS, {} plant, {} reference, {} actuator",
                 m.plant.as_str(),
                 m.reference.as_str(),
                 spec.car.actuator.model.as_str()
             ),
+            (None, Some(_)) => format!(
+                "{}, real plant, {} actuator",
+                spec.controller().as_str().to_uppercase(),
+                spec.car.actuator.model.as_str()
+            ),
+            (None, None) => format!("no controller, {} plant", spec.plant().as_str()),
         };
         let fig = run_figure(
             &format!(
@@ -57,7 +62,7 @@ pub fn run_simulate(a: &SimulateArgs) -> Result<(), CliError> {
                 short(spec.car.vehicle.speed)
             ),
             &[(&r, label)],
-            spec.mcs().is_some(),
+            spec.has_controller(),
         );
         render(&fig, &dir.join("simulation")).map_err(CliError::runtime)?;
     }

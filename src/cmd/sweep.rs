@@ -19,7 +19,7 @@ pub struct SweepArgs {
     /// open-loop fold curve when they are delta and speed or mu).
     #[command(flatten)]
     pub sim: SimulateArgs,
-    /// With MCS: design the controller once on the base car (nominal) or on each run's car
+    /// With a controller: design it once on the base car (nominal) or on each run's car
     /// (per-car, the default).
     #[arg(long)]
     pub design: Option<DesignMode>,
@@ -51,7 +51,7 @@ pub struct SweepArgs {
 }
 
 skidpad_core::named_enum! {
-    /// Where a sweep's MCS controller is designed.
+    /// Where a sweep's controller is designed.
     #[derive(Debug, Clone, Copy, PartialEq, Eq)]
     pub enum DesignMode: "design" {
         /// Once, on the base car: a fixed controller on perturbed cars.
@@ -70,13 +70,13 @@ pub fn run_sweep(a: &SweepArgs) -> Result<(), CliError> {
     }
     let mut base = spec_from(&a.sim)?;
     let car = base.car;
-    match (a.design, base.mcs_mut()) {
-        (Some(_), None) => {
+    match a.design {
+        Some(_) if !base.has_controller() => {
             return Err(usage!(
-                "--design chooses where the MCS controller is designed: it needs --controller mcs"
+                "--design chooses where the controller is designed: it needs --controller mcs, pi or lqr"
             ))
         }
-        (Some(DesignMode::Nominal), Some(m)) => m.design_car = Some(car),
+        Some(DesignMode::Nominal) => base.set_design_car(car),
         _ => {}
     }
     if let Some(dir) = &a.sim.out {
@@ -284,6 +284,8 @@ fn sweep_figure(
             match base.controller() {
                 skidpad_steer::Controller::None => "no controller",
                 skidpad_steer::Controller::Mcs => "MCS",
+                skidpad_steer::Controller::Pi => "PI",
+                skidpad_steer::Controller::Lqr => "LQR",
             }
         ),
         panels: vec![panel],

@@ -6,6 +6,7 @@ use clap::{Args, Subcommand};
 use serde_json::json;
 use skidpad_analysis::{iso4138, Iso4138};
 use skidpad_report::{render, write_csv, Figure, LineStyle, Panel, Series, DOUBLE_COLUMN};
+use skidpad_steer::Controller;
 use skidpad_vehicle::{ModelKind, GRAVITY};
 use std::path::PathBuf;
 
@@ -26,9 +27,9 @@ pub enum Test {
     /// ISO 7401 step steer: steady-state gains, response times to 90 % of the steady yaw rate
     /// and lateral acceleration, yaw-rate peak response time and overshoot.
     Iso7401(Iso7401Args),
-    /// Sine with dwell (FMVSS 126 / UN R140) at 80 km/h, open loop: the benchmark handwheel
-    /// angle at 0.3 g, the amplitude series and each run's yaw-rate ratios and lateral
-    /// displacement against their limits.
+    /// Sine with dwell (FMVSS 126 / UN R140) at 80 km/h, open loop or with a controller: the
+    /// benchmark handwheel angle at 0.3 g, the amplitude series and each run's yaw-rate ratios
+    /// and lateral displacement against their limits.
     SineDwell(SineDwellArgs),
 }
 
@@ -41,6 +42,9 @@ pub struct SineDwellArgs {
     /// Friction scale (the test speed is 80 km/h).
     #[arg(long, allow_hyphen_values = true)]
     pub mu: Option<f64>,
+    /// Controller: none, mcs, pi or lqr, with its defaults, through the car's actuator.
+    #[arg(long, default_value = "none")]
+    pub controller: Controller,
     /// Print one JSON document.
     #[arg(long)]
     pub json: bool,
@@ -66,6 +70,9 @@ pub struct Iso7401Args {
     /// Simulated time [s] (the yaw rate must settle to 1e-3 over the last second).
     #[arg(long, default_value_t = 8.0, allow_hyphen_values = true)]
     pub t_end: f64,
+    /// Controller: none, mcs, pi or lqr, with its defaults, through the car's actuator.
+    #[arg(long, default_value = "none")]
+    pub controller: Controller,
     /// Print one JSON document.
     #[arg(long)]
     pub json: bool,
@@ -167,7 +174,8 @@ fn run_iso4138(a: &Iso4138Args) -> Result<(), CliError> {
 }
 
 fn run_iso7401(a: &Iso7401Args) -> Result<(), CliError> {
-    use skidpad_steer::{iso7401::step_metrics, run, SimSpec, Steering};
+    use skidpad_steer::{SimSpec, Steering};
+    use skidpad_study::standard::{iso7401, iso7401_amplitude, StandardError};
     let (mut car, name) = a.car.load()?;
     a.op.apply(&mut car)?;
     if !(a.ramp.is_finite() && a.ramp > 0.0 && a.ramp <= 2.0) {
@@ -190,49 +198,31 @@ fn run_iso7401(a: &Iso7401Args) -> Result<(), CliError> {
             ))
         }
         None => {
-            let s = iso4138(&car, ModelKind::Full, (-0.5, 0.5)).map_err(CliError::from_diagram)?;
-            let target = if s.max_a_y > 4.0 {
-                4.0
-            } else {
-                0.5 * s.max_a_y
-            };
-            let d = s
-                .turns
-                .windows(2)
-                .find(|w| w[0].a_y <= target && w[1].a_y >= target)
-                .map(|w| {
-                    let f = (target - w[0].a_y) / (w[1].a_y - w[0].a_y);
-                    w[0].delta + f * (w[1].delta - w[0].delta)
-                })
-                .ok_or_else(|| {
-                    CliError::runtime(anyhow::anyhow!(
-                        "no stable steady turn reaches a_y = {target} m/s²"
-                    ))
-                })?;
-            let how = if target == 4.0 {
+            let s = iso7401_amplitude(&car).map_err(|e| match e {
+                StandardError::Diagram(d) => CliError::from_diagram(d),
+                e => CliError::runtime(e),
+            })?;
+            let how = if s.at_iso_level() {
                 "the steady turn at a_y = 4 m/s² (ISO 7401's level)".to_string()
             } else {
                 format!(
-                    "the steady turn at a_y = {target:.3} m/s²: half the largest stable a_y, since the car cannot reach 4 m/s² in a stable steady turn (largest {:.3} m/s²)",
-                    s.max_a_y
+                    "the steady turn at a_y = {:.3} m/s²: half the largest stable a_y, since the car cannot reach 4 m/s² in a stable steady turn (largest {:.3} m/s²)",
+                    s.a_y, s.max_a_y
                 )
             };
-            (d, how)
+            (s.delta, how)
         }
     };
-    let mut spec = SimSpec::new(
+    let mut base = SimSpec::new(
         a.car.road,
-        Steering::Ramp {
-            amplitude,
-            duration: a.ramp,
-            at: 0.5,
+        Steering::Step {
+            amplitude: 0.0,
+            at: 0.0,
         },
     );
-    spec.car = car;
-    spec.t_end = a.t_end;
-    spec.options.output = skidpad_sim::Output::Every(0.001);
-    let r = run(&spec).map_err(CliError::runtime)?;
-    let m = step_metrics(&r).map_err(CliError::runtime)?;
+    base.control = crate::cli::default_control(a.controller);
+    let (r, m) = iso7401(&car, &base, amplitude, a.ramp, a.t_end).map_err(CliError::runtime)?;
+    let m = m.map_err(CliError::runtime)?;
     note(&format!(
         "skidpad test iso7401: amplitude {} rad: {how}; {} RHS evaluations, {} steps",
         amplitude, r.stats.rhs_evals, r.stats.accepted_steps
@@ -243,13 +233,14 @@ fn run_iso7401(a: &Iso7401Args) -> Result<(), CliError> {
             "speed": car.vehicle.speed,
             "amplitude": amplitude,
             "amplitude_from": how,
+            "controller": a.controller.as_str(),
             "ramp": a.ramp,
             "metrics": m,
             "stats": r.stats,
         }))?;
     } else {
         out(&format!(
-            "ISO 7401 step steer, {name}, V = {} m/s, road-wheel angle {:.6} rad ({:.3} deg) over {} s\n\
+            "ISO 7401 step steer, {name}, V = {} m/s, {}, road-wheel angle {:.6} rad ({:.3} deg) over {} s\n\
              time origin (50 % of the input)      {:.4} s\n\
              steady yaw rate / gain               {:.6} rad/s, {:.6} 1/s\n\
              steady lateral acceleration / gain   {:.6} m/s² ({:.4} g), {:.6} m/s²/rad\n\
@@ -258,6 +249,7 @@ fn run_iso7401(a: &Iso7401Args) -> Result<(), CliError> {
              peak response time, yaw rate         {}\n\
              yaw-rate overshoot                   {:.2} %\n",
             car.vehicle.speed,
+            controller_text(a.controller),
             amplitude,
             amplitude.to_degrees(),
             a.ramp,
@@ -286,19 +278,21 @@ fn run_sine_dwell(a: &SineDwellArgs) -> Result<(), CliError> {
         mu: a.mu,
     }
     .apply(&mut car)?;
-    let base = SimSpec::new(
+    let mut base = SimSpec::new(
         a.car.road,
         Steering::Step {
             amplitude: 0.0,
             at: 0.0,
         },
     );
+    base.control = crate::cli::default_control(a.controller);
     let t = swd::sine_with_dwell(&car, &base).map_err(CliError::runtime)?;
     if a.json {
         print_json(&json!({
             "car": name,
             "units": "handwheel angles (a, amplitude) rad, yaw rate rad/s, lateral displacement m, ratios 1 = 100 %",
             "speed": swd::SPEED,
+            "controller": a.controller.as_str(),
             "steering_ratio": car.steering_ratio,
             "benchmark": t.benchmark,
             "runs": t.runs,
@@ -307,7 +301,8 @@ fn run_sine_dwell(a: &SineDwellArgs) -> Result<(), CliError> {
         return Ok(());
     }
     let mut s = format!(
-        "Sine with dwell (FMVSS 126 / UN R140), {name}, 80 km/h (22.22 m/s), open loop, steering ratio {}\n",
+        "Sine with dwell (FMVSS 126 / UN R140), {name}, 80 km/h (22.22 m/s), {}, steering ratio {}\n",
+        controller_text(a.controller),
         car.steering_ratio
     );
     match t.benchmark.a {
@@ -353,6 +348,17 @@ fn run_sine_dwell(a: &SineDwellArgs) -> Result<(), CliError> {
         }
     }
     out(&s)
+}
+
+/// How a test's header names the control.
+fn controller_text(c: Controller) -> String {
+    match c {
+        Controller::None => "open loop".into(),
+        c => format!(
+            "{} (defaults, through the car's actuator)",
+            c.as_str().to_uppercase()
+        ),
+    }
 }
 
 fn speeds(r: &Iso4138) -> String {

@@ -31,6 +31,7 @@ pub mod interp;
 pub mod linalg;
 mod named;
 pub mod newton;
+pub mod riccati;
 pub mod root;
 pub mod system;
 pub mod validate;

@@ -27,6 +27,10 @@ pub const OPTIONAL_FIELDS: &[&str] = &[
     "weights",
     "c_e",
     "c_e_tuning",
+    "baseline",
+    "yaw_limit",
+    "a_y_bound",
+    "riccati_residual",
     "actuator",
     "anti_windup",
     "label",
@@ -143,11 +147,13 @@ pub fn run(spec: &SimSpec, r: &CarRun, tuned: Option<&optimise::Tuned>) -> Value
     let mut series = json!({
         "t": s.t, "beta": s.beta, "r": s.r, "delta": s.delta, "delta_f": s.delta_f, "X": s.x, "Y": s.y,
     });
+    let m = series.as_object_mut().expect("object");
     if spec.mcs().is_some() {
-        let m = series.as_object_mut().expect("object");
         m.insert("k1".into(), json!(s.k1));
         m.insert("k2".into(), json!(s.k2));
         m.insert("k_r".into(), json!(s.k_r));
+    }
+    if spec.has_controller() {
         m.insert("beta_ref".into(), json!(s.beta_ref));
         m.insert("r_ref".into(), json!(s.r_ref));
     }
@@ -171,7 +177,7 @@ pub fn run(spec: &SimSpec, r: &CarRun, tuned: Option<&optimise::Tuned>) -> Value
         "peak_delta_f_rate": r.peak_delta_f_rate,
         "saturated_time": r.saturated_time,
         // The limits only where they act.
-        "actuator": spec.mcs().map(|_| if spec.car.actuator.limited() {
+        "actuator": spec.has_controller().then(|| if spec.car.actuator.limited() {
             json!({
                 "model": "limited",
                 "max_angle": spec.car.actuator.max_angle,
@@ -181,11 +187,29 @@ pub fn run(spec: &SimSpec, r: &CarRun, tuned: Option<&optimise::Tuned>) -> Value
         } else {
             json!({"model": "ideal"})
         }),
-        "anti_windup": spec.mcs().filter(|_| spec.car.actuator.limited()).map(|m| m.anti_windup.as_str()),
+        "anti_windup": match (spec.mcs(), spec.baseline()) {
+            _ if !spec.car.actuator.limited() => None,
+            (Some(m), _) => Some(m.anti_windup.as_str()),
+            (None, Some(b)) => Some(b.anti_windup.as_str()),
+            (None, None) => None,
+        },
         "rms_tracking": r.rms_tracking.map(|t| json!({"beta": t.beta, "r": t.r})),
         "controller": spec.controller().as_str(),
         "weights": spec.mcs().map(|m| json!({"alpha": m.weights.alpha, "beta_w": m.weights.beta_w, "sigma": m.weights.sigma})),
         "c_e": r.c_e,
+        "baseline": spec.baseline().zip(r.baseline.as_ref()).map(|(cfg, d)| {
+            let mut o = match cfg.law {
+                skidpad_steer::baseline::Law::Pi(g) => json!({"law": "pi", "kp": g.kp, "ki": g.ki}),
+                skidpad_steer::baseline::Law::Lqr(w) => json!({"law": "lqr", "q": w.q, "r": w.r}),
+            };
+            let m = o.as_object_mut().expect("object");
+            m.insert("gains".into(), json!({"k_beta": d.k[0], "k_r": d.k[1], "k_zeta": d.k[2]}));
+            m.insert("yaw_limit".into(), json!(cfg.yaw_limit));
+            m.insert("a_y_bound".into(), json!(d.a_y_bound));
+            m.insert("riccati_residual".into(), json!(d.riccati_residual));
+            m.insert("closed_loop_abscissa".into(), json!(d.closed_loop_abscissa));
+            o
+        }),
         "c_e_tuning": tuned.map(|t| json!({"cost": t.cost, "iterations": t.iterations, "evaluations": t.evaluations})),
         "series": series,
         "stats": r.stats,

@@ -6,14 +6,18 @@ use skidpad_report::{
 use skidpad_steer::CarRun;
 use std::path::{Path, PathBuf};
 
-/// Writes a run's series as CSV `dir/stem.csv`: time, β, r, δ, δ_f, X, Y, and with MCS the
-/// reference and the effective gains.
+/// Writes a run's series as CSV `dir/stem.csv`: time, β, r, δ, δ_f, X, Y, a_y, with a
+/// controller the reference (target) `β_ref, r_ref`, and with MCS the effective gains.
 pub fn write_run(dir: &Path, stem: &str, r: &CarRun) -> Result<PathBuf, ReportError> {
     let s = &r.series;
-    let controlled = !s.k1.is_empty();
+    let reference = !s.beta_ref.is_empty();
+    let gains = !s.k1.is_empty();
     let mut header = vec!["t", "beta", "r", "delta", "delta_f", "X", "Y", "a_y"];
-    if controlled {
-        header.extend(["beta_ref", "r_ref", "k1", "k2", "k_r"]);
+    if reference {
+        header.extend(["beta_ref", "r_ref"]);
+    }
+    if gains {
+        header.extend(["k1", "k2", "k_r"]);
     }
     let rows: Vec<Vec<f64>> = (0..s.t.len())
         .map(|i| {
@@ -27,8 +31,11 @@ pub fn write_run(dir: &Path, stem: &str, r: &CarRun) -> Result<PathBuf, ReportEr
                 s.y[i],
                 s.a_y.get(i).copied().unwrap_or(0.0),
             ];
-            if controlled {
-                v.extend([s.beta_ref[i], s.r_ref[i], s.k1[i], s.k2[i], s.k_r[i]]);
+            if reference {
+                v.extend([s.beta_ref[i], s.r_ref[i]]);
+            }
+            if gains {
+                v.extend([s.k1[i], s.k2[i], s.k_r[i]]);
             }
             v
         })

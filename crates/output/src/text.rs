@@ -280,6 +280,16 @@ pub fn run_summary(r: &CarRun) -> String {
     if let Some(c) = &r.c_e {
         s += &format!("C_e = [{:.6e}, {:.6e}]\n", c[0], c[1]);
     }
+    if let Some(b) = &r.baseline {
+        s += &format!(
+            "feedback gains k_beta = {:.6e} rad/rad, k_r = {:.6e} s, k_zeta = {:.6e}; yaw-rate target bound {}\n",
+            b.k[0],
+            b.k[1],
+            b.k[2],
+            b.a_y_bound
+                .map_or("none".to_string(), |a| format!("{a:.6} m/s² over V"))
+        );
+    }
     s += &format!(
         "{} RHS evaluations, {} accepted and {} rejected steps, {:.3} ms\n",
         r.stats.rhs_evals,

@@ -55,6 +55,9 @@ pub enum PaperError {
     /// The spin map failed.
     #[error(transparent)]
     SpinMap(#[from] SpinMapError),
+    /// The controller comparison failed.
+    #[error("controller comparison: {0}")]
+    Compare(#[from] skidpad_study::standard::StandardError),
     /// Writing an output failed.
     #[error(transparent)]
     Report(#[from] skidpad_report::ReportError),
@@ -246,6 +249,8 @@ pub struct Paper {
     pub maps: Vec<StabilityMap>,
     /// The robustness study (400 seeded cars, seed 2003).
     pub robustness: Robustness,
+    /// Open loop, MCS, PI and LQR on the paper's steps and the standard tests.
+    pub comparison: skidpad_study::compare::Comparison,
     /// The spin map of the uncontrolled low-friction car.
     pub spin_map: SpinMap,
     /// The phase portrait.
@@ -483,6 +488,7 @@ pub fn compute() -> Result<Paper, PaperError> {
     }
     let nominal = Car::paper(Road::Low);
     let robustness = robustness(&nominal, 400, 2003);
+    let comparison = skidpad_study::compare::compare()?;
     let spin_map = spin_map(&nominal, (0.004, 0.096, 24), (6.0, 40.0, 15), 10.0)?;
     let spec = PortraitSpec {
         window: [(-0.3, 0.3), (-0.6, 0.6)],
@@ -514,6 +520,7 @@ pub fn compute() -> Result<Paper, PaperError> {
         fig11,
         maps,
         robustness,
+        comparison,
         spin_map,
         portrait: PortraitResult {
             delta,

@@ -1060,6 +1060,7 @@ fn beyond(paper: &Paper, out: &Out<'_>, report: &mut String) -> Result<Vec<PathB
         "\nThe closed loop has no fold (Fig. 7), so it has no such boundary on these windows.\n"
     );
     files.extend(robustness(paper, out, report)?);
+    files.extend(comparison(paper, out, report)?);
     // Phase portrait.
     let car = Car::paper(Road::Low);
     let (pt, delta) = (&paper.portrait.portrait, paper.portrait.delta);
@@ -1100,6 +1101,184 @@ fn beyond(paper: &Paper, out: &Out<'_>, report: &mut String) -> Result<Vec<PathB
 }
 
 /// Writes sweep rows under their design's header, atomically.
+fn outcome_text(s: &RunStatus) -> String {
+    match s {
+        RunStatus::Completed => "held".into(),
+        RunStatus::LostControl { t } => format!("lost control at {t:.2} s"),
+        RunStatus::Spun { t } => format!("**spun at {t:.2} s**"),
+        RunStatus::Failed { t, reason } => format!("failed at {t:.2} s: {reason}"),
+    }
+}
+
+/// "Beyond the paper": open loop, MCS, PI and LQR side by side.
+fn comparison(
+    paper: &Paper,
+    out: &Out<'_>,
+    report: &mut String,
+) -> Result<Vec<PathBuf>, PaperError> {
+    use skidpad_core::validate::short;
+    use skidpad_steer::baseline::{DEFAULT_LQR, DEFAULT_PI, DEFAULT_YAW_LIMIT};
+    let c = &paper.comparison;
+    let act = Actuator::DEFAULT;
+    let _ = writeln!(
+        report,
+        "### Controllers compared: open loop, MCS, PI, LQR (`comparison.csv`)\n"
+    );
+    let _ = writeln!(report, "Every controller acts through the same steering actuator (road-wheel angle ≤ {} rad, rate ≤ {} rad/s, servo lag {} s; conditional integration against windup) and is designed on the car it drives, at its speed: **MCS** as in the paper's Sections 4–5 (real plant, linear reference, α = {:e}, β_w = {:e}); **PI** yaw-rate tracking, the driver's angle as feedforward plus K_p = {} s, K_i = {} on the yaw-rate error; **LQR** with integral action on the linear single-track model (Bryson weights q_β = {}, q_r = {}, q_ζ = {}, R = {}). PI and LQR track the car's own linear model, with the yaw-rate target bounded at {} of the friction limit a_max/V (the design car's a_max at its μ, V the current speed) as production yaw controllers bound it; MCS as published has no such bound. The driver's steering reaches the wheels through the actuator (steer-by-wire), so with a controller the actuator's rate limit also acts on the driver's own steering.\n",
+        act.max_angle, act.max_rate, act.time_constant,
+        DEFAULT_WEIGHTS.alpha, DEFAULT_WEIGHTS.beta_w,
+        DEFAULT_PI.kp, DEFAULT_PI.ki,
+        short(DEFAULT_LQR.q[0]), short(DEFAULT_LQR.q[1]), short(DEFAULT_LQR.q[2]), short(DEFAULT_LQR.r),
+        DEFAULT_YAW_LIMIT);
+    let _ = writeln!(
+        report,
+        "**The paper's step steers** (7 s from rest; the LFR car's fold is at δ = {:.5} rad):\n",
+        paper
+            .fig2
+            .lfr
+            .special_points
+            .iter()
+            .find(|p| p.label == Label::Lp)
+            .map_or(f64::NAN, |p| p.param.abs())
+    );
+    let _ = writeln!(report, "| manoeuvre | controller | outcome | peak abs β [rad] | final r [rad/s] | peak abs δ_f [rad] | peak δ_f rate [rad/s] | saturated [s] | RHS evals |\n|---|---|---|---|---|---|---|---|---|");
+    let mut rows = Vec::new();
+    let all = c.steps.iter().chain(c.iso7401.iter().map(|t| &t.outcome));
+    for o in all.clone() {
+        rows.push(vec![
+            Value::Text(o.manoeuvre.clone()),
+            Value::Text(o.controller.to_string()),
+            Value::Text(o.status.as_str().to_string()),
+            match o.status {
+                RunStatus::Spun { t } | RunStatus::LostControl { t } => Value::Num(t),
+                _ => Value::Missing,
+            },
+            Value::Num(o.peak_beta),
+            Value::Num(o.final_r),
+            Value::Num(o.peak_delta_f),
+            Value::Num(o.peak_delta_f_rate),
+            Value::Num(o.saturated_time),
+            Value::Int(o.rhs_evals),
+        ]);
+    }
+    for o in &c.steps {
+        // Without a controller there is no actuator: the driver's step reaches the wheels.
+        let (rate, sat) = if o.controller == "open loop" {
+            ("—".to_string(), "—".to_string())
+        } else {
+            (
+                format!("{:.3}", o.peak_delta_f_rate),
+                format!("{:.2}", o.saturated_time),
+            )
+        };
+        let _ = writeln!(
+            report,
+            "| {} | {} | {} | {:.4} | {:+.4} | {:.4} | {rate} | {sat} | {} |",
+            o.manoeuvre,
+            o.controller,
+            outcome_text(&o.status),
+            o.peak_beta,
+            o.final_r,
+            o.peak_delta_f,
+            o.rhs_evals
+        );
+    }
+    let p = out.join("comparison.csv");
+    write_table(
+        &p,
+        &[
+            "manoeuvre",
+            "controller",
+            "status",
+            "t_event",
+            "peak_abs_beta",
+            "final_r",
+            "peak_abs_delta_f",
+            "peak_delta_f_rate",
+            "saturated_time",
+            "rhs_evals",
+        ],
+        rows,
+    )?;
+    let _ = writeln!(report, "\n**ISO 7401 step steer** (road-wheel ramp over 0.1 s from t = 0.5 s to the open-loop steady turn at a_y = 4 m/s², or at half the car's largest stable a_y when it cannot reach 4 m/s²; {} s, sampled every 1 ms):\n", skidpad_study::compare::ISO7401_T_END);
+    let _ = writeln!(report, "| car | controller | δ [rad] (open-loop a_y [m/s²]) | outcome | r response time [s] | a_y response time [s] | r peak time [s] | r overshoot | r gain [1/s] |\n|---|---|---|---|---|---|---|---|---|");
+    for t in &c.iso7401 {
+        let m = match &t.metrics {
+            Ok(m) => format!(
+                "{:.3} | {:.3} | {} | {:.1} % | {:.3}",
+                m.yaw_rate_response_time,
+                m.a_y_response_time,
+                m.yaw_rate_peak_time.map_or("none".into(), |x| format!("{x:.3}")),
+                100.0 * m.yaw_rate_overshoot,
+                m.yaw_rate_gain
+            ),
+            Err(skidpad_steer::iso7401::StepError::NotSettled(x)) => format!(
+                "not settled at {} s: r still changed by {:.2} % over the last second | — | — | — | —",
+                skidpad_study::compare::ISO7401_T_END,
+                100.0 * x
+            ),
+            Err(e) => format!("{e} | — | — | — | —"),
+        };
+        let _ = writeln!(
+            report,
+            "| {} | {} | {:.5} ({:.3}) | {} | {m} |",
+            t.car,
+            t.controller,
+            t.amplitude.0,
+            t.amplitude.1,
+            outcome_text(&t.outcome.status)
+        );
+    }
+    let _ = writeln!(report, "\n**Sine with dwell** (FMVSS 126 at 80 km/h, steering ratio 16; pass: yaw-rate ratios ≤ 35 % at 1.0 s and ≤ 20 % at 1.75 s after the completion of steer, lateral displacement ≥ 1.83 m at 1.07 s for runs from 5A):\n");
+    let _ = writeln!(report, "| car | controller | A [deg handwheel] | runs passed | runs not held (spun or lost control) | largest ratio at 1.0 s (held runs) | largest ratio at 1.75 s (held runs) | smallest displacement from 5A [m] (held runs) |\n|---|---|---|---|---|---|---|---|");
+    for d in &c.swd {
+        let t = &d.test;
+        match t.benchmark.a {
+            None => {
+                let _ = writeln!(report, "| {} | {} | none: cannot reach 0.3 g (largest a_y {:.3} m/s² = {:.3} g) | — | — | — | — | — |", d.car, d.controller, t.benchmark.max_a_y, t.benchmark.max_a_y / skidpad_vehicle::GRAVITY);
+            }
+            Some(a) => {
+                let held: Vec<_> = t.runs.iter().filter(|r| r.status == "completed").collect();
+                let worst = |f: fn(&skidpad_steer::swd::SwdRun) -> Option<f64>| {
+                    held.iter()
+                        .filter_map(|r| f(r))
+                        .max_by(f64::total_cmp)
+                        .map_or("—".to_string(), |v| format!("{:.1} %", 100.0 * v))
+                };
+                let lat = held
+                    .iter()
+                    .filter(|r| r.multiple >= 5.0 - 1e-9)
+                    .filter_map(|r| r.lateral_displacement)
+                    .min_by(f64::total_cmp)
+                    .map_or("—".to_string(), |v| format!("{v:.3}"));
+                let _ = writeln!(
+                    report,
+                    "| {} | {} | {:.2} | {} of {} | {} | {} | {} | {lat} |",
+                    d.car,
+                    d.controller,
+                    a.to_degrees(),
+                    t.runs.iter().filter(|r| r.pass).count(),
+                    t.runs.len(),
+                    t.runs.len() - held.len(),
+                    worst(|r| r.ratio_1_0),
+                    worst(|r| r.ratio_1_75),
+                );
+            }
+        }
+    }
+    let controlled: Vec<_> = all.filter(|o| o.controller != "open loop").collect();
+    let peak = controlled
+        .iter()
+        .map(|o| o.peak_delta_f)
+        .fold(0.0_f64, f64::max);
+    let rate = controlled
+        .iter()
+        .map(|o| o.peak_delta_f_rate)
+        .fold(0.0_f64, f64::max);
+    let _ = writeln!(report, "\nWithin the actuator: over every controlled step and ISO 7401 run above the largest road-wheel angle is {peak:.4} rad (limit {}) and the largest rate {rate:.4} rad/s (limit {}); the sine-with-dwell runs use the same actuator model. The robustness table above has the PI and LQR rows for the perturbed cars.\n", act.max_angle, act.max_rate);
+    Ok(vec![p])
+}
+
 fn write_rows(path: &Path, design: &Design, rows: &[Row]) -> Result<(), PaperError> {
     let mut text = header(design);
     text.push('\n');
@@ -1122,19 +1301,35 @@ fn robustness(
     let n = study.design.len();
     let _ = writeln!(
         report,
-        "### Robustness of MCS with fixed weights (`robustness_open.csv`, `robustness_mcs.csv`, `robustness_mcs_limited.csv`)\n"
+        "### Robustness of MCS and the baselines with fixed weights (`robustness_open.csv`, `robustness_mcs.csv`, `robustness_mcs_limited.csv`, `robustness_pi_limited.csv`, `robustness_lqr_limited.csv`)\n"
     );
-    let _ = writeln!(report, "{n} seeded Monte Carlo cars (seed 2003): mass and yaw inertia ±20 %, friction scale ±30 %, speed 10–40 m/s, each given the δ = 0.03 rad step for 6 s from rest on the low-friction road; the controller (real plant, linear reference, weights α = {:e}, β_w = {:e}) is designed once on the nominal car at 20 m/s — reference model, P, C_e and measurement map — and not retuned (`skidpad sweep --design nominal` runs the same study for any car).\n", skidpad_steer::DEFAULT_WEIGHTS.alpha, skidpad_steer::DEFAULT_WEIGHTS.beta_w);
+    let _ = writeln!(report, "{n} seeded Monte Carlo cars (seed 2003): mass and yaw inertia ±20 %, friction scale ±30 %, speed 10–40 m/s, each given the δ = 0.03 rad step for 6 s from rest on the low-friction road; the MCS controller (real plant, linear reference, weights α = {:e}, β_w = {:e}) is designed once on the nominal car at 20 m/s — reference model, P, C_e and measurement map — and not retuned, and so are the PI and LQR baselines (gains, linear model and friction bound of the nominal car; see the comparison below) (`skidpad sweep --design nominal` runs the same study for any car).\n", skidpad_steer::DEFAULT_WEIGHTS.alpha, skidpad_steer::DEFAULT_WEIGHTS.beta_w);
     let _ = writeln!(report, "| loop | runs | spun | share spun | lost control (not spun) | failed | median spin time [s] |\n|---|---|---|---|---|---|---|");
+    let mut notes = Vec::new();
     for (name, file, rows) in [
         ("open loop", "open", &study.open),
         ("MCS, ideal actuator", "mcs", &study.mcs),
         ("MCS, limited actuator", "mcs_limited", &study.mcs_limited),
+        ("PI, limited actuator", "pi_limited", &study.pi_limited),
+        ("LQR, limited actuator", "lqr_limited", &study.lqr_limited),
     ] {
         let p = out.join(format!("robustness_{file}.csv"));
         write_rows(&p, &study.design, rows)?;
         files.push(p);
         let sum = LoopSummary::of(rows);
+        if file.ends_with("_limited") && file != "mcs_limited" {
+            // Where the baselines lose control: the friction of those cars.
+            let mu = |r: &Row| r.values[2];
+            let lost: Vec<&Row> = rows
+                .iter()
+                .filter(|r| r.status != skidpad_study::sweep::RowStatus::Completed)
+                .collect();
+            if let Some(hi) = lost.iter().map(|r| mu(r)).max_by(f64::total_cmp) {
+                let lo = lost.iter().map(|r| mu(r)).fold(f64::INFINITY, f64::min);
+                let below = rows.iter().filter(|r| mu(r) <= hi).count();
+                notes.push(format!("{name}: the {} runs not held are cars with μ = {lo:.3}–{hi:.3} ({} of the {below} cars with μ ≤ {hi:.3}); the controller's friction bound comes from the nominal μ = 1, so on a slipperier road its yaw-rate target asks for more than the tyres give.", lost.len(), lost.len()));
+            }
+        }
         let median = sum
             .median_spin_time
             .map(|t| format!("{t:.2}"))
@@ -1147,6 +1342,12 @@ fn robustness(
             sum.lost_control,
             sum.failed
         );
+    }
+    if !notes.is_empty() {
+        let _ = writeln!(report);
+    }
+    for n in notes {
+        let _ = writeln!(report, "{n}\n");
     }
 
     // Brute-force spin map over (δ, V) against the fold curve.

@@ -316,3 +316,35 @@ fn portrait_a_stable_focus_between_two_saddles() {
         "{fine} vs {coarse}"
     );
 }
+
+/// The controller comparison: every controller within the actuator's limits; past the LFR
+/// car's fold the open loop spins on every step while MCS, PI and LQR hold it; the baselines
+/// spin no perturbed car either.
+#[test]
+fn controller_comparison_within_actuator_limits() {
+    let p = paper();
+    let c = &p.comparison;
+    let act = skidpad_vehicle::Actuator::DEFAULT;
+    assert_eq!(c.steps.len(), 5 * 4);
+    for o in c
+        .steps
+        .iter()
+        .chain(c.iso7401.iter().map(|t| &t.outcome))
+        .filter(|o| o.controller != "open loop")
+    {
+        assert!(o.peak_delta_f <= act.max_angle + 1e-12, "{o:?}");
+        assert!(o.peak_delta_f_rate <= act.max_rate + 1e-9, "{o:?}");
+    }
+    for o in c.steps.iter().filter(|o| o.manoeuvre.starts_with("LFR")) {
+        let spun = matches!(o.status, skidpad_steer::RunStatus::Spun { .. });
+        assert_eq!(spun, o.controller == "open loop", "{o:?}");
+    }
+    for rows in [&p.robustness.pi_limited, &p.robustness.lqr_limited] {
+        let s = skidpad_study::LoopSummary::of(rows);
+        assert_eq!((s.runs, s.spun, s.failed), (400, 0, 0));
+    }
+    // The low-friction car cannot reach 0.3 g with any controller: no sine-with-dwell test.
+    for d in c.swd.iter().filter(|d| d.car == "LFR") {
+        assert!(d.test.benchmark.a.is_none() && d.test.runs.is_empty());
+    }
+}

@@ -2,7 +2,8 @@
 //! optionally the MCS controller with its reference model and adaptive gains.
 //!
 //! State layout: `[plant₁, plant₂, ψ, X, Y]`, followed with MCS by
-//! `[ref₁, ref₂, K_I,1, K_I,2, K_R,I]` and, with a limited actuator, its angle `δ_f`.
+//! `[ref₁, ref₂, K_I,1, K_I,2, K_R,I]`, with a baseline controller ([`crate::baseline`]) by
+//! `[β_m, r_m, ζ]`, and with a controller and a limited actuator by its angle `δ_f`.
 //! Parameters: `[ρ, V, μ]` with `ρ` the driver's steering angle.
 //!
 //! **Actuator and anti-windup.** With a limited [`Actuator`] the MCS output `u` is a command:
@@ -35,6 +36,7 @@
 //! exact derivative `α_r,m' = −β_m' + a_r r_m'/V` (known, since its input `ρ` is).
 //! `C_e` comes from `P` of the high-friction canonical model linearised at the origin.
 
+use crate::baseline::BaselineDesign;
 use crate::{AntiWindup, Controller, Plant, Reference};
 use skidpad_core::{Scalar, System};
 use skidpad_mcs::{McsDesign, ReferenceModel};
@@ -62,9 +64,23 @@ pub fn linear_canonical_reference(car: &Car, v: f64) -> ReferenceModel {
 pub fn linear_single_track_reference(car: &Car, v: f64) -> ReferenceModel {
     let mut c = *car;
     c.vehicle.yaw_inertia = c.vehicle.ideal_yaw_inertia();
-    let st = SingleTrack::new(c, ModelKind::Full).expect("full model");
-    let mut a_m = vec![0.0; 4];
-    let mut b_m = vec![0.0; 2];
+    c.vehicle.speed = v;
+    let (a, b) = linearise(&c);
+    ReferenceModel {
+        n: 2,
+        a_m: a.to_vec(),
+        b_m: b.to_vec(),
+    }
+}
+
+/// The single-track model (1)–(3) of `car` (its own yaw inertia, speed and friction)
+/// linearised at straight-ahead driving: `(A, B)` of `(β, r)' = A (β, r) + B δ_f`, `A`
+/// row-major. Exact derivatives by dual numbers.
+pub fn linearise(car: &Car) -> ([f64; 4], [f64; 2]) {
+    let st = SingleTrack::new(*car, ModelKind::Full).expect("full model");
+    let v = car.vehicle.speed;
+    let mut a_m = [0.0; 4];
+    let mut b_m = [0.0; 2];
     for dir in 0..3 {
         let e = |k: usize| num_dual::Dual64::new(0.0, if k == dir { 1.0 } else { 0.0 });
         let x = [e(0), e(1)];
@@ -79,7 +95,7 @@ pub fn linear_single_track_reference(car: &Car, v: f64) -> ReferenceModel {
             }
         }
     }
-    ReferenceModel { n: 2, a_m, b_m }
+    (a_m, b_m)
 }
 
 /// Where each state of a [`CarSystem`] sits in its state vector.
@@ -108,6 +124,14 @@ pub mod layout {
     pub const ACTUATOR: usize = 10;
     /// Number of states with MCS and a limited actuator.
     pub const CLOSED_LOOP_ACTUATED: usize = 11;
+    /// With a baseline controller: the integral `ζ` of the yaw-rate error.
+    pub const INTEGRAL: usize = 7;
+    /// Number of states with a baseline controller and an ideal actuator.
+    pub const BASELINE: usize = 8;
+    /// With a baseline controller and a limited actuator: the actuator's angle `δ_f`.
+    pub const BASELINE_ACTUATOR: usize = 8;
+    /// Number of states with a baseline controller and a limited actuator.
+    pub const BASELINE_ACTUATED: usize = 9;
 }
 
 /// The simulated car (open or closed loop). Build it with [`crate::system_for`].
@@ -119,13 +143,14 @@ pub struct CarSystem {
     reference: Reference,
     ref_car: Car,
     design: Option<McsDesign>,
+    baseline: Option<BaselineDesign>,
     full: SingleTrack,
     can: Canonical,
     ref_full: SingleTrack,
     /// The controller's model of the plant (its measurement map): the plant car unless set by
     /// [`CarSystem::with_design_car`].
     design_can: Canonical,
-    /// The limited actuator, with MCS (`None` = ideal, `δ_f = u`).
+    /// The limited actuator, with a controller (`None` = ideal, `δ_f = u`).
     actuator: Option<Actuator>,
     anti_windup: AntiWindup,
 }
@@ -187,11 +212,68 @@ impl CarSystem {
             controller,
             reference,
             ref_car,
-            actuator: (controller == Controller::Mcs && car.actuator.limited())
+            actuator: (controller != Controller::None && car.actuator.limited())
                 .then_some(car.actuator),
             anti_windup: AntiWindup::Conditional,
             design,
+            baseline: None,
         }
+    }
+
+    /// A car system with a baseline controller on the real plant.
+    pub(crate) fn with_baseline(car: Car, controller: Controller, d: BaselineDesign) -> Self {
+        let mut s = Self::new(car, Plant::Real, controller, Reference::Linear, car, None);
+        s.baseline = Some(d);
+        s
+    }
+
+    /// The baseline controller's design (with PI or LQR).
+    pub fn baseline(&self) -> Option<&BaselineDesign> {
+        self.baseline.as_ref()
+    }
+
+    /// The index of the actuator's angle in the state (with a limited actuator).
+    fn actuator_index(&self) -> usize {
+        if self.baseline.is_some() {
+            layout::BASELINE_ACTUATOR
+        } else {
+            layout::ACTUATOR
+        }
+    }
+
+    /// The baseline's target `x_t = s x_m`, `s = min(1, r_max/|r_m|)` with the friction bound
+    /// `r_max = a_bound / V` at the current speed.
+    fn baseline_target<S: Scalar>(d: &BaselineDesign, xr: &[S], v: S) -> [S; 2] {
+        let Some(a) = d.a_y_bound else {
+            return [xr[0], xr[1]];
+        };
+        let r_max = S::from(a) / v;
+        if xr[1].re().abs() > r_max.re() {
+            let s = r_max / xr[1].abs();
+            [xr[0] * s, xr[1] * s]
+        } else {
+            [xr[0], xr[1]]
+        }
+    }
+
+    /// The baseline law at a state: the command `u`, the integral's rate `ζ'` and the
+    /// direction `−k_ζ ζ'` in which the integral moves `u`; and the reference's rates.
+    fn baseline_law<S: Scalar>(
+        &self,
+        d: &BaselineDesign,
+        x: &[S],
+        rho: S,
+        v: S,
+    ) -> (S, S, S, [S; 2]) {
+        let xr = &x[layout::REFERENCE];
+        let t = Self::baseline_target(d, xr, v);
+        let (eb, er) = (x[0] - t[0], x[1] - t[1]);
+        let u = rho - eb * d.k[0] - er * d.k[1] - x[layout::INTEGRAL] * d.k[2];
+        let dref = [
+            xr[0] * d.a[0] + xr[1] * d.a[1] + rho * d.b[0],
+            xr[0] * d.a[2] + xr[1] * d.a[3] + rho * d.b[1],
+        ];
+        (u, er, -er * d.k[2], dref)
     }
 
     /// Sets how the adaptation handles actuator saturation.
@@ -200,7 +282,7 @@ impl CarSystem {
         self
     }
 
-    /// The limited actuator in the loop (`None` without MCS or with an ideal actuator).
+    /// The limited actuator in the loop (`None` without a controller or with an ideal actuator).
     pub fn actuator(&self) -> Option<&Actuator> {
         self.actuator.as_ref()
     }
@@ -291,6 +373,25 @@ impl CarSystem {
     /// `(K₁, K₂, K_R)` (integral part plus the proportional `β_w y_e` part) and the tracking error
     /// `x_m − x` in the controller's coordinates — from one evaluation of the law.
     pub fn outputs(&self, x: &[f64], rho: f64, v: f64, mu: f64) -> Outputs {
+        if let Some(b) = &self.baseline {
+            let (u, ..) = self.baseline_law(b, x, rho, v);
+            let (delta_f, rate, saturation) = match &self.actuator {
+                Some(a) => {
+                    let d = a.stop(x[layout::BASELINE_ACTUATOR]);
+                    (d, Some(a.rate(u, d)), a.saturation(u, d))
+                }
+                None => (u, None, Saturation::default()),
+            };
+            let t = Self::baseline_target(b, &x[layout::REFERENCE], v);
+            return Outputs {
+                delta_f,
+                command: u,
+                rate,
+                saturation,
+                gains: None,
+                tracking_error: Some([t[0] - x[0], t[1] - x[1]]),
+            };
+        }
         let Some(design) = self.design.as_ref().filter(|_| self.controlled()) else {
             return Outputs {
                 delta_f: rho,
@@ -340,6 +441,10 @@ impl CarSystem {
     /// The reference's physical `(β_m, r_m)` (for tracking errors): for the linear canonical
     /// reference through the inverse map with the linear rear tyre.
     pub fn reference_beta_r(&self, x: &[f64], v: f64) -> Option<(f64, f64)> {
+        if let Some(b) = &self.baseline {
+            let t = Self::baseline_target(b, &x[layout::REFERENCE], v);
+            return Some((t[0], t[1]));
+        }
         if !self.controlled() {
             return None;
         }
@@ -360,6 +465,13 @@ impl CarSystem {
 
 impl System for CarSystem {
     fn n_states(&self) -> usize {
+        if self.baseline.is_some() {
+            return if self.actuator.is_some() {
+                layout::BASELINE_ACTUATED
+            } else {
+                layout::BASELINE
+            };
+        }
         if self.actuator.is_some() {
             layout::CLOSED_LOOP_ACTUATED
         } else if self.controlled() {
@@ -386,6 +498,9 @@ impl System for CarSystem {
             v.extend(r.iter().map(|s| s.to_string()));
             v.extend(["k_i1".into(), "k_i2".into(), "k_ri".into()]);
         }
+        if self.baseline.is_some() {
+            v.extend(["beta_m".into(), "r_m".into(), "zeta".into()]);
+        }
         if self.actuator.is_some() {
             v.push("delta_f".into());
         }
@@ -396,15 +511,38 @@ impl System for CarSystem {
     }
     fn rhs<S: Scalar>(&self, x: &[S], p: &[S], f: &mut [S]) {
         let (rho, v, mu) = (p[0], p[1], p[2]);
+        if let Some(b) = &self.baseline {
+            let (u, mut dz, push, dref) = self.baseline_law(b, x, rho, v);
+            let delta_f = match &self.actuator {
+                Some(a) => {
+                    let d = a.stop(x[layout::BASELINE_ACTUATOR]);
+                    f[layout::BASELINE_ACTUATOR] = a.rate(u, d);
+                    if self.anti_windup == AntiWindup::Conditional {
+                        dz *= S::from(a.integration_factor(u.re(), d.re(), push.re()));
+                    }
+                    d
+                }
+                None => u,
+            };
+            self.plant_rhs(x, delta_f, v, mu, f);
+            let (s, c) = (x[layout::PSI] + x[0]).sin_cos();
+            f[layout::PSI] = x[1];
+            f[layout::X] = v * c;
+            f[layout::Y] = v * s;
+            f[layout::REFERENCE][0] = dref[0];
+            f[layout::REFERENCE][1] = dref[1];
+            f[layout::INTEGRAL] = dz;
+            return;
+        }
         let mut dk = [S::from(0.0); 3];
         let ((u, ye), dref) = self.control_with_reference(x, rho, v, mu, &mut dk);
         let delta_f = match &self.actuator {
             Some(a) => {
                 // The mechanical stop: the wheels never pass the lock, even where the
                 // integrated state overshoots it by the integration error.
-                let d = a.stop(x[layout::ACTUATOR]);
+                let d = a.stop(x[self.actuator_index()]);
                 let rate = a.rate(u, d);
-                f[layout::ACTUATOR] = rate;
+                f[self.actuator_index()] = rate;
                 if self.anti_windup == AntiWindup::Conditional {
                     let keep = S::from(a.integration_factor(u.re(), d.re(), ye.re()));
                     for k in &mut dk {

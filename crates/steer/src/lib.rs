@@ -17,6 +17,7 @@
 //! assert!(r.final_r() > 0.1);
 //! ```
 
+pub mod baseline;
 pub mod closed_loop;
 pub mod iso7401;
 pub mod optimise;
@@ -56,6 +57,11 @@ skidpad_core::named_enum! {
         None = "none",
         /// MCS active steering.
         Mcs = "mcs",
+        /// Yaw-rate tracking: the driver's angle as feedforward plus PI feedback
+        /// ([`baseline`]).
+        Pi = "pi",
+        /// LQR with integral action designed on the linear model ([`baseline`]).
+        Lqr = "lqr",
     }
 }
 
@@ -161,6 +167,8 @@ pub enum Control {
     Open(OpenPlant),
     /// MCS active steering (boxed: it holds two cars).
     Mcs(Box<McsConfig>),
+    /// A baseline controller (PI or LQR) on the real plant ([`baseline`]).
+    Baseline(Box<baseline::BaselineConfig>),
 }
 
 /// One manoeuvre.
@@ -208,9 +216,59 @@ impl SimSpec {
 
     /// Which controller.
     pub fn controller(&self) -> Controller {
-        match self.control {
+        match &self.control {
             Control::Open(_) => Controller::None,
             Control::Mcs(_) => Controller::Mcs,
+            Control::Baseline(b) => match b.law {
+                baseline::Law::Pi(_) => Controller::Pi,
+                baseline::Law::Lqr(_) => Controller::Lqr,
+            },
+        }
+    }
+
+    /// With the baseline controller `cfg` (on the real plant).
+    pub fn with_baseline(mut self, cfg: baseline::BaselineConfig) -> Self {
+        self.control = Control::Baseline(Box::new(cfg));
+        self
+    }
+
+    /// The baseline controller's configuration, if one is used.
+    pub fn baseline(&self) -> Option<&baseline::BaselineConfig> {
+        match &self.control {
+            Control::Baseline(b) => Some(b),
+            _ => None,
+        }
+    }
+
+    /// Whether a controller (MCS or a baseline) acts through the steering actuator.
+    pub fn has_controller(&self) -> bool {
+        !matches!(self.control, Control::Open(_))
+    }
+
+    /// The car the controller is designed on, if set (`None`: the plant car, or no controller).
+    pub fn design_car(&self) -> Option<&Car> {
+        match &self.control {
+            Control::Open(_) => None,
+            Control::Mcs(m) => m.design_car.as_ref(),
+            Control::Baseline(b) => b.design_car.as_ref(),
+        }
+    }
+
+    /// Sets the car the controller is designed on (no effect without a controller).
+    pub fn set_design_car(&mut self, car: Car) {
+        match &mut self.control {
+            Control::Open(_) => {}
+            Control::Mcs(m) => m.design_car = Some(car),
+            Control::Baseline(b) => b.design_car = Some(car),
+        }
+    }
+
+    /// Sets the integral anti-windup of the controller (no effect without a controller).
+    pub fn set_anti_windup(&mut self, a: AntiWindup) {
+        match &mut self.control {
+            Control::Open(_) => {}
+            Control::Mcs(m) => m.anti_windup = a,
+            Control::Baseline(b) => b.anti_windup = a,
         }
     }
 
@@ -219,6 +277,7 @@ impl SimSpec {
         match &self.control {
             Control::Open(p) => (*p).into(),
             Control::Mcs(m) => m.plant,
+            Control::Baseline(_) => Plant::Real,
         }
     }
 
@@ -226,7 +285,7 @@ impl SimSpec {
     pub fn mcs(&self) -> Option<&McsConfig> {
         match &self.control {
             Control::Mcs(m) => Some(m),
-            Control::Open(_) => None,
+            _ => None,
         }
     }
 
@@ -234,7 +293,7 @@ impl SimSpec {
     pub fn mcs_mut(&mut self) -> Option<&mut McsConfig> {
         match &mut self.control {
             Control::Mcs(m) => Some(m),
-            Control::Open(_) => None,
+            _ => None,
         }
     }
 }
@@ -274,9 +333,12 @@ pub enum SteerError {
     /// The closed loop's eigenvalues could not be computed.
     #[error("closed-loop eigenvalues could not be computed")]
     Eigenvalues,
+    /// The baseline controller cannot be designed.
+    #[error(transparent)]
+    Baseline(#[from] baseline::BaselineError),
 }
 
-/// RMS tracking errors of a run with MCS.
+/// RMS tracking errors of a run with a controller.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Tracking {
     /// RMS of `β − β_m` \[rad\].
@@ -345,9 +407,9 @@ pub struct Series {
     /// Ground-plane position Y \[m\].
     #[serde(rename = "Y")]
     pub y: Vec<f64>,
-    /// Reference `β_m` (with MCS).
+    /// Reference `β_m` (with a controller).
     pub beta_ref: Vec<f64>,
-    /// Reference `r_m` (with MCS).
+    /// Reference `r_m` (with a controller).
     pub r_ref: Vec<f64>,
     /// Effective gain `K₁` (with MCS).
     pub k1: Vec<f64>,
@@ -379,11 +441,13 @@ pub struct CarRun {
     pub saturated_time: f64,
     /// First time `|β|` passed the sideslip limit, if it did.
     pub lost_control_at: Option<f64>,
-    /// RMS of `β − β_m` and `r − r_m` over the run (with MCS).
+    /// RMS of `β − β_m` and `r − r_m` over the run (with a controller).
     pub rms_tracking: Option<Tracking>,
     /// The `C_e` used (with MCS).
     pub c_e: Option<Vec<f64>>,
-    /// Final tracking error `x_m − x` in the controller's coordinates (with MCS).
+    /// The designed baseline controller: gains, target bound (with PI or LQR).
+    pub baseline: Option<baseline::BaselineDesign>,
+    /// Final tracking error `x_m − x` in the controller's coordinates (with a controller).
     pub final_tracking_error: Option<[f64; 2]>,
     /// The simulated system's whole final state, in its own state order.
     pub final_y: Vec<f64>,
@@ -511,6 +575,14 @@ pub fn system_for(spec: &SimSpec) -> Result<CarSystem, SteerError> {
                 None => sys,
             }
         }
+        Control::Baseline(b) => {
+            if let Some(d) = &b.design_car {
+                d.validate()?;
+            }
+            let design = baseline::design(&spec.car, b)?;
+            CarSystem::with_baseline(spec.car, spec.controller(), design)
+                .with_anti_windup(b.anti_windup)
+        }
     })
 }
 
@@ -601,12 +673,14 @@ pub fn run(spec: &SimSpec) -> Result<CarRun, SteerError> {
             saturated_time += t - t0;
         }
         last = Some((*t, df, out.saturation.any()));
-        if let (Some((bm, rm)), Some(g)) = (sys.reference_beta_r(y, v), out.gains) {
-            s.beta_ref.push(bm);
-            s.r_ref.push(rm);
+        if let Some(g) = out.gains {
             s.k1.push(g[0]);
             s.k2.push(g[1]);
             s.k_r.push(g[2]);
+        }
+        if let Some((bm, rm)) = sys.reference_beta_r(y, v) {
+            s.beta_ref.push(bm);
+            s.r_ref.push(rm);
             e_b += (beta - bm).powi(2);
             e_r += (r - rm).powi(2);
             cnt += 1;
@@ -639,6 +713,7 @@ pub fn run(spec: &SimSpec) -> Result<CarRun, SteerError> {
         lost_control_at,
         rms_tracking,
         c_e: sys.design().map(|d| d.c_e.clone()),
+        baseline: sys.baseline().cloned(),
         final_tracking_error,
         final_y: last,
         stats: traj.stats,

@@ -2,7 +2,10 @@
 //!
 //! - [`sweep`]: grids or seeded Monte Carlo samples of manoeuvres, run in parallel (rayon),
 //!   one typed [`sweep::Row`] per run, streamed to CSV in run order, resumable and shardable;
-//! - [`mod@robustness`]: a controller with fixed weights on perturbed cars, against open loop;
+//! - [`mod@robustness`]: controllers with fixed weights on perturbed cars, against open loop;
+//! - [`mod@standard`]: the standard tests (ISO 7401 at its level, sine with dwell) of one car;
+//! - [`mod@compare`]: open loop, MCS, PI and LQR side by side on the paper's steps, the
+//!   standard tests and (with [`mod@robustness`]) the perturbed cars;
 //! - [`mod@spin_map`]: brute-force spin/no-spin over `(δ, V)` against the fold curve;
 //! - [`mod@bench`]: the standard problems timed with warm-up and repeats.
 //!
@@ -20,8 +23,10 @@
 //! ```
 
 pub mod bench;
+pub mod compare;
 pub mod robustness;
 pub mod spin_map;
+pub mod standard;
 pub mod sweep;
 
 pub use robustness::{robustness, LoopSummary, Robustness};

@@ -23,6 +23,12 @@ pub struct Robustness {
     pub mcs: Vec<Row>,
     /// The same with the nominal car's limited actuator.
     pub mcs_limited: Vec<Row>,
+    /// PI yaw-rate control (default gains and friction bound, designed on the nominal car)
+    /// with the limited actuator.
+    pub pi_limited: Vec<Row>,
+    /// LQR with integral action (default weights and friction bound, designed on the nominal
+    /// car) with the limited actuator.
+    pub lqr_limited: Vec<Row>,
 }
 
 /// Counts of one loop of the study.
@@ -65,7 +71,8 @@ impl LoopSummary {
 /// scale 0.7–1.3, speed 10–40 m/s), each given a `δ = 0.03` rad step for 6 s from rest, open
 /// loop and with MCS (real plant, linear reference, default weights, designed once on the
 /// nominal car: reference model, `P`, `C_e` and measurement map at its speed), with the ideal
-/// and with the nominal car's limited actuator, in parallel. Metrics on a 0.05 s grid.
+/// and with the nominal car's limited actuator, and with the PI and LQR baselines (designed on
+/// the nominal car, limited actuator), in parallel. Metrics on a 0.05 s grid.
 pub fn robustness(nominal: &Car, samples: u64, seed: u64) -> Robustness {
     let (delta, t_end) = (0.03, 6.0);
     let design = Design::MonteCarlo {
@@ -102,6 +109,13 @@ pub fn robustness(nominal: &Car, samples: u64, seed: u64) -> Robustness {
     }
     let mut mcs = mcs_limited.clone();
     mcs.car.actuator = skidpad_vehicle::Actuator::IDEAL;
+    let baseline = |cfg: skidpad_steer::baseline::BaselineConfig| {
+        let mut s = open.clone().with_baseline(cfg);
+        s.set_design_car(*nominal);
+        s
+    };
+    let pi = baseline(skidpad_steer::baseline::BaselineConfig::pi());
+    let lqr = baseline(skidpad_steer::baseline::BaselineConfig::lqr());
     let rows = |base: &SimSpec| -> Vec<Row> {
         (0..samples)
             .into_par_iter()
@@ -112,6 +126,8 @@ pub fn robustness(nominal: &Car, samples: u64, seed: u64) -> Robustness {
         open: rows(&open),
         mcs: rows(&mcs),
         mcs_limited: rows(&mcs_limited),
+        pi_limited: rows(&pi),
+        lqr_limited: rows(&lqr),
         design: design.clone(),
         delta,
         t_end,
