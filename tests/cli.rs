@@ -1580,6 +1580,38 @@ fn simulate_with_the_baseline_controllers() {
     ]);
     assert_eq!(doc["controller"], "lqr");
     assert!(doc["metrics"]["yaw_rate_response_time"].as_f64().unwrap() > 0.0);
+    // --out of the standard tests: the run and its figure; the sine with dwell's table (header
+    // only for a car that cannot reach 0.3 g, said on stderr).
+    let dir = tmpdir("iso7401_out");
+    let out = skidpad(&[
+        "test",
+        "iso7401",
+        "--road",
+        "hfr",
+        "--controller",
+        "pi",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(out.status.success());
+    for f in ["iso7401.csv", "iso7401.svg", "iso7401.png"] {
+        assert!(dir.join(f).exists(), "{f}");
+    }
+    let csv = std::fs::read_to_string(dir.join("iso7401.csv")).unwrap();
+    assert!(csv.starts_with("t,beta,r,delta,delta_f,X,Y,a_y,beta_ref,r_ref\n"));
+    let dir = tmpdir("swd_out");
+    let out = skidpad(&[
+        "test",
+        "sine-dwell",
+        "--road",
+        "lfr",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(out.status.success());
+    let csv = std::fs::read_to_string(dir.join("sine_dwell.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 1);
+    assert!(String::from_utf8_lossy(&out.stderr).contains("cannot reach 0.3 g"));
 }
 
 #[test]

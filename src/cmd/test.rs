@@ -48,6 +48,9 @@ pub struct SineDwellArgs {
     /// Print one JSON document.
     #[arg(long)]
     pub json: bool,
+    /// Write `sine_dwell.csv` (one row per run) and the figure (SVG, PNG) into this folder.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
 }
 
 /// Arguments of `skidpad test iso7401`.
@@ -76,6 +79,10 @@ pub struct Iso7401Args {
     /// Print one JSON document.
     #[arg(long)]
     pub json: bool,
+    /// Write the run (`iso7401.csv`: t, beta, r, delta, delta_f, X, Y, a_y, ...) and the figure
+    /// (SVG, PNG) into this folder.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
 }
 
 /// Arguments of `skidpad test iso4138`.
@@ -221,8 +228,25 @@ fn run_iso7401(a: &Iso7401Args) -> Result<(), CliError> {
         },
     );
     base.control = crate::cli::default_control(a.controller);
+    if let Some(dir) = &a.out {
+        prepare_out_dir(dir)?;
+    }
     let (r, m) = iso7401(&car, &base, amplitude, a.ramp, a.t_end).map_err(CliError::runtime)?;
     let m = m.map_err(CliError::runtime)?;
+    if let Some(dir) = &a.out {
+        skidpad_output::write_run(dir, "iso7401", &r).map_err(CliError::runtime)?;
+        let fig = skidpad_output::iso7401_figure(
+            &format!(
+                "ISO 7401 step steer, {name}, V = {} m/s, {}, δ = {:.4} rad",
+                car.vehicle.speed,
+                controller_text(a.controller),
+                amplitude
+            ),
+            &r,
+            &m,
+        );
+        render(&fig, &dir.join("iso7401")).map_err(CliError::runtime)?;
+    }
     note(&format!(
         "skidpad test iso7401: amplitude {} rad: {how}; {} RHS evaluations, {} steps",
         amplitude, r.stats.rhs_evals, r.stats.accepted_steps
@@ -286,7 +310,28 @@ fn run_sine_dwell(a: &SineDwellArgs) -> Result<(), CliError> {
         },
     );
     base.control = crate::cli::default_control(a.controller);
+    if let Some(dir) = &a.out {
+        prepare_out_dir(dir)?;
+    }
     let t = swd::sine_with_dwell(&car, &base).map_err(CliError::runtime)?;
+    if let Some(dir) = &a.out {
+        skidpad_output::write_swd(&dir.join("sine_dwell.csv"), &t).map_err(CliError::runtime)?;
+        if t.benchmark.a.is_some() {
+            let fig = skidpad_output::swd_figure(
+                &format!(
+                    "Sine with dwell, {name}, {}",
+                    match a.controller {
+                        Controller::None => "open loop".to_string(),
+                        c => c.as_str().to_uppercase(),
+                    }
+                ),
+                &t,
+            );
+            render(&fig, &dir.join("sine_dwell")).map_err(CliError::runtime)?;
+        } else {
+            note("skidpad test sine-dwell: no figure: the car cannot reach 0.3 g, so there are no runs (sine_dwell.csv has the header only)");
+        }
+    }
     if a.json {
         print_json(&json!({
             "car": name,

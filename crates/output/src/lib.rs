@@ -22,6 +22,7 @@ pub mod json;
 mod map;
 mod portrait;
 mod run;
+mod standard;
 pub mod text;
 mod tyre;
 
@@ -32,6 +33,7 @@ pub use map::{
 };
 pub use portrait::{portrait_figure, write_separatrices};
 pub use run::{run_figure, write_run};
+pub use standard::{iso7401_figure, swd_figure, write_swd};
 pub use tyre::{axle_figure, tir_figure, tir_points, write_tir_points};
 
 /// A JSON object of named values (`{"beta": …, "r": …}`).

@@ -58,6 +58,11 @@ pub struct SwdRun {
     pub peak_yaw_rate: f64,
     /// Passed every criterion that applies.
     pub pass: bool,
+    /// Completion of steer \[s\] (the run's time; the beginning of steer is 0.5 s).
+    pub cos: f64,
+    /// The run's samples `(t, handwheel angle, r)` every 5 ms, for figures (not in JSON).
+    #[serde(skip)]
+    pub trace: Vec<(f64, f64, f64)>,
 }
 
 /// The whole test.
@@ -214,6 +219,12 @@ pub fn swd_run(car: &Car, base: &SimSpec, amp: f64, multiple: f64) -> Result<Swd
     if multiple >= 5.0 - 1e-9 {
         pass &= lat.is_some_and(|d| d >= 1.83);
     }
+    let trace =
+        s.t.iter()
+            .zip(&s.delta)
+            .zip(&s.r)
+            .map(|((t, d), r)| (*t, d * car.steering_ratio, *r))
+            .collect();
     Ok(SwdRun {
         amplitude: amp,
         multiple,
@@ -223,6 +234,8 @@ pub fn swd_run(car: &Car, base: &SimSpec, amp: f64, multiple: f64) -> Result<Swd
         lateral_displacement: lat,
         peak_yaw_rate: peak,
         pass,
+        cos,
+        trace,
     })
 }
 
