@@ -21,6 +21,7 @@ pub mod baseline;
 pub mod closed_loop;
 pub mod iso7401;
 pub mod optimise;
+pub mod options;
 pub mod steady;
 pub mod steering;
 pub mod swd;
