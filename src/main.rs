@@ -39,7 +39,7 @@ struct Cli {
 enum Command {
     /// Continue the car's equilibria in one parameter (MATCONT-style table of special points).
     Continue(continue_::ContinueArgs),
-    /// Simulate a manoeuvre, open loop or with MCS active steering.
+    /// Simulate a manoeuvre, open loop or with active steering (MCS, PI or LQR).
     Simulate(cli::SimulateArgs),
     /// Time the standard problems (warm-up, repeats, median and minimum, RHS statistics).
     Bench(bench::BenchArgs),
@@ -52,7 +52,8 @@ enum Command {
     /// Tyre characteristics: a .tir file on a grid (--tir), a car's axles (--vehicle), or the
     /// paper's Fig. 4.
     Tire(tire::TireArgs),
-    /// Standard vehicle tests from the model (iso4138: steady-state circular driving).
+    /// Standard vehicle tests: iso4138 (steady-state circular driving), iso7401 (step steer),
+    /// sine-dwell (FMVSS 126 / UN R140).
     Test(test::TestArgs),
     /// Reproduce the paper's figures and write a report.
     Paper {

@@ -43,15 +43,16 @@ pub struct SimulateArgs {
     /// lqr.
     #[arg(long, allow_hyphen_values = true)]
     pub lqr_r: Option<f64>,
-    /// Friction bound of the PI/LQR yaw-rate target, as a fraction of the design car's steady
-    /// limit a_max/V, or `none` [default: 0.85]. Only with --controller pi or lqr.
+    /// Friction bound of the PI/LQR yaw-rate target, as a fraction in (0, 10] of the design
+    /// car's steady limit a_max/V, or `none` [default: 0.85]. Only with --controller pi or lqr.
     #[arg(long, allow_hyphen_values = true)]
     pub yaw_limit: Option<String>,
     /// MCS reference model: linear (the linearised canonical model; the default) or nonlinear
     /// (HFR car). Only with --controller mcs.
     #[arg(long)]
     pub reference: Option<Reference>,
-    /// Plant: canonical (Eq. 10), real (Eqs. 1-3) or untransformed (MCS in (beta, r), Fig. 11).
+    /// Plant: canonical (Eq. 10), real (Eqs. 1-3) or untransformed (MCS in (beta, r), Fig. 11);
+    /// PI and LQR act on the real plant.
     #[arg(long, default_value = "real")]
     pub plant: Plant,
     /// End time [s].
@@ -87,8 +88,8 @@ pub struct SimulateArgs {
     #[arg(long, allow_hyphen_values = true)]
     pub c_e: Option<String>,
     /// Steering actuator: limited (angle limit, rate limit, servo lag; the car file's
-    /// `[actuator]`, defaults 0.5 rad, 0.4 rad/s, 0.02 s) or ideal (no limits). Only with
-    /// --controller mcs [default: the car's, limited for the built-in cars].
+    /// `[actuator]`, defaults 0.5 rad, 0.4 rad/s, 0.02 s) or ideal (no limits). Only with a
+    /// controller (mcs, pi, lqr) [default: the car's, limited for the built-in cars].
     #[arg(long)]
     pub actuator: Option<ActuatorModel>,
     /// Road-wheel angle limit of the actuator [rad]. Only with a limited actuator.
@@ -100,9 +101,9 @@ pub struct SimulateArgs {
     /// Servo time constant of the actuator [s]. Only with a limited actuator.
     #[arg(long, allow_hyphen_values = true)]
     pub actuator_lag: Option<f64>,
-    /// MCS integral anti-windup under actuator saturation: conditional (freeze the integral
-    /// gains while a limit acts and adaptation pushes into it) or none. Only with a limited
-    /// actuator [default: conditional].
+    /// Integral anti-windup under actuator saturation (MCS's integral gains, PI's and LQR's
+    /// integral): conditional (freeze the integral while a limit acts and it pushes into it)
+    /// or none. Only with a controller and a limited actuator [default: conditional].
     #[arg(long)]
     pub anti_windup: Option<AntiWindup>,
     /// Loss of control: |beta| beyond this angle [rad] gives the status lost_control
@@ -112,7 +113,8 @@ pub struct SimulateArgs {
     /// Print one JSON document on stdout.
     #[arg(long)]
     pub json: bool,
-    /// Write the series as CSV and the plots as SVG and PNG into this folder.
+    /// Write into this folder: `simulate`, the series as CSV and the plots as SVG and PNG;
+    /// `sweep`, the status figure (SVG, PNG).
     #[arg(long)]
     pub out: Option<PathBuf>,
 }

@@ -76,7 +76,15 @@ pub fn run_sweep(a: &SweepArgs) -> Result<(), CliError> {
                 "--design chooses where the controller is designed: it needs --controller mcs, pi or lqr"
             ))
         }
-        Some(DesignMode::Nominal) => base.set_design_car(car),
+        Some(DesignMode::Nominal) => {
+            base.set_design_car(car);
+            // One design for every run: if it cannot be made, no run can; say so once.
+            if let Err(e) = skidpad_steer::system_for(&base) {
+                return Err(CliError::usage(anyhow::anyhow!(
+                    "--design nominal: the controller cannot be designed on the base car: {e}"
+                )));
+            }
+        }
         _ => {}
     }
     if let Some(dir) = &a.sim.out {

@@ -1,5 +1,6 @@
-//! `skidpad test`: standard vehicle tests computed from the model. `iso4138`: steady-state
-//! circular driving (constant speed, increasing steer) from the equilibrium branch.
+//! `skidpad test`: standard vehicle tests. `iso4138`: steady-state circular driving
+//! (constant speed, increasing steer) from the equilibrium branch; `iso7401`: step steer;
+//! `sine-dwell`: FMVSS 126 / UN R140.
 
 use crate::cli::{note, out, prepare_out_dir, print_json, CarArgs, CliError, OperatingPoint};
 use clap::{Args, Subcommand};
@@ -231,16 +232,22 @@ fn run_iso7401(a: &Iso7401Args) -> Result<(), CliError> {
     if let Some(dir) = &a.out {
         prepare_out_dir(dir)?;
     }
-    let (r, m) = iso7401(&car, &base, amplitude, a.ramp, a.t_end).map_err(CliError::runtime)?;
+    let (r, m) = iso7401(&car, &base, amplitude, a.ramp, a.t_end).map_err(|e| match e {
+        StandardError::Steer(e) => steer_error(e),
+        e => CliError::runtime(e),
+    })?;
     let m = m.map_err(CliError::runtime)?;
     if let Some(dir) = &a.out {
         skidpad_output::write_run(dir, "iso7401", &r).map_err(CliError::runtime)?;
         let fig = skidpad_output::iso7401_figure(
             &format!(
-                "ISO 7401 step steer, {name}, V = {} m/s, {}, δ = {:.4} rad",
+                "ISO 7401 step steer, {name}, V = {} m/s, {}, δ = {:.3}°",
                 car.vehicle.speed,
-                controller_text(a.controller),
-                amplitude
+                match a.controller {
+                    Controller::None => "open loop".to_string(),
+                    c => c.as_str().to_uppercase(),
+                },
+                amplitude.to_degrees()
             ),
             &r,
             &m,
@@ -313,7 +320,7 @@ fn run_sine_dwell(a: &SineDwellArgs) -> Result<(), CliError> {
     if let Some(dir) = &a.out {
         prepare_out_dir(dir)?;
     }
-    let t = swd::sine_with_dwell(&car, &base).map_err(CliError::runtime)?;
+    let t = swd::sine_with_dwell(&car, &base).map_err(steer_error)?;
     if let Some(dir) = &a.out {
         skidpad_output::write_swd(&dir.join("sine_dwell.csv"), &t).map_err(CliError::runtime)?;
         if t.benchmark.a.is_some() {
@@ -393,6 +400,16 @@ fn run_sine_dwell(a: &SineDwellArgs) -> Result<(), CliError> {
         }
     }
     out(&s)
+}
+
+/// A manoeuvre's error: a controller that cannot be designed for the car, or an invalid car,
+/// is bad input (exit 2); anything else a runtime failure.
+fn steer_error(e: skidpad_steer::SteerError) -> CliError {
+    use skidpad_steer::SteerError as S;
+    match e {
+        S::Baseline(_) | S::Mcs(_) | S::Vehicle(_) => CliError::usage(e),
+        e => CliError::runtime(e),
+    }
 }
 
 /// How a test's header names the control.

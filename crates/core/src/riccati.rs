@@ -25,17 +25,17 @@ use crate::linalg::{eigenvalues, Lu};
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum RiccatiError {
     /// Sizes do not fit, or an entry is not finite.
-    #[error("Riccati equation: {0}")]
+    #[error("LQR design: {0}")]
     Input(&'static str),
     /// `R` is not symmetric positive definite.
-    #[error("Riccati equation: R must be symmetric positive definite")]
+    #[error("LQR design: R must be symmetric positive definite")]
     R,
     /// The Hamiltonian has eigenvalues on the imaginary axis (the pair `(A, B)` is not
     /// stabilisable or `(Q, A)` not detectable) or the iteration did not converge.
-    #[error("Riccati equation: no stabilising solution ((A, B) not stabilisable or (Q, A) not detectable)")]
+    #[error("LQR design: no stabilising solution of the Riccati equation found ((A, B) not stabilisable, (Q, A) not detectable, or the weights too badly scaled)")]
     NoSolution,
     /// The solution found does not satisfy the equation to round-off.
-    #[error("Riccati equation: residual {residual:e} after refinement")]
+    #[error("LQR design: Riccati residual {residual:e} after refinement (the weights may be too badly scaled)")]
     Residual {
         /// Relative residual `‖AᵀX + XA − XBR⁻¹BᵀX + Q‖ / (‖Q‖ + 2‖A‖‖X‖)`.
         residual: f64,

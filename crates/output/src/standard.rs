@@ -102,9 +102,27 @@ pub fn iso7401_figure(title: &str, run: &CarRun, m: &StepMetrics) -> Figure {
         MarkerShape::Square,
         1,
     ));
+    // The time origin (50 % of the input) in every panel, and the transient in view.
+    let x_end = t1.min(m.t0 + 4.0);
+    let mut panels = vec![steer, yaw, lat];
+    for p in &mut panels {
+        let (lo, hi) = p
+            .series
+            .iter()
+            .flat_map(|s| s.points.iter().map(|q| q.1))
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), y| {
+                (a.min(y), b.max(y))
+            });
+        p.series.push(Series {
+            label: Some("t₀: 50 % of the input".into()),
+            points: vec![(m.t0, lo), (m.t0, hi)],
+            style: LineStyle::dashed(5),
+        });
+        p.x_range = Some((t0, x_end));
+    }
     Figure {
         title: title.into(),
-        panels: vec![steer, yaw, lat],
+        panels,
         columns: 3,
         size: (DOUBLE_COLUMN, 420),
         key: Vec::new(),
@@ -113,10 +131,9 @@ pub fn iso7401_figure(title: &str, run: &CarRun, m: &StepMetrics) -> Figure {
 
 /// The sine-with-dwell figure: the yaw-rate ratios at 1.0 s and 1.75 s after the completion
 /// of steer and the lateral displacement at 1.07 s against the amplitude (in units of `A`),
-/// with their limits, for the runs the car held; and the yaw rate of the largest runs against
+/// with their limits (a cross where a run spun before the measurement); and the yaw rate of the largest runs against
 /// time. Runs to the left (positive first steer) and to the right in two colours.
 pub fn swd_figure(title: &str, t: &SineWithDwell) -> Figure {
-    let held = |r: &&skidpad_steer::swd::SwdRun| r.status == "completed";
     let side = |left: bool| move |r: &&skidpad_steer::swd::SwdRun| (r.amplitude > 0.0) == left;
     let kmax = t.runs.iter().map(|r| r.multiple).fold(1.5_f64, f64::max);
     let mut panels = Vec::new();
@@ -147,13 +164,21 @@ pub fn swd_figure(title: &str, t: &SineWithDwell) -> Figure {
             if ratio { "ratio [%]" } else { "Y [m]" },
         );
         let scale = if ratio { 100.0 } else { 1.0 };
+        // Runs without the measurement (spun before it) as crosses on the limit line.
+        for r in t
+            .runs
+            .iter()
+            .filter(|r| get(r).is_none() && r.multiple >= from - 1e-9)
+        {
+            p.markers
+                .push(Marker::new((r.multiple, scale * limit), "", 3).shape(MarkerShape::Cross));
+        }
         // The two directions nearly coincide for a symmetric car: the right-hand runs dashed
         // with open markers, drawn over the left-hand ones.
         for (left, color, label) in [(true, 0, "left"), (false, 1, "right")] {
             let pts: Vec<(f64, f64)> = t
                 .runs
                 .iter()
-                .filter(held)
                 .filter(side(left))
                 .filter_map(|r| get(r).map(|v| (r.multiple, scale * v)))
                 .collect();
@@ -227,28 +252,34 @@ pub fn swd_figure(title: &str, t: &SineWithDwell) -> Figure {
         }
     }
     panels.push(yaw);
-    let not_held = t.runs.iter().filter(|r| r.status != "completed").count();
+    let spun = t.runs.iter().filter(|r| r.status == "spun").count();
     Figure {
         title: format!(
-            "{title}: {} of {} runs passed, {not_held} not held (not in the ratio panels)",
+            "{title}, A = {:.2}° of handwheel: {} of {} runs pass FMVSS 126, {spun} spun",
+            t.benchmark.a.unwrap_or(f64::NAN).to_degrees(),
             t.runs.iter().filter(|r| r.pass).count(),
             t.runs.len()
         ),
         panels,
         columns: 2,
         size: (DOUBLE_COLUMN, 820),
-        key: Vec::new(),
+        key: vec![Key::marker(
+            "no measurement (spun before it)",
+            MarkerShape::Cross,
+            3,
+        )],
     }
 }
 
-/// Writes the sine-with-dwell runs as CSV: amplitude (handwheel rad, and in units of `A`),
-/// status, the two yaw-rate ratios, the lateral displacement, the peak yaw rate, pass.
+/// Writes the sine-with-dwell runs as CSV: amplitude (handwheel degrees, and in units of `A`),
+/// status, the two yaw-rate ratios, the lateral displacement, the peak yaw rate, the FMVSS 126
+/// verdict, whether |β| passed the sideslip limit, applied over driver road-wheel angle.
 pub fn write_swd(path: &Path, t: &SineWithDwell) -> Result<(), ReportError> {
     let opt = |v: Option<f64>| v.map_or(Value::Missing, Value::Num);
     write_table(
         path,
         &[
-            "amplitude_hw",
+            "amplitude_hw_deg",
             "multiple",
             "status",
             "ratio_1_0",
@@ -256,17 +287,21 @@ pub fn write_swd(path: &Path, t: &SineWithDwell) -> Result<(), ReportError> {
             "lateral_displacement",
             "peak_yaw_rate",
             "pass",
+            "lost_control",
+            "applied_ratio",
         ],
         t.runs.iter().map(|r| {
             vec![
-                Value::Num(r.amplitude),
+                Value::Num(r.amplitude.to_degrees()),
                 Value::Num(r.multiple),
                 Value::Text(r.status.clone()),
                 opt(r.ratio_1_0),
                 opt(r.ratio_1_75),
                 opt(r.lateral_displacement),
-                Value::Num(r.peak_yaw_rate),
+                r.peak_yaw_rate.map_or(Value::Missing, Value::Num),
                 Value::Bool(r.pass),
+                Value::Bool(r.lost_control),
+                Value::Num(r.applied_ratio),
             ]
         }),
     )

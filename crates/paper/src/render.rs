@@ -1118,33 +1118,24 @@ fn comparison(
 ) -> Result<Vec<PathBuf>, PaperError> {
     use skidpad_core::validate::short;
     use skidpad_steer::baseline::{DEFAULT_LQR, DEFAULT_PI, DEFAULT_YAW_LIMIT};
+    use skidpad_study::compare::ISO7401_T_END;
     let c = &paper.comparison;
     let act = Actuator::DEFAULT;
-    let _ = writeln!(
-        report,
-        "### Controllers compared: open loop, MCS, PI, LQR (`comparison.csv`)\n"
-    );
-    let _ = writeln!(report, "Every controller acts through the same steering actuator (road-wheel angle ≤ {} rad, rate ≤ {} rad/s, servo lag {} s; conditional integration against windup) and is designed on the car it drives, at its speed: **MCS** as in the paper's Sections 4–5 (real plant, linear reference, α = {:e}, β_w = {:e}); **PI** yaw-rate tracking, the driver's angle as feedforward plus K_p = {} s, K_i = {} on the yaw-rate error; **LQR** with integral action on the linear single-track model (Bryson weights q_β = {}, q_r = {}, q_ζ = {}, R = {}). PI and LQR track the car's own linear model, with the yaw-rate target bounded at {} of the friction limit a_max/V (the design car's a_max at its μ, V the current speed) as production yaw controllers bound it; MCS as published has no such bound. The driver's steering reaches the wheels through the actuator (steer-by-wire), so with a controller the actuator's rate limit also acts on the driver's own steering.\n",
+    let mut files = Vec::new();
+    let _ = writeln!(report, "### Controllers compared: open loop, MCS, PI, LQR (`comparison.csv`, `comparison_iso7401.csv`, `comparison_swd.csv`)\n");
+    let _ = writeln!(report, "Every controller acts through the same steering actuator (road-wheel angle ≤ {} rad, rate ≤ {} rad/s, servo lag {} s; conditional integration against windup) and is designed on the car it drives, at its speed: **MCS** as in the paper's Sections 4–5 (real plant, linear reference, α = {:e}, β_w = {:e}); **PI** yaw-rate tracking, the driver's angle as feedforward plus K_p = {} s, K_i = {} on the yaw-rate error; **LQR** with integral action on the linear single-track model (Bryson weights q_β = {}, q_r = {}, q_ζ = {}, R = {}). PI and LQR track the car's own linear model, with the yaw-rate target bounded at {} of the friction limit a_max/V (the design car's a_max at its μ, V the current speed) as production yaw controllers bound it; MCS as published has no such bound, so its target can lie beyond what the tyres give.\n",
         act.max_angle, act.max_rate, act.time_constant,
         DEFAULT_WEIGHTS.alpha, DEFAULT_WEIGHTS.beta_w,
         DEFAULT_PI.kp, DEFAULT_PI.ki,
         short(DEFAULT_LQR.q[0]), short(DEFAULT_LQR.q[1]), short(DEFAULT_LQR.q[2]), short(DEFAULT_LQR.r),
         DEFAULT_YAW_LIMIT);
-    let _ = writeln!(
-        report,
-        "**The paper's step steers** (7 s from rest; the LFR car's fold is at δ = {:.5} rad):\n",
-        paper
-            .fig2
-            .lfr
-            .special_points
-            .iter()
-            .find(|p| p.label == Label::Lp)
-            .map_or(f64::NAN, |p| p.param.abs())
-    );
-    let _ = writeln!(report, "| manoeuvre | controller | outcome | peak abs β [rad] | final r [rad/s] | peak abs δ_f [rad] | peak δ_f rate [rad/s] | saturated [s] | RHS evals |\n|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(report, "**The inputs are not the same for all.** The driver's steering reaches the wheels through the actuator (steer-by-wire), so with a controller the actuator's {} rad/s rate limit also acts on the driver's own steering, while the open-loop car gets the driver's program as given: on the steps below the first {:.2} s of every controlled run are the driver's step being slewed (the peak-rate and saturated columns mostly measure that), and in the sine with dwell the controlled cars receive a cut-down sine (the applied/driver column). A superposition actuator (active front steering, limiting only the controller's correction) is not modelled.\n", act.max_rate, 0.05 / act.max_rate);
+    let _ = writeln!(report, "**The paper's step steers** (7 s from rest; the LFR car's fold is at δ = {:.5} rad; for a run that spun, β and r at the spin are not shown):\n", paper.fig2.lfr.special_points.iter().find(|p| p.label == Label::Lp).map_or(f64::NAN, |p| p.param.abs()));
+    let _ = writeln!(report, "| manoeuvre | controller | outcome | peak abs β [rad] | final r [rad/s] | final r target [rad/s] | peak abs δ_f [rad] | peak δ_f rate [rad/s] | saturated [s] | RHS evals |\n|---|---|---|---|---|---|---|---|---|---|");
     let mut rows = Vec::new();
     let all = c.steps.iter().chain(c.iso7401.iter().map(|t| &t.outcome));
     for o in all.clone() {
+        let spun = matches!(o.status, RunStatus::Spun { .. });
         rows.push(vec![
             Value::Text(o.manoeuvre.clone()),
             Value::Text(o.controller.to_string()),
@@ -1153,8 +1144,17 @@ fn comparison(
                 RunStatus::Spun { t } | RunStatus::LostControl { t } => Value::Num(t),
                 _ => Value::Missing,
             },
-            Value::Num(o.peak_beta),
-            Value::Num(o.final_r),
+            if spun {
+                Value::Missing
+            } else {
+                Value::Num(o.peak_beta)
+            },
+            if spun {
+                Value::Missing
+            } else {
+                Value::Num(o.final_r)
+            },
+            o.final_r_target.map_or(Value::Missing, Value::Num),
             Value::Num(o.peak_delta_f),
             Value::Num(o.peak_delta_f_rate),
             Value::Num(o.saturated_time),
@@ -1171,14 +1171,21 @@ fn comparison(
                 format!("{:.2}", o.saturated_time),
             )
         };
+        let spun = matches!(o.status, RunStatus::Spun { .. });
+        let (b, r) = if spun {
+            ("—".to_string(), "—".to_string())
+        } else {
+            (format!("{:.4}", o.peak_beta), format!("{:+.4}", o.final_r))
+        };
+        let target = o
+            .final_r_target
+            .map_or("—".to_string(), |t| format!("{t:+.4}"));
         let _ = writeln!(
             report,
-            "| {} | {} | {} | {:.4} | {:+.4} | {:.4} | {rate} | {sat} | {} |",
+            "| {} | {} | {} | {b} | {r} | {target} | {:.4} | {rate} | {sat} | {} |",
             o.manoeuvre,
             o.controller,
             outcome_text(&o.status),
-            o.peak_beta,
-            o.final_r,
             o.peak_delta_f,
             o.rhs_evals
         );
@@ -1193,6 +1200,7 @@ fn comparison(
             "t_event",
             "peak_abs_beta",
             "final_r",
+            "final_r_target",
             "peak_abs_delta_f",
             "peak_delta_f_rate",
             "saturated_time",
@@ -1200,21 +1208,47 @@ fn comparison(
         ],
         rows,
     )?;
-    let _ = writeln!(report, "\n**ISO 7401 step steer** (road-wheel ramp over 0.1 s from t = 0.5 s to the open-loop steady turn at a_y = 4 m/s², or at half the car's largest stable a_y when it cannot reach 4 m/s²; {} s, sampled every 1 ms):\n", skidpad_study::compare::ISO7401_T_END);
+    files.push(p);
+    let beyond: Vec<String> = c
+        .steps
+        .iter()
+        .filter(|o| o.controller == "MCS" && o.manoeuvre.starts_with("LFR"))
+        .filter(|o| o.final_r_target.is_some_and(|t| t > 1.1 * o.final_r.abs()))
+        .map(|o| o.manoeuvre.trim_start_matches("LFR step ").to_string())
+        .collect();
+    if !beyond.is_empty() {
+        let _ = writeln!(report, "\nMCS holds the low-friction car past its fold with a target it cannot reach on the steps of {}: the final yaw-rate target is more than 10 % above the yaw rate the car settles to, the rear axle's limit, and the car drifts there under the feedback; PI and LQR stop at their bound.\n", beyond.join(", "));
+    }
+    let _ = writeln!(report, "**ISO 7401 step steer** (road-wheel ramp over 0.1 s from t = 0.5 s to the open-loop steady turn at a_y = 4 m/s², or at half the car's largest stable a_y when it cannot reach 4 m/s²; {ISO7401_T_END} s, sampled every 1 ms; at the paper cars' 20 m/s, not the standard's nominal 80 km/h):\n");
     let _ = writeln!(report, "| car | controller | δ [rad] (open-loop a_y [m/s²]) | outcome | r response time [s] | a_y response time [s] | r peak time [s] | r overshoot | r gain [1/s] |\n|---|---|---|---|---|---|---|---|---|");
+    let mut iso_rows = Vec::new();
     for t in &c.iso7401 {
         let m = match &t.metrics {
-            Ok(m) => format!(
-                "{:.3} | {:.3} | {} | {:.1} % | {:.3}",
-                m.yaw_rate_response_time,
-                m.a_y_response_time,
-                m.yaw_rate_peak_time.map_or("none".into(), |x| format!("{x:.3}")),
-                100.0 * m.yaw_rate_overshoot,
-                m.yaw_rate_gain
-            ),
+            Ok(m) => {
+                iso_rows.push(vec![
+                    Value::Text(t.car.clone()),
+                    Value::Text(t.controller.to_string()),
+                    Value::Num(t.amplitude.0),
+                    Value::Num(t.amplitude.1),
+                    Value::Num(m.yaw_rate_response_time),
+                    Value::Num(m.a_y_response_time),
+                    m.yaw_rate_peak_time.map_or(Value::Missing, Value::Num),
+                    Value::Num(m.yaw_rate_overshoot),
+                    Value::Num(m.yaw_rate_gain),
+                    Value::Num(m.a_y_gain),
+                ]);
+                format!(
+                    "{:.3} | {:.3} | {} | {:.1} % | {:.3}",
+                    m.yaw_rate_response_time,
+                    m.a_y_response_time,
+                    m.yaw_rate_peak_time
+                        .map_or("none".into(), |x| format!("{x:.3}")),
+                    100.0 * m.yaw_rate_overshoot,
+                    m.yaw_rate_gain
+                )
+            }
             Err(skidpad_steer::iso7401::StepError::NotSettled(x)) => format!(
-                "not settled at {} s: r still changed by {:.2} % over the last second | — | — | — | —",
-                skidpad_study::compare::ISO7401_T_END,
+                "not settled at {ISO7401_T_END} s: r still changed by {:.2} % over the last second | — | — | — | —",
                 100.0 * x
             ),
             Err(e) => format!("{e} | — | — | — | —"),
@@ -1229,43 +1263,105 @@ fn comparison(
             outcome_text(&t.outcome.status)
         );
     }
-    let _ = writeln!(report, "\n**Sine with dwell** (FMVSS 126 at 80 km/h, steering ratio 16; pass: yaw-rate ratios ≤ 35 % at 1.0 s and ≤ 20 % at 1.75 s after the completion of steer, lateral displacement ≥ 1.83 m at 1.07 s for runs from 5A):\n");
-    let _ = writeln!(report, "| car | controller | A [deg handwheel] | runs passed | runs not held (spun or lost control) | largest ratio at 1.0 s (held runs) | largest ratio at 1.75 s (held runs) | smallest displacement from 5A [m] (held runs) |\n|---|---|---|---|---|---|---|---|");
+    let p = out.join("comparison_iso7401.csv");
+    write_table(
+        &p,
+        &[
+            "car",
+            "controller",
+            "delta",
+            "a_y_open_loop",
+            "yaw_rate_response_time",
+            "a_y_response_time",
+            "yaw_rate_peak_time",
+            "yaw_rate_overshoot",
+            "yaw_rate_gain",
+            "a_y_gain",
+        ],
+        iso_rows,
+    )?;
+    files.push(p);
+    let _ = writeln!(report, "\n**Sine with dwell** (FMVSS 126 at 80 km/h, steering ratio 16). FMVSS 126's criteria: yaw-rate ratios ≤ 35 % at 1.0 s and ≤ 20 % at 1.75 s after the completion of steer, lateral displacement ≥ 1.83 m at 1.07 s after its beginning for runs from 5A; a run that spun before a measuring time fails. Passing 10° of sideslip is skidpad's loss of control, reported beside the verdict, not part of it. Runs to the left and to the right count separately (for these mirror-symmetric cars they pair up); the test is passed only if every run passes.\n");
+    let _ = writeln!(report, "| car | controller | A [deg handwheel] | runs passing FMVSS 126 | verdict | runs past 10° sideslip | runs spun | largest ratio at 1.0 s (measured runs) | largest ratio at 1.75 s | smallest displacement from 5A [m] | applied / driver angle, largest run |\n|---|---|---|---|---|---|---|---|---|---|---|");
+    let mut swd_rows = Vec::new();
     for d in &c.swd {
         let t = &d.test;
         match t.benchmark.a {
             None => {
-                let _ = writeln!(report, "| {} | {} | none: cannot reach 0.3 g (largest a_y {:.3} m/s² = {:.3} g) | — | — | — | — | — |", d.car, d.controller, t.benchmark.max_a_y, t.benchmark.max_a_y / skidpad_vehicle::GRAVITY);
+                let _ = writeln!(report, "| {} | {} | none: cannot reach 0.3 g (largest a_y {:.3} m/s² = {:.3} g) | — | no test | — | — | — | — | — | — |", d.car, d.controller, t.benchmark.max_a_y, t.benchmark.max_a_y / skidpad_vehicle::GRAVITY);
             }
             Some(a) => {
-                let held: Vec<_> = t.runs.iter().filter(|r| r.status == "completed").collect();
                 let worst = |f: fn(&skidpad_steer::swd::SwdRun) -> Option<f64>| {
-                    held.iter()
-                        .filter_map(|r| f(r))
+                    t.runs
+                        .iter()
+                        .filter_map(f)
                         .max_by(f64::total_cmp)
                         .map_or("—".to_string(), |v| format!("{:.1} %", 100.0 * v))
                 };
-                let lat = held
+                let lat = t
+                    .runs
                     .iter()
                     .filter(|r| r.multiple >= 5.0 - 1e-9)
                     .filter_map(|r| r.lateral_displacement)
                     .min_by(f64::total_cmp)
                     .map_or("—".to_string(), |v| format!("{v:.3}"));
+                let passed = t.runs.iter().filter(|r| r.pass).count();
+                let spun = t.runs.iter().filter(|r| r.status == "spun").count();
+                let lost = t.runs.iter().filter(|r| r.lost_control).count();
+                let applied = t
+                    .runs
+                    .iter()
+                    .max_by(|x, y| x.multiple.total_cmp(&y.multiple))
+                    .map_or(1.0, |r| r.applied_ratio);
                 let _ = writeln!(
                     report,
-                    "| {} | {} | {:.2} | {} of {} | {} | {} | {} | {lat} |",
+                    "| {} | {} | {:.2} | {passed} of {} | {} | {lost} | {spun} | {} | {} | {lat} | {:.2} |",
                     d.car,
                     d.controller,
                     a.to_degrees(),
-                    t.runs.iter().filter(|r| r.pass).count(),
                     t.runs.len(),
-                    t.runs.len() - held.len(),
+                    if passed == t.runs.len() { "pass" } else { "**fail**" },
                     worst(|r| r.ratio_1_0),
                     worst(|r| r.ratio_1_75),
+                    applied
                 );
+                for r in &t.runs {
+                    swd_rows.push(vec![
+                        Value::Text(d.car.clone()),
+                        Value::Text(d.controller.to_string()),
+                        Value::Num(r.amplitude.to_degrees()),
+                        Value::Num(r.multiple),
+                        Value::Text(r.status.clone()),
+                        r.ratio_1_0.map_or(Value::Missing, Value::Num),
+                        r.ratio_1_75.map_or(Value::Missing, Value::Num),
+                        r.lateral_displacement.map_or(Value::Missing, Value::Num),
+                        Value::Bool(r.pass),
+                        Value::Bool(r.lost_control),
+                        Value::Num(r.applied_ratio),
+                    ]);
+                }
             }
         }
     }
+    let p = out.join("comparison_swd.csv");
+    write_table(
+        &p,
+        &[
+            "car",
+            "controller",
+            "amplitude_hw_deg",
+            "multiple",
+            "status",
+            "ratio_1_0",
+            "ratio_1_75",
+            "lateral_displacement",
+            "pass_fmvss126",
+            "lost_control",
+            "applied_ratio",
+        ],
+        swd_rows,
+    )?;
+    files.push(p);
     let controlled: Vec<_> = all.filter(|o| o.controller != "open loop").collect();
     let peak = controlled
         .iter()
@@ -1276,7 +1372,7 @@ fn comparison(
         .map(|o| o.peak_delta_f_rate)
         .fold(0.0_f64, f64::max);
     let _ = writeln!(report, "\nWithin the actuator: over every controlled step and ISO 7401 run above the largest road-wheel angle is {peak:.4} rad (limit {}) and the largest rate {rate:.4} rad/s (limit {}); the sine-with-dwell runs use the same actuator model. The robustness table above has the PI and LQR rows for the perturbed cars.\n", act.max_angle, act.max_rate);
-    Ok(vec![p])
+    Ok(files)
 }
 
 fn write_rows(path: &Path, design: &Design, rows: &[Row]) -> Result<(), PaperError> {
@@ -1327,7 +1423,12 @@ fn robustness(
             if let Some(hi) = lost.iter().map(|r| mu(r)).max_by(f64::total_cmp) {
                 let lo = lost.iter().map(|r| mu(r)).fold(f64::INFINITY, f64::min);
                 let below = rows.iter().filter(|r| mu(r) <= hi).count();
-                notes.push(format!("{name}: the {} runs not held are cars with μ = {lo:.3}–{hi:.3} ({} of the {below} cars with μ ≤ {hi:.3}); the controller's friction bound comes from the nominal μ = 1, so on a slipperier road its yaw-rate target asks for more than the tyres give.", lost.len(), lost.len()));
+                let steer = lost.iter().map(|r| r.peak_delta_f).fold(0.0_f64, f64::max);
+                let sat = lost
+                    .iter()
+                    .map(|r| r.saturated_time)
+                    .fold(0.0_f64, f64::max);
+                notes.push(format!("{name}: the {} runs not held are cars with μ = {lo:.4}–{hi:.4} ({} of the {below} cars with μ ≤ {hi:.4}). The friction bound of the target comes from the nominal μ = 1, so on a slipperier road the target asks more than the tyres give, and the integral winds the steering up against saturated tyres (peak |δ_f| up to {steer:.3} rad) while the actuator's limits act for at most {sat:.2} s: conditional integration stops windup against the actuator, not against the tyres.", lost.len(), lost.len()));
             }
         }
         let median = sum

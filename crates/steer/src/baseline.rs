@@ -79,15 +79,11 @@ pub struct LqrWeights {
 /// `K_i = 0.3` the car spins from 0.03 rad: the steady error leaves the rear axle saturated.
 pub const DEFAULT_PI: PiGains = PiGains { kp: 0.3, ki: 3.0 };
 
-/// Default LQR weights (Bryson's rule): `e_β` up to 0.02 rad, `e_r` up to 0.05 rad/s, `ζ` up to
-/// 0.02 rad, steering correction up to 0.05 rad.
+/// Default LQR weights (Bryson's rule, 1/max²): `e_β` up to 0.02 rad (2500), `e_r` up to
+/// 0.05 rad/s (400), `ζ` up to 0.02 rad (2500), steering correction up to 0.05 rad (400).
 pub const DEFAULT_LQR: LqrWeights = LqrWeights {
-    q: [
-        1.0 / (0.02 * 0.02),
-        1.0 / (0.05 * 0.05),
-        1.0 / (0.02 * 0.02),
-    ],
-    r: 1.0 / (0.05 * 0.05),
+    q: [2500.0, 400.0, 2500.0],
+    r: 400.0,
 };
 
 /// Default friction bound of the yaw-rate target: `η = 0.85` of the design car's limit.
@@ -179,8 +175,17 @@ pub enum BaselineError {
         expected: &'static str,
     },
     /// The LQR design has no solution.
-    #[error("LQR design: {0}")]
+    #[error(transparent)]
     Riccati(#[from] RiccatiError),
+    /// The design car's linear model is unstable at its speed (beyond its critical speed), so
+    /// the reference it gives would grow without bound.
+    #[error("the car's linear model at {speed} m/s is unstable (eigenvalue with real part {abscissa:.4} 1/s: beyond its critical speed), so it is no reference to track; PI and LQR need a car whose straight-ahead driving is stable")]
+    UnstableReference {
+        /// Design speed \[m/s\].
+        speed: f64,
+        /// Largest real part of the model's eigenvalues.
+        abscissa: f64,
+    },
     /// The designed loop is unstable on the design model itself.
     #[error("the {law} design is unstable on the car's linear model (largest real part {abscissa:.4} 1/s)")]
     Unstable {
@@ -219,6 +224,15 @@ pub fn design(car: &Car, cfg: &BaselineConfig) -> Result<BaselineDesign, Baselin
         None => None,
     };
     let (a, b) = linearise(car);
+    let open = skidpad_core::linalg::eigenvalues(&a, 2)
+        .map(|e| e.iter().map(|e| e.re).fold(f64::NEG_INFINITY, f64::max))
+        .unwrap_or(f64::INFINITY);
+    if open.is_nan() || open >= 0.0 {
+        return Err(BaselineError::UnstableReference {
+            speed: car.vehicle.speed,
+            abscissa: open,
+        });
+    }
     // The augmented design model [e_β, e_r, ζ].
     let aa = [a[0], a[1], 0.0, a[2], a[3], 0.0, 0.0, 1.0, 0.0];
     let ba = [b[0], b[1], 0.0];

@@ -337,6 +337,16 @@ pub enum SteerError {
     /// The baseline controller cannot be designed.
     #[error(transparent)]
     Baseline(#[from] baseline::BaselineError),
+    /// A run a test depends on failed numerically.
+    #[error("{what} failed at t = {t} s: {reason}")]
+    RunFailed {
+        /// Which run.
+        what: &'static str,
+        /// Time reached \[s\].
+        t: f64,
+        /// The integrator's reason.
+        reason: String,
+    },
 }
 
 /// RMS tracking errors of a run with a controller.

@@ -54,10 +54,19 @@ pub struct SwdRun {
     pub ratio_1_75: Option<f64>,
     /// Lateral displacement at BOS + 1.07 s, in the direction of the first steer \[m\].
     pub lateral_displacement: Option<f64>,
-    /// The first peak yaw rate after the steering reversal \[rad/s\].
-    pub peak_yaw_rate: f64,
-    /// Passed every criterion that applies.
+    /// The first peak yaw rate after the steering reversal \[rad/s\] (`None` when the yaw rate
+    /// never reverses: then the ratios do not exist and the run fails).
+    pub peak_yaw_rate: Option<f64>,
+    /// Passed every criterion of FMVSS 126 that applies (the yaw-rate ratios and, from 5A, the
+    /// lateral displacement; a run that spun before a measuring time fails it). Passing the
+    /// sideslip limit is not an FMVSS criterion: see `lost_control`.
     pub pass: bool,
+    /// `|β|` passed the run's sideslip limit (skidpad's loss of control, reported beside the
+    /// FMVSS verdict).
+    pub lost_control: bool,
+    /// Largest applied road-wheel angle over the driver's largest road-wheel angle: below 1
+    /// when an actuator's rate limit cuts the driver's sine.
+    pub applied_ratio: f64,
     /// Completion of steer \[s\] (the run's time; the beginning of steer is 0.5 s).
     pub cos: f64,
     /// The run's samples `(t, handwheel angle, r)` every 5 ms, for figures (not in JSON).
@@ -126,6 +135,15 @@ pub fn benchmark(car: &Car, base: &SimSpec) -> Result<Benchmark, SteerError> {
         duration,
     );
     let r = run(&spec)?;
+    // A numerical failure is not a property of the car: reported, not turned into "cannot
+    // reach 0.3 g".
+    if let RunStatus::Failed { t, reason } = &r.status {
+        return Err(SteerError::RunFailed {
+            what: "the slowly increasing steer",
+            t: *t,
+            reason: reason.to_string(),
+        });
+    }
     let s = &r.series;
     let (mut sx, mut sy, mut sxx, mut sxy, mut n) = (0.0, 0.0, 0.0, 0.0, 0usize);
     let mut max_a_y: f64 = 0.0;
@@ -190,6 +208,13 @@ pub fn swd_run(car: &Car, base: &SimSpec, amp: f64, multiple: f64) -> Result<Swd
     let (rows, cos) = program(amp / car.steering_ratio, bos);
     let spec = spec_for(car, base, Steering::Table(rows), cos + 2.5);
     let r = run(&spec)?;
+    if let RunStatus::Failed { t, reason } = &r.status {
+        return Err(SteerError::RunFailed {
+            what: "a sine-with-dwell run",
+            t: *t,
+            reason: reason.to_string(),
+        });
+    }
     let s = &r.series;
     // The first peak of the yaw rate after the reversal: the largest |r| of the dwell's sign.
     let sign = -amp.signum();
@@ -214,8 +239,8 @@ pub fn swd_run(car: &Car, base: &SimSpec, amp: f64, multiple: f64) -> Result<Swd
                 .map(|(y, y0)| amp.signum() * (y - y0))
         })
         .flatten();
-    let completed = matches!(r.status, RunStatus::Completed);
-    let mut pass = completed && r1.is_some_and(|v| v <= 0.35) && r175.is_some_and(|v| v <= 0.20);
+    let mut pass = r1.is_some_and(|v| v <= 0.35) && r175.is_some_and(|v| v <= 0.20);
+    let driver = s.delta.iter().fold(0.0_f64, |m, d| m.max(d.abs()));
     if multiple >= 5.0 - 1e-9 {
         pass &= lat.is_some_and(|d| d >= 1.83);
     }
@@ -232,8 +257,14 @@ pub fn swd_run(car: &Car, base: &SimSpec, amp: f64, multiple: f64) -> Result<Swd
         ratio_1_0: r1,
         ratio_1_75: r175,
         lateral_displacement: lat,
-        peak_yaw_rate: peak,
+        peak_yaw_rate: (peak > 0.0).then_some(peak),
         pass,
+        lost_control: r.lost_control_at.is_some(),
+        applied_ratio: if driver > 0.0 {
+            r.peak_delta_f / driver
+        } else {
+            1.0
+        },
         cos,
         trace,
     })

@@ -39,6 +39,8 @@ pub struct Outcome {
     pub peak_beta: f64,
     /// Final yaw rate \[rad/s\].
     pub final_r: f64,
+    /// The controller's final yaw-rate target \[rad/s\] (with a controller).
+    pub final_r_target: Option<f64>,
     /// Largest `|δ_f|` \[rad\].
     pub peak_delta_f: f64,
     /// Largest `|δ_f'|` [rad/s].
@@ -57,6 +59,7 @@ impl Outcome {
             status: r.status.clone(),
             peak_beta: r.series.beta.iter().fold(0.0_f64, |m, b| m.max(b.abs())),
             final_r: r.final_r(),
+            final_r_target: r.series.r_ref.last().copied(),
             peak_delta_f: r.peak_delta_f,
             peak_delta_f_rate: r.peak_delta_f_rate,
             saturated_time: r.saturated_time,
@@ -103,8 +106,8 @@ pub struct Comparison {
 }
 
 /// Length of the comparison's ISO 7401 runs \[s\]: long enough for MCS's adaptation to settle
-/// (at 6 s its yaw rate still changed by 1–4 % over the last second).
-pub const ISO7401_T_END: f64 = 12.0;
+/// (at 6 s its yaw rate still changed by 1–4 % over the last second, at 12 s by 0.2–0.5 %).
+pub const ISO7401_T_END: f64 = 40.0;
 
 /// The paper's step steers of the comparison: `(label, road, δ)`.
 pub const STEPS: [(&str, Road, f64); 5] = [
