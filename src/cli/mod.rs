@@ -42,15 +42,10 @@ impl CliError {
     /// tangent) or an unreachable start is a runtime failure (1); anything else — an option, a
     /// window, a car — is bad input (2).
     pub fn from_diagram(e: skidpad_analysis::DiagramError) -> Self {
-        use skidpad_analysis::DiagramError as D;
-        use skidpad_cont::ContError as C;
-        match e {
-            D::Continuation(C::StartNotConverged { .. } | C::StartTangent)
-            | D::Unreachable { .. }
-            | D::StartFrom { .. }
-            | D::StraightUnstable { .. }
-            | D::Settle { .. } => CliError::runtime(e),
-            _ => CliError::usage(e),
+        if e.is_invalid_input() {
+            CliError::usage(e)
+        } else {
+            CliError::runtime(e)
         }
     }
 

@@ -478,23 +478,7 @@ fn table(r: &Iso4138, name: &str) -> String {
 }
 
 fn document(r: &Iso4138, name: &str) -> serde_json::Value {
-    json!({
-        "car": name,
-        "units": "SI: angles rad, rates rad/s, a_y m/s², gradients rad/(m/s²); K also in deg/g",
-        "speed": r.speed,
-        "wheelbase": r.wheelbase,
-        "ends_at_special_point": r.ends_at_special_point,
-        "understeer_gradient": {"rad_per_m_s2": r.k0, "deg_per_g": Iso4138::deg_per_g(r.k0), "linear_formula_rad_per_m_s2": r.k0_linear},
-        "characteristic_speed": r.characteristic_speed,
-        "critical_speed": r.critical_speed,
-        "max_a_y": r.max_a_y,
-        "turns": r.turns.iter().map(|t| json!({
-            "a_y": t.a_y, "delta": t.delta, "beta": t.beta, "r": t.r,
-            "steer_gradient": t.steer_gradient, "understeer_gradient": t.understeer,
-            "sideslip_gradient": t.sideslip_gradient,
-        })).collect::<Vec<_>>(),
-        "stats": r.branch.stats,
-    })
+    skidpad_output::json::iso4138(r, name)
 }
 
 /// The handling diagram (steering angle against lateral acceleration, with the neutral-steer

@@ -168,6 +168,83 @@ pub enum DiagramError {
     },
 }
 
+impl DiagramError {
+    /// Whether the error is bad input (a value out of range, an invalid car, a start outside
+    /// the window) rather than a numerical outcome (no equilibrium where one was looked for, a
+    /// settling run that spun, an unreachable angle): the command line's exit code 2 against 1,
+    /// Python's `InvalidInputError` against `NumericalError`.
+    pub fn is_invalid_input(&self) -> bool {
+        use skidpad_cont::ContError as C;
+        !matches!(
+            self,
+            DiagramError::Continuation(C::StartNotConverged { .. } | C::StartTangent)
+                | DiagramError::Unreachable { .. }
+                | DiagramError::StartFrom { .. }
+                | DiagramError::StraightUnstable { .. }
+                | DiagramError::Settle { .. }
+        )
+    }
+}
+
+impl DiagramSpec {
+    /// Checks the ranges a client may get wrong before anything is computed (what [`diagram`]
+    /// checks itself besides): a finite window with `lo < hi`, inside `(0, 150]` m/s for speed
+    /// and `(0, 10]` for friction; fixed speed and friction in those ranges; the start of the
+    /// branch inside the window; at most 10⁶ points.
+    pub fn validate(&self) -> Result<(), DiagramError> {
+        let bad = |field: &str, value: f64, expected: &'static str| {
+            Err(DiagramError::Param(InvalidValue::new(
+                field, value, expected,
+            )))
+        };
+        let (lo, hi) = self.window;
+        if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+            return bad(
+                "window lower end",
+                lo,
+                "a finite window with lower end < upper end",
+            );
+        }
+        let (cap, what) = match self.free {
+            Param::Speed => (150.0, "a window of speed in (0, 150] m/s"),
+            Param::Mu => (10.0, "a window of friction scale in (0, 10]"),
+            Param::Delta => (f64::INFINITY, ""),
+        };
+        if self.free != Param::Delta && (lo <= 0.0 || hi > cap) {
+            return bad("window", if lo <= 0.0 { lo } else { hi }, what);
+        }
+        if !(self.speed.is_finite() && self.speed > 0.0 && self.speed <= 150.0) {
+            return bad("speed", self.speed, "a speed in (0, 150] m/s");
+        }
+        if !(self.mu.is_finite() && self.mu > 0.0 && self.mu <= 10.0) {
+            return bad("mu", self.mu, "a friction scale in (0, 10]");
+        }
+        if self.options.max_points > 1_000_000 {
+            return bad(
+                "max_points",
+                self.options.max_points as f64,
+                "at most 10^6 points",
+            );
+        }
+        let p0 = match &self.start {
+            Start::StraightAhead => match self.free {
+                Param::Delta => 0.0,
+                Param::Speed => self.speed,
+                Param::Mu => 1.0,
+            },
+            Start::State { at, .. } | Start::Settle { at, .. } => *at,
+        };
+        if !(p0 >= lo && p0 <= hi) {
+            return bad(
+                "start of the branch",
+                p0,
+                "a value inside the window (straight-ahead driving starts at delta = 0, the car's speed, mu = 1)",
+            );
+        }
+        Ok(())
+    }
+}
+
 /// Continues the equilibria of `spec`, starting from the straight-ahead equilibrium at
 /// `δ = 0` (exactly `x = 0` for every model). When `δ` is not the free parameter and the fixed
 /// `δ ≠ 0`, the start point is first carried from `δ = 0` to the fixed `δ` along the branch.

@@ -85,24 +85,11 @@ pub fn check_finite(doc: &Value) -> Result<(), NonFinite> {
     walk(doc, "$")
 }
 
-/// The JSON document of `skidpad continue --json`.
-pub fn branch(b: &Branch, car: &str, model: ModelKind) -> Value {
-    let pts: Vec<Value> = b
-        .points
-        .iter()
-        .map(|p| {
-            json!({
-                "param": p.param,
-                "state": named(&b.state_names, &p.state),
-                "stable": p.stable,
-                "eigenvalues": p.eigenvalues.iter().map(|e| e.pair()).collect::<Vec<_>>(),
-                "arclength": p.arclength,
-                "label": p.label.map(|l| l.as_str()),
-            })
-        })
-        .collect();
-    let sps: Vec<Value> = b
-        .special_points
+/// The special points of a branch as `skidpad continue --json` lists them (label, param, state
+/// by name, eigenvalues, normal form, frequency, residual, index, status, second tangent, the
+/// stability on either side and what the label means).
+pub fn special_points(b: &Branch) -> Vec<Value> {
+    b.special_points
         .iter()
         .map(|s| {
             let (before, after) = b.sides(s);
@@ -122,7 +109,26 @@ pub fn branch(b: &Branch, car: &str, model: ModelKind) -> Value {
                 "meaning": crate::text::meaning(s),
             })
         })
+        .collect()
+}
+
+/// The JSON document of `skidpad continue --json`.
+pub fn branch(b: &Branch, car: &str, model: ModelKind) -> Value {
+    let pts: Vec<Value> = b
+        .points
+        .iter()
+        .map(|p| {
+            json!({
+                "param": p.param,
+                "state": named(&b.state_names, &p.state),
+                "stable": p.stable,
+                "eigenvalues": p.eigenvalues.iter().map(|e| e.pair()).collect::<Vec<_>>(),
+                "arclength": p.arclength,
+                "label": p.label.map(|l| l.as_str()),
+            })
+        })
         .collect();
+    let sps = special_points(b);
     json!({
         "car": car,
         "model": model.as_str(),
@@ -284,6 +290,27 @@ pub fn portrait(pt: &Portrait, delta: f64) -> Value {
         "equilibria": pt.equilibria.iter().map(|e| json!({"state": {"beta": e.state[0], "r": e.state[1]}, "type": e.kind, "eigenvalues": e.eigenvalues.iter().map(|x| x.pair()).collect::<Vec<_>>()})).collect::<Vec<_>>(),
         "separatrices": pt.separatrices.iter().map(|s| json!({"saddle": s.saddle, "manifold": if s.stable { "stable" } else { "unstable" }, "points": s.points.len(), "end": {"beta": s.points.last().map(|q| q[0]), "r": s.points.last().map(|q| q[1])}})).collect::<Vec<_>>(),
         "basin": {"grid": pt.basin.grid, "fraction": pt.basin.fraction, "area": pt.basin.area},
+    })
+}
+
+/// The document of `skidpad test iso4138 --json`.
+pub fn iso4138(r: &skidpad_analysis::Iso4138, name: &str) -> Value {
+    json!({
+        "car": name,
+        "units": "SI: angles rad, rates rad/s, a_y m/s², gradients rad/(m/s²); K also in deg/g",
+        "speed": r.speed,
+        "wheelbase": r.wheelbase,
+        "ends_at_special_point": r.ends_at_special_point,
+        "understeer_gradient": {"rad_per_m_s2": r.k0, "deg_per_g": skidpad_analysis::Iso4138::deg_per_g(r.k0), "linear_formula_rad_per_m_s2": r.k0_linear},
+        "characteristic_speed": r.characteristic_speed,
+        "critical_speed": r.critical_speed,
+        "max_a_y": r.max_a_y,
+        "turns": r.turns.iter().map(|t| json!({
+            "a_y": t.a_y, "delta": t.delta, "beta": t.beta, "r": t.r,
+            "steer_gradient": t.steer_gradient, "understeer_gradient": t.understeer,
+            "sideslip_gradient": t.sideslip_gradient,
+        })).collect::<Vec<_>>(),
+        "stats": r.branch.stats,
     })
 }
 
