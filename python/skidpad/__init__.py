@@ -58,15 +58,40 @@ __all__ = [
 
 
 def _f64(b: bytes, shape=None) -> np.ndarray:
-    a = np.frombuffer(b, dtype=np.float64)
+    # A copy: writable like every other array of the package (the buffer is a few kB).
+    a = np.frombuffer(b, dtype=np.float64).copy()
     return a.reshape(shape) if shape is not None else a
+
+
+def _native(fn, *args, **kwargs):
+    """Calls the extension, turning its argument-conversion errors (TypeError, OverflowError)
+    into InvalidInputError with the same message."""
+    try:
+        return fn(*args, **kwargs)
+    except SkidpadError:
+        raise
+    except (TypeError, OverflowError) as e:
+        raise InvalidInputError(str(e)) from None
+
+
+def _pair(v, name: str):
+    """A (lo, hi) pair from any 2-sequence or array of numbers, or None."""
+    if v is None:
+        return None
+    try:
+        a = [float(x) for x in np.asarray(v, dtype=float).ravel()]
+    except (TypeError, ValueError):
+        raise InvalidInputError(f"{name}: expected two numbers (lo, hi)") from None
+    if len(a) != 2:
+        raise InvalidInputError(f"{name}: expected two numbers (lo, hi), got {len(a)}")
+    return (a[0], a[1])
 
 
 def _complex(pairs) -> np.ndarray:
     return np.array([complex(re, im) for re, im in pairs], dtype=complex)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class SpecialPoint:
     """A located special point of a branch (MATCONT's labels: LP fold, H Hopf, BP branch
     point, BT Bogdanov–Takens; BP? an unconfirmed branch point)."""
@@ -243,16 +268,18 @@ def continuation(
 ) -> Branch:
     """The car's equilibria continued in ``param`` (``"delta"`` [rad], ``"speed"`` [m/s] or
     ``"mu"`` [-]) over ``window`` (default: delta (-0.1, 0.1), speed (5, 60), mu (0.2, 1.5)),
-    as ``skidpad continue`` does. ``model``: ``full`` (a), ``linear-front`` (b),
-    ``ideal-inertia`` (c), ``canonical`` (d). The fixed parameters: ``delta`` [rad], ``speed``
-    (default the car's), ``mu`` (a multiplier of the car's). By default the branch starts at
-    straight-ahead driving; ``start=(beta, r)`` with ``at`` (the free parameter's value) starts
-    from any equilibrium (Newton), and ``settle`` [s] from the end of a simulation from there."""
-    raw = _skidpad.continuation(
+    as ``skidpad continue`` does. ``model``: ``full`` (a), ``linear-slip`` (b),
+    ``linear-front`` (c), ``canonical`` (d). The fixed parameters (not the free one): ``delta``
+    [rad], ``speed`` (default the car's), ``mu`` (a multiplier of the car's). By default the
+    branch starts at straight-ahead driving; ``start=(beta, r)`` with ``at`` (the free
+    parameter's value, default where straight-ahead driving starts) starts from any equilibrium
+    (Newton), and ``settle`` [s] from the end of a simulation from there."""
+    raw = _native(
+        _skidpad.continuation,
         car,
         model=model,
         param=param,
-        window=window,
+        window=_pair(window, "window"),
         delta=delta,
         speed=speed,
         mu=mu,
@@ -300,13 +327,21 @@ def fold_curves(
     car: Car,
     second: str = "speed",
     window: Optional[Tuple[float, float]] = None,
-    delta_window: Tuple[float, float] = (-0.5, 0.5),
+    delta_window: Optional[Tuple[float, float]] = None,
     model: str = "full",
 ) -> List[FoldCurve]:
     """The fold curves in (delta, ``second``) from every LP of the car's diagram (``second``:
-    ``"speed"`` [m/s] or ``"mu"``), as ``skidpad map`` computes them."""
+    ``"speed"`` [m/s] or ``"mu"``; ``window`` default (5, 60) m/s or (0.2, 1.5);
+    ``delta_window`` default ± the actuator's angle limit), as ``skidpad map`` computes them."""
     docs = json.loads(
-        _skidpad.fold_curves(car, second=second, window=window, delta_window=delta_window, model=model)
+        _native(
+            _skidpad.fold_curves,
+            car,
+            second=second,
+            window=_pair(window, "window"),
+            delta_window=_pair(delta_window, "delta_window"),
+            model=model,
+        )
     )
     return [FoldCurve(d) for d in docs]
 
@@ -379,13 +414,14 @@ def portrait(
     car: Car,
     delta: float,
     window: Tuple[Tuple[float, float], Tuple[float, float]] = ((-0.3, 0.3), (-0.6, 0.6)),
-    grid: int = 40,
+    grid: int = 80,
     t_end: float = 20.0,
 ) -> Portrait:
     """The phase portrait at steering ``delta`` [rad]: equilibria, separatrices, and the basin
     of the stable steady turn on a ``grid`` × ``grid`` mesh of ``window``; ``t_end`` [s] is the
     integration time of each cell and separatrix."""
-    d = json.loads(_skidpad.portrait(car, delta, window=window, grid=grid, t_end=t_end))
+    w = (_pair(window[0], "window[0]"), _pair(window[1], "window[1]"))
+    d = json.loads(_native(_skidpad.portrait, car, delta, window=w, grid=grid, t_end=t_end))
     return Portrait(d, delta)
 
 
@@ -438,11 +474,13 @@ class Run:
         return pd.DataFrame(self.series).set_index("t")
 
     def plot(self, fig=None):
-        """β(t), r(t), δ_f(t) (with the driver's δ) and the path at equal scales. Needs
-        matplotlib."""
+        """β(t), r(t), δ_f(t) (with the driver's δ) and the path at equal scales, on a new
+        figure (or on ``fig``, cleared first). Needs matplotlib."""
         plt = _pyplot()
         if fig is None:
             fig = plt.figure(figsize=(10, 7))
+        else:
+            fig.clear()
         axs = fig.subplots(2, 2)
         s = self.series
         axs[0, 0].plot(s["t"], s["beta"])
@@ -490,20 +528,21 @@ def simulate(car: Car, steer: Union[str, Tuple[Sequence[float], Sequence[float]]
     ``max_steer_rate`` [rad/s], ``actuator_lag`` [s], ``anti_windup`` ("conditional",
     "none"); ``sideslip_limit`` [rad]. An option that would not act is an
     :class:`InvalidInputError`. A numerical failure is a run with ``status == "failed"``."""
-    doc, warns = _skidpad.simulate(car, _steer_arg(steer), **options)
+    doc, warns = _native(_skidpad.simulate, car, _steer_arg(steer), **options)
     for w in warns:
         warnings.warn(w, stacklevel=2)
     return Run(json.loads(doc))
 
 
-def iso4138(car: Car, max_steer: float = 0.5) -> dict:
+def iso4138(car: Car, max_steer: Optional[float] = None) -> dict:
     """ISO 4138 steady-state circular driving from the branch (the document of
     ``skidpad test iso4138 --json``): ``understeer_gradient`` (``rad_per_m_s2``,
     ``deg_per_g``, ``linear_formula_rad_per_m_s2``), ``characteristic_speed`` or
     ``critical_speed`` [m/s], ``max_a_y`` [m/s²], ``turns`` (list of steady turns: delta,
     beta, r, a_y, steer_gradient, understeer_gradient, sideslip_gradient) and, added here,
-    ``turns_arrays`` (the same as NumPy arrays)."""
-    d = json.loads(_skidpad.iso4138(car, max_steer=max_steer))
+    ``turns_arrays`` (the same as NumPy arrays). ``max_steer`` [rad]: the steer sweep's end
+    (default the actuator's angle limit)."""
+    d = json.loads(_native(_skidpad.iso4138, car, max_steer=max_steer))
     keys = ["delta", "beta", "r", "a_y", "steer_gradient", "understeer_gradient", "sideslip_gradient"]
     d["turns_arrays"] = {k: np.array([t[k] for t in d["turns"]], dtype=float) for k in keys}
     return d
@@ -519,19 +558,22 @@ def iso7401(
     """ISO 7401 step steer (``controller`` with its defaults through the car's actuator): the
     ``amplitude`` [rad] (default: the steady turn at 4 m/s², or half the car's largest stable
     a_y), and ``metrics`` (response times [s], peak time, overshoot, gains)."""
-    return json.loads(_skidpad.iso7401(car, controller=controller, amplitude=amplitude, ramp=ramp, t_end=t_end))
+    return json.loads(
+        _native(_skidpad.iso7401, car, controller=controller, amplitude=amplitude, ramp=ramp, t_end=t_end)
+    )
 
 
 def sine_with_dwell(car: Car, controller: str = "none") -> dict:
     """Sine with dwell (FMVSS 126 / UN R140) at 80 km/h: ``benchmark`` (``a``, the handwheel
     angle at 0.3 g [rad], None when the car cannot reach 0.3 g), ``runs`` (each with its
     ratios, lateral displacement, FMVSS verdict ``pass``) and ``pass``."""
-    return json.loads(_skidpad.sine_with_dwell(car, controller=controller))
+    return json.loads(_native(_skidpad.sine_with_dwell, car, controller=controller))
 
 
-def _sweep_shard(car, steer, vary, indices, samples, seed, metrics_dt, design, options):
+def _sweep_shard(car, steer, vary, indices, samples, seed, metrics_dt, design, threads, options):
     """One shard of a sweep (a Dask task): the CSV lines of the runs ``indices``."""
-    _, lines, _ = _skidpad.sweep_rows(
+    _, lines, _ = _native(
+        _skidpad.sweep_rows,
         car,
         steer,
         vary,
@@ -540,6 +582,7 @@ def _sweep_shard(car, steer, vary, indices, samples, seed, metrics_dt, design, o
         seed=seed,
         metrics_dt=metrics_dt,
         design=design,
+        threads=threads,
         **options,
     )
     return list(zip(indices, lines))
@@ -556,6 +599,7 @@ def sweep(
     design: str = "per-car",
     client=None,
     shards: Optional[int] = None,
+    threads: Optional[int] = None,
     progress: bool = False,
     csv: Optional[Union[str, os.PathLike]] = None,
     parquet: Optional[Union[str, os.PathLike]] = None,
@@ -570,19 +614,36 @@ def sweep(
     Returns a pandas DataFrame, one row per run in run order, the same rows as the command
     line's CSV. With ``client`` (a ``dask.distributed.Client``) the runs are split into
     ``shards`` (default 4 per worker) that run as Dask tasks on its workers and are gathered in
-    run order: the result is identical to the local run. ``progress=True`` shows Dask's
-    progress bar. ``csv`` writes the CSV text (byte for byte the command line's), ``parquet``
-    a Parquet file (needs pyarrow)."""
+    run order: the result is identical to the local run. ``threads``: threads per process
+    (default: every core locally, 1 in each Dask task so workers do not oversubscribe the
+    machine). A local sweep runs in chunks of 256 runs, so Ctrl-C stops it between chunks.
+    ``progress=True`` shows Dask's progress bar. ``csv`` writes the CSV text (byte for byte the
+    command line's), ``parquet`` a Parquet file (needs pyarrow)."""
     import pandas as pd
 
-    header, _, n = _skidpad.sweep_rows(
-        car, steer, vary, indices=[], samples=samples, seed=seed, metrics_dt=metrics_dt, design=design, **options
-    )
+    if threads is not None and (not isinstance(threads, int) or threads < 1):
+        raise InvalidInputError(f"threads = {threads!r}: expected a positive integer")
+    if shards is not None and (not isinstance(shards, int) or shards < 1):
+        raise InvalidInputError(f"shards = {shards!r}: expected a positive integer")
+    common = dict(samples=samples, seed=seed, metrics_dt=metrics_dt, design=design)
+    header, _, n = _native(_skidpad.sweep_rows, car, steer, vary, indices=[], **common, **options)
     if client is None:
-        _, lines, _ = _skidpad.sweep_rows(
-            car, steer, vary, samples=samples, seed=seed, metrics_dt=metrics_dt, design=design, **options
-        )
+        lines = []
+        for lo in range(0, n, 256):
+            _, part, _ = _native(
+                _skidpad.sweep_rows,
+                car,
+                steer,
+                vary,
+                indices=list(range(lo, min(lo + 256, n))),
+                threads=threads,
+                **common,
+                **options,
+            )
+            lines.extend(part)
     else:
+        if not hasattr(client, "map") or not hasattr(client, "gather"):
+            raise InvalidInputError("client: expected a dask.distributed.Client")
         if shards is None:
             shards = 4 * max(1, len(client.scheduler_info().get("workers", {})))
         shards = max(1, min(int(shards), n)) if n else 1
@@ -597,6 +658,7 @@ def sweep(
             [seed] * shards,
             [metrics_dt] * shards,
             [design] * shards,
+            [threads or 1] * shards,
             [options] * shards,
             pure=False,
         )

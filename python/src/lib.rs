@@ -76,8 +76,8 @@ fn json_text(py: Python<'_>, doc: &serde_json::Value) -> PyResult<String> {
 /// change it with `car.replace(speed=25.0, mu=0.8, ...)` (fields in SI units: mass [kg],
 /// yaw_inertia [kg m²], a_f, a_r [m], speed [m/s], mu [-], steering_ratio [-], max_steer [rad],
 /// max_steer_rate [rad/s], actuator_lag [s], actuator "ideal" | "limited"). Immutable.
-#[pyclass(name = "Car", module = "skidpad._skidpad", frozen, eq)]
-#[derive(Clone, PartialEq)]
+#[pyclass(name = "Car", module = "skidpad._skidpad", frozen)]
+#[derive(Clone)]
 struct PyCar {
     car: Car,
     name: String,
@@ -180,11 +180,11 @@ impl PyCar {
     #[pyo3(signature = (text, name="car"))]
     fn from_json(py: Python<'_>, text: &str, name: &str) -> PyResult<Self> {
         let car: Car = serde_json::from_str(text).map_err(|e| invalid(py, e.to_string()))?;
-        car.validate().map_err(|e| invalid(py, e.to_string()))?;
-        Ok(PyCar {
+        PyCar {
             car,
             name: name.to_string(),
-        })
+        }
+        .with(py, None)
     }
 
     /// The whole car as JSON (tyres included; what pickling uses).
@@ -270,6 +270,19 @@ impl PyCar {
             self.car.mu
         )
     }
+    /// Two cars are equal when they are the same car (the label does not count).
+    fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
+        other
+            .cast::<PyCar>()
+            .map(|o| o.get().car == self.car)
+            .unwrap_or(false)
+    }
+    fn __hash__(&self) -> u64 {
+        use std::hash::{Hash, Hasher};
+        let mut h = std::collections::hash_map::DefaultHasher::new();
+        self.to_json().hash(&mut h);
+        h.finish()
+    }
     fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, (String, String))> {
         let f = py.get_type::<PyCar>().getattr("from_json")?;
         Ok((f, (self.to_json(), self.name.clone())))
@@ -309,6 +322,18 @@ fn continuation<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     let model: ModelKind = parse(py, "model", model)?;
     let param: Param = parse(py, "param", param)?;
+    // The fixed value of the free parameter is its start: refused rather than ignored.
+    let unused = match param {
+        Param::Delta => (delta != 0.0).then_some("delta"),
+        Param::Speed => speed.is_some().then_some("speed"),
+        Param::Mu => (mu != 1.0).then_some("mu"),
+    };
+    if let Some(name) = unused {
+        return Err(invalid(
+            py,
+            format!("{name}: it fixes {name} when another parameter is free; with param = {name:?} use window"),
+        ));
+    }
     let window = window.unwrap_or(param.default_window());
     let mut spec = DiagramSpec::new(car.car, model, param).with_window(window);
     spec.delta = delta;
@@ -323,6 +348,12 @@ fn continuation<'py>(
     if let Some(v) = ds_max {
         spec.options.ds_max = v;
     }
+    // As the command line: `at` defaults to where straight-ahead driving starts the branch.
+    let at_default = match param {
+        Param::Delta => 0.0,
+        Param::Speed => spec.speed,
+        Param::Mu => 1.0,
+    };
     spec.start = match (start, settle) {
         (None, None) if at.is_none() => Start::StraightAhead,
         (None, _) => {
@@ -333,11 +364,11 @@ fn continuation<'py>(
         }
         (Some((b, r)), None) => Start::State {
             state: vec![b, r],
-            at: at.unwrap_or(0.0),
+            at: at.unwrap_or(at_default),
         },
         (Some((b, r)), Some(t)) => Start::Settle {
             state: vec![b, r],
-            at: at.unwrap_or(0.0),
+            at: at.unwrap_or(at_default),
             time: t,
         },
     };
@@ -415,23 +446,40 @@ fn continuation_json(
 /// Fold curves (stability boundaries) in (delta, second) from every LP of the car's diagram at
 /// its own speed and friction, as the JSON of `skidpad map --json`'s `curves`.
 #[pyfunction]
-#[pyo3(signature = (car, second="speed", window=None, delta_window=(-0.5, 0.5), model="full"))]
+#[pyo3(signature = (car, second="speed", window=None, delta_window=None, model="full"))]
 fn fold_curves(
     py: Python<'_>,
     car: &PyCar,
     second: &str,
     window: Option<(f64, f64)>,
-    delta_window: (f64, f64),
+    delta_window: Option<(f64, f64)>,
     model: &str,
 ) -> PyResult<String> {
+    // As `skidpad map`: delta within the actuator's angle limit by default.
+    let m = car.car.actuator.max_angle;
+    let delta_window = delta_window.unwrap_or((-m, m));
     let second: Param = parse(py, "second", second)?;
     if second == Param::Delta {
         return Err(invalid(py, "second = \"delta\": expected speed or mu"));
     }
     let model: ModelKind = parse(py, "model", model)?;
     let window = window.unwrap_or(second.default_window());
-    if !(window.0.is_finite() && window.1.is_finite() && window.0 < window.1) {
-        return Err(invalid(py, "window: expected (lo, hi) with lo < hi"));
+    let cap = if second == Param::Speed { 150.0 } else { 10.0 };
+    if !(window.0.is_finite() && window.1.is_finite() && window.0 < window.1)
+        || window.0 <= 0.0
+        || window.1 > cap
+    {
+        return Err(invalid(
+            py,
+            format!(
+                "window = {window:?}: expected (lo, hi) with 0 < lo < hi ≤ {cap} ({})",
+                if second == Param::Speed {
+                    "m/s"
+                } else {
+                    "friction scale"
+                }
+            ),
+        ));
     }
     if !(delta_window.0.is_finite()
         && delta_window.1.is_finite()
@@ -455,7 +503,7 @@ fn fold_curves(
 /// The phase portrait in (beta, r) at steering `delta` [rad]: equilibria, separatrices and the
 /// basin on a `grid × grid` mesh of the window, as the JSON of the portrait itself.
 #[pyfunction]
-#[pyo3(signature = (car, delta, window=((-0.3, 0.3), (-0.6, 0.6)), grid=40, t_end=20.0))]
+#[pyo3(signature = (car, delta, window=((-0.3, 0.3), (-0.6, 0.6)), grid=80, t_end=20.0))]
 fn portrait(
     py: Python<'_>,
     car: &PyCar,
@@ -628,8 +676,10 @@ fn controller(py: Python<'_>, c: &str) -> PyResult<Controller> {
 
 /// ISO 4138 steady-state circular driving from the branch: JSON.
 #[pyfunction]
-#[pyo3(signature = (car, max_steer=0.5))]
-fn iso4138(py: Python<'_>, car: &PyCar, max_steer: f64) -> PyResult<String> {
+#[pyo3(signature = (car, max_steer=None))]
+fn iso4138(py: Python<'_>, car: &PyCar, max_steer: Option<f64>) -> PyResult<String> {
+    // As `skidpad test iso4138`: the actuator's angle limit by default.
+    let max_steer = max_steer.unwrap_or(car.car.actuator.max_angle);
     if !(max_steer.is_finite() && max_steer > 0.0 && max_steer < std::f64::consts::FRAC_PI_2) {
         return Err(invalid(
             py,
@@ -748,7 +798,7 @@ fn sine_with_dwell(py: Python<'_>, car: &PyCar, controller: &str) -> PyResult<St
 /// line's `name=lo:hi:n,...` (a grid) or, with `samples`, `name=lo:hi,...` (Monte Carlo with
 /// `seed`). `design` is "nominal" (one controller designed on `car`) or "per-car".
 #[pyfunction]
-#[pyo3(signature = (car, steer, vary, indices=None, samples=None, seed=1, metrics_dt=0.05, design="per-car", **kwargs))]
+#[pyo3(signature = (car, steer, vary, indices=None, samples=None, seed=1, metrics_dt=0.05, design="per-car", threads=None, **kwargs))]
 #[allow(clippy::too_many_arguments)]
 fn sweep_rows(
     py: Python<'_>,
@@ -760,6 +810,7 @@ fn sweep_rows(
     seed: u64,
     metrics_dt: f64,
     design: &str,
+    threads: Option<usize>,
     kwargs: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<(String, Vec<String>, u64)> {
     use skidpad_study::sweep::{header, run_one, Design};
@@ -791,6 +842,7 @@ fn sweep_rows(
     }
     spec.options.output = skidpad_sim::Output::Every(metrics_dt);
     let d = Design::parse(vary, samples, seed).map_err(|e| invalid(py, e.to_string()))?;
+    skidpad_study::sweep::check_design(&spec, &d).map_err(|e| invalid(py, e.to_string()))?;
     let n = d.len();
     let idx: Vec<u64> = match indices {
         Some(v) => {
@@ -804,11 +856,17 @@ fn sweep_rows(
         }
         None => (0..n).collect(),
     };
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads.unwrap_or(0))
+        .build()
+        .map_err(|e| failure(py, format!("threads: {e}")))?;
     let lines = py.detach(|| {
         use rayon::prelude::*;
-        idx.par_iter()
-            .map(|&i| run_one(&spec, &d, i).csv())
-            .collect::<Vec<_>>()
+        pool.install(|| {
+            idx.par_iter()
+                .map(|&i| run_one(&spec, &d, i).csv())
+                .collect::<Vec<_>>()
+        })
     });
     Ok((header(&d), lines, n))
 }

@@ -177,3 +177,37 @@ def test_long_calls_release_the_gil():
     inside = [t for t in ticks if t0 < t < t1]
     # The other thread ran while Rust worked (with the GIL held it could not tick at all).
     assert t1 - t0 > 0.05 and len(inside) > 5, (t1 - t0, len(inside))
+
+
+def test_review_findings(cli):
+    car = skidpad.Car.paper("lfr")
+    # iso7401 with a given amplitude equals the command line's.
+    got = skidpad.iso7401(car, amplitude=0.01)
+    assert got["metrics"] == cli("test", "iso7401", "--road", "lfr", "--amplitude", "0.01", "--json")["metrics"]
+    # A portrait without a stable equilibrium (past the fold) is a result.
+    p = skidpad.portrait(car, 0.05, grid=8)
+    assert p.stable_index is None and not p.basin.any()
+    with pytest.raises(InvalidInputError, match="window"):
+        skidpad.fold_curves(car, second="mu", window=(-1.0, 2.0))
+    with pytest.raises(InvalidInputError, match="MCS"):
+        skidpad.sweep(car, "step:0.03", "alpha=1:2:3")
+    with pytest.raises(InvalidInputError, match="pi/2"):
+        skidpad.sweep(car, "step:0.03", "delta=0:2:3")
+    with pytest.raises(InvalidInputError, match="delta"):
+        skidpad.continuation(car, delta=0.05)
+    with pytest.raises(InvalidInputError, match="speed"):
+        skidpad.continuation(car, param="speed", speed=30.0)
+    # `at` defaults to where straight-ahead driving starts the branch, as on the command line.
+    assert len(skidpad.continuation(car, param="speed", start=(0.0, 0.0))) > 10
+    # Windows as lists or arrays; arrays writable; conversion errors are InvalidInputError.
+    b = skidpad.continuation(car, window=np.array([-0.05, 0.05]))
+    b.param *= 2.0
+    with pytest.raises(InvalidInputError):
+        skidpad.continuation("lfr")
+    with pytest.raises(InvalidInputError):
+        skidpad.portrait(car, 0.01, grid=40.5)
+    with pytest.raises(InvalidInputError, match="shards"):
+        skidpad.sweep(car, "step:0.03", "delta=0.01:0.02:2", client=object(), shards=0)
+    # Cars compare by what they are, not by their label, and hash.
+    assert skidpad.Car.paper("lfr").replace(name="mine") == car and len({car, car.replace(name="x")}) == 1
+    assert b.special_points[0] != b.special_points[1]

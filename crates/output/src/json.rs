@@ -20,6 +20,8 @@ pub struct NonFinite(pub String);
 /// not exist for this result" (no spin, no controller, no normal form, ...). A `null` anywhere
 /// else is a NaN or an infinity that serde_json turned into `null`.
 pub const OPTIONAL_FIELDS: &[&str] = &[
+    "a_y_target",
+    "stable_index",
     "spin_time",
     "lost_control_at",
     "failure",

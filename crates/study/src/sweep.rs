@@ -89,6 +89,10 @@ pub enum DesignProblem {
     /// Nothing to vary.
     #[error("no parameter given")]
     Empty,
+    /// A steering angle at or past π/2 (the model ends there; most likely degrees given as
+    /// radians).
+    #[error("`{0}`: delta must stay below pi/2 rad in magnitude")]
+    DeltaRange(String),
 }
 
 /// A sweep parameter that does not act on the base manoeuvre (an MCS weight without MCS).
@@ -248,6 +252,16 @@ impl Design {
                     Err(err(DesignProblem::Width(item.to_string())))
                 }
             };
+            let delta_ok = |lo: f64, hi: f64| {
+                if p == SweepParam::Delta
+                    && (lo.abs() >= std::f64::consts::FRAC_PI_2
+                        || hi.abs() >= std::f64::consts::FRAC_PI_2)
+                {
+                    Err(err(DesignProblem::DeltaRange(item.to_string())))
+                } else {
+                    Ok(())
+                }
+            };
             match (samples.is_some(), parts.len()) {
                 (false, 3) => {
                     let n: usize = parts[2]
@@ -258,10 +272,12 @@ impl Design {
                         return Err(err(DesignProblem::CountRange(n)));
                     }
                     let (lo, hi) = width_ok(num(parts[0])?, num(parts[1])?)?;
+                    delta_ok(lo, hi)?;
                     grid.push((p, lo, hi, n));
                 }
                 (true, 2) => {
                     let (lo, hi) = width_ok(num(parts[0])?, num(parts[1])?)?;
+                    delta_ok(lo, hi)?;
                     ranges.push((p, lo, hi));
                 }
                 _ => return Err(err(DesignProblem::Fields(item.to_string()))),
