@@ -45,6 +45,7 @@ __all__ = [
     "Run",
     "continuation",
     "fold_curves",
+    "stability_region",
     "portrait",
     "simulate",
     "iso4138",
@@ -344,6 +345,40 @@ def fold_curves(
         )
     )
     return [FoldCurve(d) for d in docs]
+
+
+def stability_region(
+    car: Car,
+    second: str = "speed",
+    window: Optional[Tuple[float, float]] = None,
+    delta_window: Optional[Tuple[float, float]] = None,
+    grid: int = 41,
+    model: str = "full",
+) -> dict:
+    """The stability region of the branch from straight-ahead driving on a grid of ``grid``
+    values of ``second`` (``"speed"`` [m/s] or ``"mu"``), as ``skidpad map``: the document's
+    ``rows`` (per value: ``straight_ahead_stable``, the ``lower`` and ``upper`` edges with
+    ``delta`` [rad] and ``kind`` LP/H/BP/BT/bracketed/window_end), ``bounded_by``, ``empty``;
+    and, added here, ``value``, ``lower_delta`` and ``upper_delta`` as NumPy arrays (NaN where
+    there is no edge)."""
+    d = json.loads(
+        _native(
+            _skidpad.stability_region,
+            car,
+            second=second,
+            window=_pair(window, "window"),
+            delta_window=_pair(delta_window, "delta_window"),
+            grid=grid,
+            model=model,
+        )
+    )
+    rows = d["rows"]
+    d["value"] = np.array([r["value"] for r in rows], dtype=float)
+    for side in ("lower", "upper"):
+        d[side + "_delta"] = np.array(
+            [r[side]["delta"] if r[side] else np.nan for r in rows], dtype=float
+        )
+    return d
 
 
 class Portrait:

@@ -75,7 +75,9 @@ fn json_text(py: Python<'_>, doc: &serde_json::Value) -> PyResult<String> {
 /// `Car.paper("lfr" | "hfr")`, `Car.from_toml(path)` or `Car(road="lfr", **fields)`, and
 /// change it with `car.replace(speed=25.0, mu=0.8, ...)` (fields in SI units: mass [kg],
 /// yaw_inertia [kg m²], a_f, a_r [m], speed [m/s], mu [-], steering_ratio [-], max_steer [rad],
-/// max_steer_rate [rad/s], actuator_lag [s], actuator "ideal" | "limited"). Immutable.
+/// max_steer_rate [rad/s], actuator_lag [s], actuator "ideal" | "limited", front and rear: the
+/// paper's axle formula (B [1/rad], C, D [N], E) or the path of a `.tir` file, two tyres at the
+/// static axle load, friction scaling on the force). Immutable.
 #[pyclass(name = "Car", module = "skidpad._skidpad", frozen)]
 #[derive(Clone)]
 struct PyCar {
@@ -122,6 +124,35 @@ impl PyCar {
                         })?;
                         c.actuator.model = parse(py, "actuator", &s)?;
                     }
+                    "front" | "rear" => {
+                        // The paper's formula (B, C, D, E) or a .tir file (path, absolute or
+                        // relative to the working folder), two tyres at the static load.
+                        let tyre = if let Ok((b, cc, d, e)) = v.extract::<(f64, f64, f64, f64)>() {
+                            skidpad_tyre::AxleTyre::Formula(skidpad_tyre::MagicFormula::new(
+                                b, cc, d, e,
+                            ))
+                        } else if let Ok(path) = v.extract::<std::path::PathBuf>() {
+                            let model = skidpad_vehicle::read_tir(
+                                "./car.toml",
+                                &path.display().to_string(),
+                            )
+                            .map_err(|m| invalid(py, format!("{key}: {m}")))?;
+                            skidpad_tyre::AxleTyre::Tir(skidpad_tyre::TirAxle {
+                                model,
+                                scaling: Default::default(),
+                            })
+                        } else {
+                            return Err(invalid(
+                                py,
+                                format!("{key}: expected the paper's formula (B, C, D, E) or the path of a .tir file"),
+                            ));
+                        };
+                        if key == "front" {
+                            c.tyres.front = tyre;
+                        } else {
+                            c.tyres.rear = tyre;
+                        }
+                    }
                     "name" => {
                         name = v
                             .extract()
@@ -130,7 +161,7 @@ impl PyCar {
                     other => {
                         return Err(invalid(
                             py,
-                            format!("{other}: not a car field (expected mass, yaw_inertia, a_f, a_r, speed, mu, steering_ratio, max_steer, max_steer_rate, actuator_lag, actuator, name)"),
+                            format!("{other}: not a car field (expected mass, yaw_inertia, a_f, a_r, speed, mu, steering_ratio, max_steer, max_steer_rate, actuator_lag, actuator, front, rear, name)"),
                         ))
                     }
                 }
@@ -498,6 +529,51 @@ fn fold_curves(
             .collect(),
     );
     json_text(py, &doc)
+}
+
+/// The stability region on a grid of `second` (the command line's `map` region): per grid
+/// value, whether straight-ahead driving is stable and the edges (delta and kind: LP, H, BP, BT,
+/// bracketed, window_end) of the stable branch from it; the JSON of `map --json`'s `region`.
+#[pyfunction]
+#[pyo3(signature = (car, second="speed", window=None, delta_window=None, grid=41, model="full"))]
+fn stability_region(
+    py: Python<'_>,
+    car: &PyCar,
+    second: &str,
+    window: Option<(f64, f64)>,
+    delta_window: Option<(f64, f64)>,
+    grid: usize,
+    model: &str,
+) -> PyResult<String> {
+    let second: Param = parse(py, "second", second)?;
+    if second == Param::Delta {
+        return Err(invalid(py, "second = \"delta\": expected speed or mu"));
+    }
+    let model: ModelKind = parse(py, "model", model)?;
+    let window = window.unwrap_or(second.default_window());
+    let cap = if second == Param::Speed { 150.0 } else { 10.0 };
+    if !(window.0.is_finite() && window.1.is_finite() && window.0 < window.1)
+        || window.0 <= 0.0
+        || window.1 > cap
+    {
+        return Err(invalid(
+            py,
+            format!("window = {window:?}: expected (lo, hi) with 0 < lo < hi ≤ {cap}"),
+        ));
+    }
+    if !(2..=400).contains(&grid) {
+        return Err(invalid(
+            py,
+            format!("grid = {grid}: expected 2 to 400 values"),
+        ));
+    }
+    let m = car.car.actuator.max_angle;
+    let dw = delta_window.unwrap_or((-m, m));
+    let c = car.car;
+    let r = py
+        .detach(|| skidpad_analysis::stability_region(&c, model, second, window, dw, grid))
+        .map_err(|e| diagram_error(py, e))?;
+    json_text(py, &skidpad_output::json::region(&r))
 }
 
 /// The phase portrait in (beta, r) at steering `delta` [rad]: equilibria, separatrices and the
@@ -884,6 +960,7 @@ fn _skidpad(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(continuation_json, m)?)?;
     m.add_function(wrap_pyfunction!(fold_curves, m)?)?;
     m.add_function(wrap_pyfunction!(portrait, m)?)?;
+    m.add_function(wrap_pyfunction!(stability_region, m)?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(iso4138, m)?)?;
     m.add_function(wrap_pyfunction!(iso7401, m)?)?;

@@ -211,3 +211,28 @@ def test_review_findings(cli):
     # Cars compare by what they are, not by their label, and hash.
     assert skidpad.Car.paper("lfr").replace(name="mine") == car and len({car, car.replace(name="x")}) == 1
     assert b.special_points[0] != b.special_points[1]
+
+
+def test_stability_region_and_tyres_equal_the_cli(cli, root):
+    car = skidpad.Car.paper("lfr")
+    reg = skidpad.stability_region(car, "speed", grid=9)
+    d = cli("map", "--road", "lfr", "--grid", "9", "--json")["region"]
+    for rows in (reg["rows"], d["rows"]):
+        for r in rows:
+            r["stats"].pop("wall_time_s")
+    assert reg["rows"] == d["rows"] and reg["bounded_by"] == d["bounded_by"]
+    assert reg["value"].shape == (9,) and np.isfinite(reg["upper_delta"]).any()
+    # Tyres from keyword arguments: the paper's formula, and a .tir file.
+    hfr = skidpad.Car.paper("hfr")
+    stiff = car.replace(front=(10.0, 1.5, 3000.0, -1.0))
+    assert stiff != car and stiff.cornering_stiffness()[0] == 10.0 * 1.5 * 3000.0
+    tir = root / "examples" / "tyres" / "generic-205-55R16.tir"
+    own = car.replace(front=str(tir), rear=str(tir))
+    b = skidpad.continuation(own, window=(-0.2, 0.2))
+    file_car = skidpad.Car.from_toml(root / "examples" / "vehicles" / "coupe-tir.toml")
+    assert own.to_toml() is None and len(b) > 10
+    with pytest.raises(InvalidInputError, match="front"):
+        car.replace(front=(1.0, 2.0))
+    with pytest.raises(InvalidInputError, match="front"):
+        car.replace(front="/no/such.tir")
+    assert hfr != car and file_car.mass > 0
