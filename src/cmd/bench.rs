@@ -12,17 +12,42 @@ pub struct BenchArgs {
     /// Print one JSON document on stdout.
     #[arg(long)]
     pub json: bool,
-    /// Runs of the sweep problem.
-    #[arg(long, default_value_t = 10_000)]
-    pub sweep_runs: u64,
+    /// Runs of the sweep problem [default: 10000]. Not with --scaling (its sizes are fixed).
+    #[arg(long)]
+    pub sweep_runs: Option<u64>,
+    /// Instead of the standard problems, how the cost grows with the work: sweeps against runs
+    /// and threads, the portrait against its grid, fold curves and the diagram against their
+    /// points (about a minute).
+    #[arg(long)]
+    pub scaling: bool,
 }
 
 /// `skidpad bench`.
 pub fn run_bench(a: &BenchArgs) -> Result<(), CliError> {
-    if a.sweep_runs == 0 || a.sweep_runs > 10_000_000 {
-        return Err(usage!("--sweep-runs {}: expected 1..=10^7", a.sweep_runs));
+    if a.scaling && a.sweep_runs.is_some() {
+        return Err(usage!(
+            "--sweep-runs sets the standard problems' sweep; --scaling measures its own sizes (10^2 to 10^4 runs)"
+        ));
     }
-    let report = standard_problems(a.sweep_runs).map_err(CliError::runtime)?;
+    let sweep_runs = a.sweep_runs.unwrap_or(10_000);
+    if sweep_runs == 0 || sweep_runs > 10_000_000 {
+        return Err(usage!("--sweep-runs {sweep_runs}: expected 1..=10^7"));
+    }
+    if a.scaling {
+        let (rows, c, load) = skidpad_study::bench::scaling().map_err(CliError::runtime)?;
+        return if a.json {
+            print_json(&serde_json::json!({ "c_s": c, "load_average": load, "rows": rows }))
+        } else {
+            let l = load.map_or("unknown".to_string(), |l| {
+                format!("{:.2} {:.2} {:.2}", l[0], l[1], l[2])
+            });
+            out(&format!(
+                "load average before the run: {l}\n{}",
+                text::scaling(&rows, c)
+            ))
+        };
+    }
+    let report = standard_problems(sweep_runs).map_err(CliError::runtime)?;
     if a.json {
         print_json(&json::bench(&report))
     } else {

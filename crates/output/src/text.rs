@@ -454,3 +454,43 @@ pub fn closed_loop_scan(rows: &[ClosedLoopSlice], second: Param, w: f64) -> Stri
     }
     s
 }
+
+/// The scaling table of `skidpad bench --scaling`: per problem and size the time, in seconds
+/// and in units of `C`, the time per unit of work, and that per-unit time over the smallest
+/// size's (1 for a cost linear in the work).
+pub fn scaling(rows: &[skidpad_study::bench::ScalingRow], c: f64) -> String {
+    let mut s = format!(
+        "C = {:.1} ns (libm calibration, this run)\n{:<13} {:>14} {:>10} {:>7} {:>12} {:>14} {:>14} {:>10}\n",
+        c * 1e9,
+        "problem",
+        "unit",
+        "size",
+        "threads",
+        "time [s]",
+        "time [C]",
+        "per unit [µs]",
+        "vs first"
+    );
+    let mut first: std::collections::HashMap<(&str, usize), f64> = Default::default();
+    for r in rows {
+        let f = *first.entry((r.problem, r.threads)).or_insert(r.per_unit_s);
+        let _ = writeln!(
+            s,
+            "{:<13} {:>14} {:>10} {:>7} {:>12.6} {:>14.3e} {:>14.3} {:>10.3}{}",
+            r.problem,
+            r.unit,
+            r.size,
+            r.threads,
+            r.seconds,
+            r.seconds / c,
+            r.per_unit_s * 1e6,
+            r.per_unit_s / f,
+            if r.extrapolated {
+                "  (extrapolated)"
+            } else {
+                ""
+            }
+        );
+    }
+    s
+}

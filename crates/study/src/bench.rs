@@ -321,3 +321,152 @@ pub fn standard_problems(sweep_runs: u64) -> Result<BenchReport, BenchError> {
         load,
     })
 }
+
+/// What [`scaling`] measured: the rows, the unit `C` \[s\] and the load averages before the
+/// run.
+pub type Scaling = (Vec<ScalingRow>, f64, Option<[f64; 3]>);
+
+/// One measurement of [`scaling`]: a problem at one size.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ScalingRow {
+    /// The problem family (`sweep`, `portrait`, `fold_curves`, `continuation`).
+    pub problem: &'static str,
+    /// What the size counts (`runs`, `basin cells`, `curve points`, `branch points`).
+    pub unit: &'static str,
+    /// The size.
+    pub size: f64,
+    /// Threads used.
+    pub threads: usize,
+    /// Wall time \[s\] (median of repeats for the fast problems, one run for the slow ones).
+    pub seconds: f64,
+    /// Time per unit of size \[s\].
+    pub per_unit_s: f64,
+    /// Extrapolated from the largest measured size (per-unit cost times size), not measured.
+    pub extrapolated: bool,
+}
+
+/// How the cost grows with the work: sweeps against runs (10², 10³, 10⁴ measured on 1 thread
+/// and on all; 10⁵ and 10⁶ extrapolated from 10⁴), the portrait against its basin grid (10² to
+/// 80² cells), the fold curves against their points (speed windows 15–25, 10–40 and 5–60
+/// m/s, around the car's 20 m/s where they start) and the LFR diagram against its points (δ windows ±0.05 to ±0.4 rad). Linear cost shows
+/// as a constant time per unit. Returns the rows, `C` and the load averages before the run.
+pub fn scaling() -> Result<Scaling, BenchError> {
+    let load = load_average();
+    let c = calibration_c();
+    let mut rows = Vec::new();
+    let row = |problem, unit, size: f64, threads, seconds: f64, extrapolated| ScalingRow {
+        problem,
+        unit,
+        size,
+        threads,
+        seconds,
+        per_unit_s: seconds / size,
+        extrapolated,
+    };
+    // Sweeps, as the standard problem's sweep (MCS, real plant, ideal actuator, 4 s).
+    let mut spec = SimSpec::new(
+        Road::Low,
+        Steering::Step {
+            amplitude: 0.03,
+            at: 0.0,
+        },
+    )
+    .controlled(Plant::Real, Reference::Linear);
+    spec.car.actuator = skidpad_vehicle::Actuator::IDEAL;
+    spec.options.output = Output::Every(0.05);
+    let cores = std::thread::available_parallelism()
+        .map(|n| n.get())
+        .unwrap_or(1);
+    let mut thread_counts = vec![1];
+    if cores > 1 {
+        thread_counts.push(cores);
+    }
+    for &threads in &thread_counts {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .map_err(|e| BenchError::Pool(e.to_string()))?;
+        let mut last = 0.0;
+        for runs in [100u64, 1_000, 10_000] {
+            let design = Design::MonteCarlo {
+                ranges: vec![(SweepParam::Delta, 0.01, 0.05), (SweepParam::Mu, 0.8, 1.2)],
+                samples: runs,
+                seed: 1,
+            };
+            let mut sink = std::io::sink();
+            let t0 = Instant::now();
+            pool.install(|| {
+                run_sweep(
+                    &spec,
+                    &design,
+                    Shard::ALL,
+                    &Default::default(),
+                    &mut sink,
+                    &|_| {},
+                )
+            })
+            .map_err(BenchError::Sweep)?;
+            let s = t0.elapsed().as_secs_f64();
+            rows.push(row("sweep", "runs", runs as f64, threads, s, false));
+            last = s / runs as f64;
+        }
+        for runs in [100_000.0, 1_000_000.0] {
+            rows.push(row("sweep", "runs", runs, threads, last * runs, true));
+        }
+    }
+    // Portraits against the basin grid.
+    let lfr = Car::paper(Road::Low);
+    for grid in [10usize, 20, 40, 80] {
+        let spec = skidpad_analysis::PortraitSpec {
+            window: [(-0.3, 0.3), (-0.6, 0.6)],
+            grid,
+            t_end: 20.0,
+        };
+        let t0 = Instant::now();
+        black_box(skidpad_analysis::car_portrait(&lfr, 0.01, &spec));
+        let s = t0.elapsed().as_secs_f64();
+        rows.push(row(
+            "portrait",
+            "basin cells",
+            (grid * grid) as f64,
+            cores,
+            s,
+            false,
+        ));
+    }
+    // Fold curves against their points.
+    for (lo, hi) in [(15.0, 25.0), (10.0, 40.0), (5.0, 60.0)] {
+        let f = || fold_curves(&lfr, ModelKind::Full, Param::Speed, (lo, hi), (-0.5, 0.5));
+        let n: usize = f()?.iter().map(|c| c.points.len()).sum();
+        let t = time(f);
+        rows.push(row(
+            "fold_curves",
+            "curve points",
+            n as f64,
+            1,
+            t.median,
+            false,
+        ));
+    }
+    // The diagram against its points.
+    let car = VehicleModel::new(lfr, ModelKind::Full);
+    let prob = Continuation::new(car, car.default_params(0.0), Param::Delta.index());
+    for w in [0.05, 0.1, 0.2, 0.4] {
+        let par = ContinuationPar {
+            p_min: -w,
+            p_max: w,
+            ..Default::default()
+        };
+        let n = continuation(&prob, &[0.0, 0.0], &par)?.points.len();
+        let t = time(|| continuation(&prob, &[0.0, 0.0], &par));
+        rows.push(row(
+            "continuation",
+            "branch points",
+            n as f64,
+            1,
+            t.median,
+            false,
+        ));
+    }
+    Ok((rows, c, load))
+}
