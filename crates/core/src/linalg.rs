@@ -332,6 +332,34 @@ pub fn eigenvalues(a: &[f64], n: usize) -> Option<Vec<Eigenvalue>> {
     Some(ev)
 }
 
+/// Solves the Lyapunov equation `P A + Aᵀ P = −Q` (row-major `n × n`) through its Kronecker
+/// form `(I ⊗ Aᵀ + Aᵀ ⊗ I) vec P = −vec Q` (`n² × n²`, for the small systems of controller
+/// design) and returns `P` symmetrised; `None` when the Kronecker matrix is singular (`A` has
+/// two eigenvalues summing to zero) or the result is not finite.
+pub fn lyapunov(a: &[f64], q: &[f64], n: usize) -> Option<Vec<f64>> {
+    let m = n * n;
+    let mut big = vec![0.0; m * m];
+    // (PA)_ij = Σ_k P_ik A_kj ; (AᵀP)_ij = Σ_k A_ki P_kj, with P_ij at index i n + j.
+    for i in 0..n {
+        for j in 0..n {
+            let row = i * n + j;
+            for k in 0..n {
+                big[row * m + i * n + k] += a[k * n + j];
+                big[row * m + k * n + j] += a[k * n + i];
+            }
+        }
+    }
+    let rhs: Vec<f64> = q.iter().map(|v| -v).collect();
+    let p = Lu::new(big, m).solve(&rhs)?;
+    let mut ps = vec![0.0; m];
+    for i in 0..n {
+        for j in 0..n {
+            ps[i * n + j] = 0.5 * (p[i * n + j] + p[j * n + i]);
+        }
+    }
+    Some(ps)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

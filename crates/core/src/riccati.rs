@@ -10,7 +10,7 @@
 //! function of the Hamiltonian (Roberts 1971; with determinant scaling, Byers 1987) gives the
 //! stabilising solution, then Newton–Kleinman steps (Kleinman 1968: one Lyapunov solve each)
 //! polish it to round-off. The Lyapunov equations are solved through their Kronecker form
-//! (`n² × n²`, fine for `n ≤ 8`).
+//! ([`crate::linalg::lyapunov`], `n² × n²`, fine for `n ≤ 8`).
 //!
 //! ```
 //! use skidpad_core::riccati::care;
@@ -19,7 +19,7 @@
 //! assert!((s.k[1] - 3f64.sqrt()).abs() < 1e-12);
 //! ```
 
-use crate::linalg::{eigenvalues, Lu};
+use crate::linalg::{eigenvalues, lyapunov, Lu};
 
 /// Why a Riccati equation has no stabilising solution here.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -96,32 +96,6 @@ fn inverse(a: &[f64], n: usize) -> Option<Vec<f64>> {
 
 fn norm1(a: &[f64]) -> f64 {
     a.iter().map(|v| v.abs()).sum()
-}
-
-/// Solves `Aᵀ X + X A + C = 0` for `X` through the Kronecker form.
-fn lyapunov(a: &[f64], c: &[f64], n: usize) -> Option<Vec<f64>> {
-    let nn = n * n;
-    let mut m = vec![0.0; nn * nn];
-    // (Aᵀ X)_{ij} = Σ_k a_{ki} x_{kj};  (X A)_{ij} = Σ_k x_{ik} a_{kj}.
-    for i in 0..n {
-        for j in 0..n {
-            let row = i * n + j;
-            for k in 0..n {
-                m[row * nn + k * n + j] += a[k * n + i];
-                m[row * nn + i * n + k] += a[k * n + j];
-            }
-        }
-    }
-    let rhs: Vec<f64> = c.iter().map(|v| -v).collect();
-    let x = Lu::new(m, nn).solve(&rhs)?;
-    // Symmetrise away round-off.
-    let mut s = x.clone();
-    for i in 0..n {
-        for j in 0..n {
-            s[i * n + j] = 0.5 * (x[i * n + j] + x[j * n + i]);
-        }
-    }
-    Some(s)
 }
 
 /// The CARE residual `AᵀX + XA − X G X + Q` with `G = B R⁻¹ Bᵀ`.

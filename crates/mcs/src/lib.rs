@@ -32,7 +32,7 @@
 //! ```
 
 use serde::{Deserialize, Serialize};
-use skidpad_core::linalg::{eigenvalues, Lu};
+use skidpad_core::linalg::eigenvalues;
 use skidpad_core::{Scalar, System};
 
 /// Errors of the MCS design.
@@ -152,26 +152,7 @@ impl ReferenceModel {
 /// form `(I ⊗ Aᵀ + Aᵀ ⊗ I) vec P = −vec Q`, and returns `P` symmetrised with the relative
 /// residual `‖P A + Aᵀ P + Q‖ / ‖Q‖`.
 pub fn lyapunov(a: &[f64], q: &[f64], n: usize) -> Result<(Vec<f64>, f64), McsError> {
-    let m = n * n;
-    let mut big = vec![0.0; m * m];
-    // (PA)_ij = Σ_k P_ik A_kj ; (AᵀP)_ij = Σ_k A_ki P_kj, with P_ij at index i n + j.
-    for i in 0..n {
-        for j in 0..n {
-            let row = i * n + j;
-            for k in 0..n {
-                big[row * m + i * n + k] += a[k * n + j];
-                big[row * m + k * n + j] += a[k * n + i];
-            }
-        }
-    }
-    let rhs: Vec<f64> = q.iter().map(|v| -v).collect();
-    let p = Lu::new(big, m).solve(&rhs).ok_or(LyapunovError::Singular)?;
-    let mut ps = vec![0.0; m];
-    for i in 0..n {
-        for j in 0..n {
-            ps[i * n + j] = 0.5 * (p[i * n + j] + p[j * n + i]);
-        }
-    }
+    let ps = skidpad_core::linalg::lyapunov(a, q, n).ok_or(LyapunovError::Singular)?;
     let mut res = 0.0_f64;
     let qn = q
         .iter()

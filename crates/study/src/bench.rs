@@ -288,26 +288,10 @@ pub fn standard_problems(sweep_runs: u64) -> Result<BenchReport, BenchError> {
     sweep_spec.options.output = Output::Every(0.05);
     let mut sweep = Vec::new();
     for threads in [1, cores] {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .map_err(|e| BenchError::Pool(e.to_string()))?;
-        let mut sink = std::io::sink();
-        let t0 = Instant::now();
-        pool.install(|| {
-            run_sweep(
-                &sweep_spec,
-                &design,
-                Shard::ALL,
-                &Default::default(),
-                &mut sink,
-                &|_| {},
-            )
-        })
-        .map_err(BenchError::Sweep)?;
+        let pool = pool(threads)?;
         sweep.push(SweepTiming {
             threads,
-            wall_s: t0.elapsed().as_secs_f64(),
+            wall_s: sweep_seconds(&pool, &sweep_spec, &design)?,
         });
         if cores == 1 {
             break;
@@ -325,6 +309,35 @@ pub fn standard_problems(sweep_runs: u64) -> Result<BenchReport, BenchError> {
 /// What [`scaling`] measured: the rows, the unit `C` \[s\] and the load averages before the
 /// run.
 pub type Scaling = (Vec<ScalingRow>, f64, Option<[f64; 3]>);
+
+fn pool(threads: usize) -> Result<rayon::ThreadPool, BenchError> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| BenchError::Pool(e.to_string()))
+}
+
+/// Wall time \[s\] of the sweep `design` of `spec` on `pool`, rows written to a sink.
+fn sweep_seconds(
+    pool: &rayon::ThreadPool,
+    spec: &SimSpec,
+    design: &Design,
+) -> Result<f64, BenchError> {
+    let mut sink = std::io::sink();
+    let t0 = Instant::now();
+    pool.install(|| {
+        run_sweep(
+            spec,
+            design,
+            Shard::ALL,
+            &Default::default(),
+            &mut sink,
+            &|_| {},
+        )
+    })
+    .map_err(BenchError::Sweep)?;
+    Ok(t0.elapsed().as_secs_f64())
+}
 
 /// One measurement of [`scaling`]: a problem at one size.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -382,10 +395,7 @@ pub fn scaling() -> Result<Scaling, BenchError> {
         thread_counts.push(cores);
     }
     for &threads in &thread_counts {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .map_err(|e| BenchError::Pool(e.to_string()))?;
+        let pool = pool(threads)?;
         let mut last = 0.0;
         for runs in [100u64, 1_000, 10_000] {
             let design = Design::MonteCarlo {
@@ -393,20 +403,7 @@ pub fn scaling() -> Result<Scaling, BenchError> {
                 samples: runs,
                 seed: 1,
             };
-            let mut sink = std::io::sink();
-            let t0 = Instant::now();
-            pool.install(|| {
-                run_sweep(
-                    &spec,
-                    &design,
-                    Shard::ALL,
-                    &Default::default(),
-                    &mut sink,
-                    &|_| {},
-                )
-            })
-            .map_err(BenchError::Sweep)?;
-            let s = t0.elapsed().as_secs_f64();
+            let s = sweep_seconds(&pool, &spec, &design)?;
             rows.push(row("sweep", "runs", runs as f64, threads, s, false));
             last = s / runs as f64;
         }
