@@ -243,10 +243,7 @@ fn run_iso7401(a: &Iso7401Args) -> Result<(), CliError> {
             &format!(
                 "ISO 7401 step steer, {name}, V = {} m/s, {}, δ = {:.3}°",
                 car.vehicle.speed,
-                match a.controller {
-                    Controller::None => "open loop".to_string(),
-                    c => c.as_str().to_uppercase(),
-                },
+                controller_name(a.controller),
                 amplitude.to_degrees()
             ),
             &r,
@@ -325,13 +322,7 @@ fn run_sine_dwell(a: &SineDwellArgs) -> Result<(), CliError> {
         skidpad_output::write_swd(&dir.join("sine_dwell.csv"), &t).map_err(CliError::runtime)?;
         if t.benchmark.a.is_some() {
             let fig = skidpad_output::swd_figure(
-                &format!(
-                    "Sine with dwell, {name}, {}",
-                    match a.controller {
-                        Controller::None => "open loop".to_string(),
-                        c => c.as_str().to_uppercase(),
-                    }
-                ),
+                &format!("Sine with dwell, {name}, {}", controller_name(a.controller)),
                 &t,
             );
             render(&fig, &dir.join("sine_dwell")).map_err(CliError::runtime)?;
@@ -412,13 +403,21 @@ fn steer_error(e: skidpad_steer::SteerError) -> CliError {
     }
 }
 
+/// How a figure's title names the control: `open loop`, `MCS`, `PI`, `LQR`.
+fn controller_name(c: Controller) -> String {
+    match c {
+        Controller::None => "open loop".into(),
+        c => c.as_str().to_uppercase(),
+    }
+}
+
 /// How a test's header names the control.
 fn controller_text(c: Controller) -> String {
     match c {
-        Controller::None => "open loop".into(),
+        Controller::None => controller_name(c),
         c => format!(
             "{} (defaults, through the car's actuator)",
-            c.as_str().to_uppercase()
+            controller_name(c)
         ),
     }
 }
