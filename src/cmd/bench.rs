@@ -17,7 +17,7 @@ pub struct BenchArgs {
     pub sweep_runs: Option<u64>,
     /// Instead of the standard problems, how the cost grows with the work: sweeps against runs
     /// and threads, the portrait against its grid, fold curves and the diagram against their
-    /// points (about a minute).
+    /// points (15 s to a minute, by the machine).
     #[arg(long)]
     pub scaling: bool,
 }
