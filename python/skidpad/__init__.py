@@ -43,6 +43,9 @@ __all__ = [
     "FoldCurve",
     "Portrait",
     "Run",
+    "Mcs",
+    "PI",
+    "LQR",
     "continuation",
     "fold_curves",
     "stability_region",
@@ -536,6 +539,73 @@ class Run:
         return fig
 
 
+@dataclass(frozen=True)
+class Mcs:
+    """MCS active steering (the paper's controller) with its settings; ``None`` keeps the
+    default (``reference`` "linear", ``alpha`` 1e5, ``beta_w`` 6e3, ``sigma`` 0, ``c_e`` from
+    ``P``, ``plant`` "real")."""
+
+    reference: Optional[str] = None
+    alpha: Optional[float] = None
+    beta_w: Optional[float] = None
+    sigma: Optional[float] = None
+    c_e: Optional[Sequence[float]] = None
+    plant: Optional[str] = None
+
+    def _options(self) -> dict:
+        return {"controller": "mcs", **_set(self)}
+
+
+@dataclass(frozen=True)
+class PI:
+    """Yaw-rate tracking with feedforward and PI feedback: ``kp`` [s] (0.3), ``ki`` (3),
+    ``yaw_limit`` (a fraction of the friction limit, 0.85, or "none")."""
+
+    kp: Optional[float] = None
+    ki: Optional[float] = None
+    yaw_limit: Optional[Union[float, str]] = None
+
+    def _options(self) -> dict:
+        return {"controller": "pi", **_set(self)}
+
+
+@dataclass(frozen=True)
+class LQR:
+    """LQR with integral action: ``q`` = (q_beta, q_r, q_zeta) (2500, 400, 2500), ``r`` (400),
+    ``yaw_limit`` as for :class:`PI`."""
+
+    q: Optional[Sequence[float]] = None
+    r: Optional[float] = None
+    yaw_limit: Optional[Union[float, str]] = None
+
+    def _options(self) -> dict:
+        o = _set(self)
+        if "q" in o:
+            o["lqr_q"] = o.pop("q")
+        if "r" in o:
+            o["lqr_r"] = o.pop("r")
+        return {"controller": "lqr", **o}
+
+
+def _set(obj) -> dict:
+    return {k: v for k, v in obj.__dict__.items() if v is not None}
+
+
+def _controller_options(options: dict) -> dict:
+    """Expands ``controller=Mcs(...) | PI(...) | LQR(...)`` (or None) into the options."""
+    c = options.get("controller")
+    if isinstance(c, (Mcs, PI, LQR)):
+        rest = {k: v for k, v in options.items() if k != "controller"}
+        own = c._options()
+        both = sorted(set(rest) & set(own))
+        if both:
+            raise InvalidInputError(f"{', '.join(both)}: given both in the controller and as an option")
+        return {**rest, **own}
+    if c is None and "controller" in options:
+        return {k: v for k, v in options.items() if k != "controller"}
+    return options
+
+
 def _steer_arg(steer):
     if isinstance(steer, str):
         return steer
@@ -554,8 +624,8 @@ def simulate(car: Car, steer: Union[str, Tuple[Sequence[float], Sequence[float]]
     ``"step:2deg@0.5"``, ``"step:30hw"``, ``"ramp:A,D"``, ``"sine:A,F"``, ``"file:PATH.csv"``) or
     ``(t, delta)`` arrays (piecewise linear) [s, rad].
 
-    Options (all optional; the command line's, with underscores): ``controller`` ("none",
-    "mcs", "pi", "lqr"), ``plant`` ("real", "canonical", "untransformed"), ``reference``,
+    Options (all optional; the command line's, with underscores): ``controller`` (None or
+    "none", "mcs", "pi", "lqr", or :class:`Mcs`, :class:`PI`, :class:`LQR` with their settings), ``plant`` ("real", "canonical", "untransformed"), ``reference``,
     ``t_end`` [s] (4), ``dt`` [s] (0.01), ``rtol``, ``atol``, ``method`` ("dop853",
     "dopri5"), ``max_steps``; MCS: ``alpha``, ``beta_w``, ``sigma``, ``c_e``; PI: ``kp`` [s],
     ``ki``; LQR: ``lqr_q`` (3 weights), ``lqr_r``; PI/LQR: ``yaw_limit`` (fraction or
@@ -563,7 +633,7 @@ def simulate(car: Car, steer: Union[str, Tuple[Sequence[float], Sequence[float]]
     ``max_steer_rate`` [rad/s], ``actuator_lag`` [s], ``anti_windup`` ("conditional",
     "none"); ``sideslip_limit`` [rad]. An option that would not act is an
     :class:`InvalidInputError`. A numerical failure is a run with ``status == "failed"``."""
-    doc, warns = _native(_skidpad.simulate, car, _steer_arg(steer), **options)
+    doc, warns = _native(_skidpad.simulate, car, _steer_arg(steer), **_controller_options(options))
     for w in warns:
         warnings.warn(w, stacklevel=2)
     return Run(json.loads(doc))
@@ -660,6 +730,7 @@ def sweep(
         raise InvalidInputError(f"threads = {threads!r}: expected a positive integer")
     if shards is not None and (not isinstance(shards, int) or shards < 1):
         raise InvalidInputError(f"shards = {shards!r}: expected a positive integer")
+    options = _controller_options(options)
     common = dict(samples=samples, seed=seed, metrics_dt=metrics_dt, design=design)
     header, _, n = _native(_skidpad.sweep_rows, car, steer, vary, indices=[], **common, **options)
     if client is None:

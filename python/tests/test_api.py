@@ -236,3 +236,16 @@ def test_stability_region_and_tyres_equal_the_cli(cli, root):
     with pytest.raises(InvalidInputError, match="front"):
         car.replace(front="/no/such.tir")
     assert hfr != car and file_car.mass > 0
+
+
+def test_controller_objects():
+    car = skidpad.Car.paper("lfr")
+    a = skidpad.simulate(car, "step:0.03", controller=skidpad.Mcs(alpha=2e5, beta_w=5e3))
+    b = skidpad.simulate(car, "step:0.03", controller="mcs", alpha=2e5, beta_w=5e3)
+    assert a.series["beta"].tolist() == b.series["beta"].tolist()
+    c = skidpad.simulate(car, "step:0.03", controller=skidpad.LQR(r=100.0, yaw_limit="none"))
+    d = skidpad.simulate(car, "step:0.03", controller="lqr", lqr_r=100.0, yaw_limit="none")
+    assert c.final_state == d.final_state and c.baseline["r"] == 100.0
+    assert skidpad.simulate(car, "step:0.01", controller=None).controller == "none"
+    with pytest.raises(InvalidInputError, match="kp"):
+        skidpad.simulate(car, "step:0.03", controller=skidpad.PI(kp=0.2), kp=0.1)
