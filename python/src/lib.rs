@@ -706,18 +706,20 @@ fn options_from(
     Ok(o)
 }
 
+type Tuned = Option<skidpad_steer::optimise::Tuned>;
+
 fn spec_of(
     py: Python<'_>,
     car: &PyCar,
     steer: &Bound<'_, PyAny>,
     kw: Option<&Bound<'_, PyDict>>,
-) -> PyResult<(SimSpec, Vec<String>)> {
+) -> PyResult<(SimSpec, Vec<String>, Tuned)> {
     let o = options_from(py, steer, kw)?;
     let (mut spec, warnings) = options::build(car.car, &o).map_err(|e| option_error(py, e))?;
     let tuned = skidpad_steer::optimise::tune_if_needed(&spec, 100)
         .map_err(|e| failure(py, format!("tuning C_e: {e}")))?;
-    if let (Some(t), Some(m)) = (tuned, spec.mcs_mut()) {
-        m.c_e = Some(t.c_e);
+    if let (Some(t), Some(m)) = (&tuned, spec.mcs_mut()) {
+        m.c_e = Some(t.c_e.clone());
     }
     Ok((
         spec,
@@ -725,6 +727,7 @@ fn spec_of(
             .iter()
             .map(|w| w.render(|n| n.to_string()))
             .collect(),
+        tuned,
     ))
 }
 
@@ -738,10 +741,10 @@ fn simulate(
     steer: &Bound<'_, PyAny>,
     kwargs: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<(String, Vec<String>)> {
-    let (spec, warnings) = spec_of(py, car, steer, kwargs)?;
+    let (spec, warnings, tuned) = spec_of(py, car, steer, kwargs)?;
     let r = py.detach(|| run(&spec)).map_err(|e| steer_error(py, e))?;
     Ok((
-        json_text(py, &skidpad_output::json::run(&spec, &r, None))?,
+        json_text(py, &skidpad_output::json::run(&spec, &r, tuned.as_ref()))?,
         warnings,
     ))
 }
@@ -814,8 +817,8 @@ fn iso7401(
         StandardError::Steer(s) => steer_error(py, s),
         e => failure(py, e.to_string()),
     };
-    let (delta, a_y) = match amplitude {
-        Some(d) if d.is_finite() && d != 0.0 && d.abs() < 0.6 => (d, None),
+    let (delta, from) = match amplitude {
+        Some(d) if d.is_finite() && d != 0.0 && d.abs() < 0.6 => (d, "given".to_string()),
         Some(d) => {
             return Err(invalid(
                 py,
@@ -827,7 +830,7 @@ fn iso7401(
             let a = py
                 .detach(|| iso7401_amplitude(&cc))
                 .map_err(|e| std_err(py, e))?;
-            (a.delta, Some(a.a_y))
+            (a.delta, a.describe())
         }
     };
     let b = base(car, c);
@@ -836,15 +839,16 @@ fn iso7401(
         .detach(|| iso7401(&cc, &b, delta, ramp, t_end))
         .map_err(|e| std_err(py, e))?;
     let m = m.map_err(|e| failure(py, e.to_string()))?;
-    let doc = serde_json::json!({
-        "speed": car.car.vehicle.speed,
-        "controller": c.as_str(),
-        "amplitude": delta,
-        "a_y_target": a_y,
-        "ramp": ramp,
-        "metrics": m,
-        "stats": r.stats,
-    });
+    let doc = skidpad_output::json::iso7401(
+        &car.name,
+        car.car.vehicle.speed,
+        delta,
+        &from,
+        c,
+        ramp,
+        &m,
+        &r,
+    );
     json_text(py, &doc)
 }
 
@@ -858,15 +862,10 @@ fn sine_with_dwell(py: Python<'_>, car: &PyCar, controller: &str) -> PyResult<St
     let t = py
         .detach(|| skidpad_steer::swd::sine_with_dwell(&cc, &b))
         .map_err(|e| steer_error(py, e))?;
-    let doc = serde_json::json!({
-        "controller": c.as_str(),
-        "speed": skidpad_steer::swd::SPEED,
-        "steering_ratio": car.car.steering_ratio,
-        "benchmark": t.benchmark,
-        "runs": t.runs,
-        "pass": !t.runs.is_empty() && t.runs.iter().all(|r| r.pass),
-    });
-    json_text(py, &doc)
+    json_text(
+        py,
+        &skidpad_output::json::sine_with_dwell(&car.name, c, car.car.steering_ratio, &t),
+    )
 }
 
 /// The rows of a sweep (the command line's `sweep`) for the run indices `indices`, as the CSV
@@ -896,7 +895,7 @@ fn sweep_rows(
             "dt: a sweep samples each run's metrics every metrics_dt",
         ));
     }
-    let (mut spec, _) = spec_of(py, car, steer, kwargs)?;
+    let (mut spec, _, _) = spec_of(py, car, steer, kwargs)?;
     match design {
         "nominal" => {
             if !spec.has_controller() {

@@ -87,10 +87,11 @@ def test_fold_curves_portrait_and_tests_equal_the_cli(cli):
     assert iso["turns_arrays"]["a_y"].shape == (len(d["turns"]),)
     hfr = skidpad.Car.paper("hfr")
     step = skidpad.iso7401(hfr, controller="lqr")
-    assert step["metrics"] == cli("test", "iso7401", "--road", "hfr", "--controller", "lqr", "--json")["metrics"]
-    swd = skidpad.sine_with_dwell(hfr)
-    d = cli("test", "sine-dwell", "--road", "hfr", "--json")
-    assert swd["benchmark"] == d["benchmark"] and swd["runs"] == d["runs"]
+    d = cli("test", "iso7401", "--road", "hfr", "--controller", "lqr", "--json")
+    for x in (step, d):
+        x["stats"].pop("wall_time_s")
+    assert step == d
+    assert skidpad.sine_with_dwell(hfr) == cli("test", "sine-dwell", "--road", "hfr", "--json")
     assert skidpad.sine_with_dwell(car)["benchmark"]["a"] is None
 
 
@@ -112,6 +113,10 @@ def test_simulate_equals_the_cli(cli):
     a = skidpad.simulate(car, (t, d))
     b = skidpad.simulate(car, "ramp:0.02,0.5")
     assert a.final_state["r"] == pytest.approx(b.final_state["r"], rel=1e-9)
+    # The untransformed plant's tuned C_e is reported as on the command line.
+    u = skidpad.simulate(car, "step:0.02", controller="mcs", plant="untransformed", t_end=1.0)
+    d = cli("simulate", "--road", "lfr", "--steer", "step:0.02", "--controller", "mcs", "--plant", "untransformed", "--t-end", "1", "--json")
+    assert u.doc["c_e"] == d["c_e"] and u.doc["c_e_tuning"] == d["c_e_tuning"]
     # A numerical failure is a run with its status, not an exception.
     failed = skidpad.simulate(car, "step:0.03", max_steps=5)
     assert failed.status == "failed" and failed.failure

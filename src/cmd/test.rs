@@ -4,7 +4,6 @@
 
 use crate::cli::{note, out, prepare_out_dir, print_json, CarArgs, CliError, OperatingPoint};
 use clap::{Args, Subcommand};
-use serde_json::json;
 use skidpad_analysis::{iso4138, Iso4138};
 use skidpad_report::{render, write_csv, Figure, LineStyle, Panel, Series, DOUBLE_COLUMN};
 use skidpad_steer::Controller;
@@ -210,15 +209,7 @@ fn run_iso7401(a: &Iso7401Args) -> Result<(), CliError> {
                 StandardError::Diagram(d) => CliError::from_diagram(d),
                 e => CliError::runtime(e),
             })?;
-            let how = if s.at_iso_level() {
-                "the steady turn at a_y = 4 m/s² (ISO 7401's level)".to_string()
-            } else {
-                format!(
-                    "the steady turn at a_y = {:.3} m/s²: half the largest stable a_y, since the car cannot reach 4 m/s² in a stable steady turn (largest {:.3} m/s²)",
-                    s.a_y, s.max_a_y
-                )
-            };
-            (s.delta, how)
+            (s.delta, s.describe())
         }
     };
     let mut base = SimSpec::new(
@@ -256,16 +247,16 @@ fn run_iso7401(a: &Iso7401Args) -> Result<(), CliError> {
         amplitude, r.stats.rhs_evals, r.stats.accepted_steps
     ));
     if a.json {
-        print_json(&json!({
-            "car": name,
-            "speed": car.vehicle.speed,
-            "amplitude": amplitude,
-            "amplitude_from": how,
-            "controller": a.controller.as_str(),
-            "ramp": a.ramp,
-            "metrics": m,
-            "stats": r.stats,
-        }))?;
+        print_json(&skidpad_output::json::iso7401(
+            &name,
+            car.vehicle.speed,
+            amplitude,
+            &how,
+            a.controller,
+            a.ramp,
+            &m,
+            &r,
+        ))?;
     } else {
         out(&format!(
             "ISO 7401 step steer, {name}, V = {} m/s, {}, road-wheel angle {:.6} rad ({:.3} deg) over {} s\n\
@@ -331,16 +322,12 @@ fn run_sine_dwell(a: &SineDwellArgs) -> Result<(), CliError> {
         }
     }
     if a.json {
-        print_json(&json!({
-            "car": name,
-            "units": "handwheel angles (a, amplitude) rad, yaw rate rad/s, lateral displacement m, ratios 1 = 100 %",
-            "speed": swd::SPEED,
-            "controller": a.controller.as_str(),
-            "steering_ratio": car.steering_ratio,
-            "benchmark": t.benchmark,
-            "runs": t.runs,
-            "pass": !t.runs.is_empty() && t.runs.iter().all(|r| r.pass),
-        }))?;
+        print_json(&skidpad_output::json::sine_with_dwell(
+            &name,
+            a.controller,
+            car.steering_ratio,
+            &t,
+        ))?;
         return Ok(());
     }
     let mut s = format!(

@@ -20,7 +20,6 @@ pub struct NonFinite(pub String);
 /// not exist for this result" (no spin, no controller, no normal form, ...). A `null` anywhere
 /// else is a NaN or an infinity that serde_json turned into `null`.
 pub const OPTIONAL_FIELDS: &[&str] = &[
-    "a_y_target",
     "stable_index",
     "spin_time",
     "lost_control_at",
@@ -313,6 +312,49 @@ pub fn iso4138(r: &skidpad_analysis::Iso4138, name: &str) -> Value {
             "sideslip_gradient": t.sideslip_gradient,
         })).collect::<Vec<_>>(),
         "stats": r.branch.stats,
+    })
+}
+
+/// The document of `skidpad test iso7401 --json`.
+#[allow(clippy::too_many_arguments)]
+pub fn iso7401(
+    car: &str,
+    speed: f64,
+    amplitude: f64,
+    amplitude_from: &str,
+    controller: skidpad_steer::Controller,
+    ramp: f64,
+    metrics: &skidpad_steer::iso7401::StepMetrics,
+    run: &skidpad_steer::CarRun,
+) -> Value {
+    json!({
+        "car": car,
+        "speed": speed,
+        "amplitude": amplitude,
+        "amplitude_from": amplitude_from,
+        "controller": controller.as_str(),
+        "ramp": ramp,
+        "metrics": metrics,
+        "stats": run.stats,
+    })
+}
+
+/// The document of `skidpad test sine-dwell --json`.
+pub fn sine_with_dwell(
+    car: &str,
+    controller: skidpad_steer::Controller,
+    steering_ratio: f64,
+    t: &skidpad_steer::swd::SineWithDwell,
+) -> Value {
+    json!({
+        "car": car,
+        "units": "handwheel angles (a, amplitude) rad, yaw rate rad/s, lateral displacement m, ratios 1 = 100 %",
+        "speed": skidpad_steer::swd::SPEED,
+        "controller": controller.as_str(),
+        "steering_ratio": steering_ratio,
+        "benchmark": t.benchmark,
+        "runs": t.runs,
+        "pass": !t.runs.is_empty() && t.runs.iter().all(|r| r.pass),
     })
 }
 

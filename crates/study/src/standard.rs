@@ -26,6 +26,18 @@ impl StepAmplitude {
     pub fn at_iso_level(&self) -> bool {
         self.a_y == ISO7401_A_Y
     }
+
+    /// Where the amplitude came from, in words (the tests' `amplitude_from`).
+    pub fn describe(&self) -> String {
+        if self.at_iso_level() {
+            "the steady turn at a_y = 4 m/s² (ISO 7401's level)".to_string()
+        } else {
+            format!(
+                "the steady turn at a_y = {:.3} m/s²: half the largest stable a_y, since the car cannot reach 4 m/s² in a stable steady turn (largest {:.3} m/s²)",
+                self.a_y, self.max_a_y
+            )
+        }
+    }
 }
 
 /// Errors of the standard tests.
