@@ -10,7 +10,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict, PyType};
 use skidpad_analysis::{diagram, DiagramError, DiagramSpec, Start};
 use skidpad_steer::options::{self, ManoeuvreOptions, OptionError, YawLimit};
-use skidpad_steer::{run, Controller, SimSpec, Steering};
+use skidpad_steer::{run, Controller, SimSpec};
 use skidpad_vehicle::{Car, ModelKind, Param, Road};
 use std::str::FromStr;
 
@@ -774,16 +774,7 @@ fn iso4138(py: Python<'_>, car: &PyCar, max_steer: Option<f64>) -> PyResult<Stri
 }
 
 fn base(car: &PyCar, c: Controller) -> SimSpec {
-    let mut s = SimSpec::new(
-        Road::Low,
-        Steering::Step {
-            amplitude: 0.0,
-            at: 0.0,
-        },
-    );
-    s.car = car.car;
-    s.control = options::default_control(c);
-    s
+    SimSpec::base(car.car, options::default_control(c))
 }
 
 /// ISO 7401 step steer with `controller` (defaults, the car's actuator): JSON with the

@@ -181,7 +181,7 @@ fn run_iso4138(a: &Iso4138Args) -> Result<(), CliError> {
 }
 
 fn run_iso7401(a: &Iso7401Args) -> Result<(), CliError> {
-    use skidpad_steer::{SimSpec, Steering};
+    use skidpad_steer::SimSpec;
     use skidpad_study::standard::{iso7401, iso7401_amplitude, StandardError};
     let (mut car, name) = a.car.load()?;
     a.op.apply(&mut car)?;
@@ -212,14 +212,7 @@ fn run_iso7401(a: &Iso7401Args) -> Result<(), CliError> {
             (s.delta, s.describe())
         }
     };
-    let mut base = SimSpec::new(
-        a.car.road,
-        Steering::Step {
-            amplitude: 0.0,
-            at: 0.0,
-        },
-    );
-    base.control = crate::cli::default_control(a.controller);
+    let base = SimSpec::base(car, crate::cli::default_control(a.controller));
     if let Some(dir) = &a.out {
         prepare_out_dir(dir)?;
     }
@@ -290,21 +283,14 @@ fn run_iso7401(a: &Iso7401Args) -> Result<(), CliError> {
 }
 
 fn run_sine_dwell(a: &SineDwellArgs) -> Result<(), CliError> {
-    use skidpad_steer::{swd, SimSpec, Steering};
+    use skidpad_steer::{swd, SimSpec};
     let (mut car, name) = a.car.load()?;
     OperatingPoint {
         speed: None,
         mu: a.mu,
     }
     .apply(&mut car)?;
-    let mut base = SimSpec::new(
-        a.car.road,
-        Steering::Step {
-            amplitude: 0.0,
-            at: 0.0,
-        },
-    );
-    base.control = crate::cli::default_control(a.controller);
+    let base = SimSpec::base(car, crate::cli::default_control(a.controller));
     if let Some(dir) = &a.out {
         prepare_out_dir(dir)?;
     }

@@ -209,6 +209,21 @@ impl SimSpec {
         }
     }
 
+    /// `car` with `control` and the default run settings, without steering yet (a step of 0):
+    /// the base of the standard tests and comparisons, which set their own steering.
+    pub fn base(car: Car, control: Control) -> Self {
+        let mut s = Self::new(
+            Road::Low,
+            Steering::Step {
+                amplitude: 0.0,
+                at: 0.0,
+            },
+        );
+        s.car = car;
+        s.control = control;
+        s
+    }
+
     /// With MCS on `plant` with `reference` and the defaults of [`McsConfig::new`].
     pub fn controlled(mut self, plant: Plant, reference: Reference) -> Self {
         self.control = Control::Mcs(Box::new(McsConfig::new(plant, reference)));

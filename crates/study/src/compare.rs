@@ -119,16 +119,7 @@ pub const STEPS: [(&str, Road, f64); 5] = [
 ];
 
 fn base(car: Car, control: &Control) -> SimSpec {
-    let mut s = SimSpec::new(
-        Road::Low,
-        Steering::Step {
-            amplitude: 0.0,
-            at: 0.0,
-        },
-    );
-    s.car = car;
-    s.control = control.clone();
-    s
+    SimSpec::base(car, control.clone())
 }
 
 /// Runs the comparison on the paper's cars with their default (limited) actuator, in parallel.
