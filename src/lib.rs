@@ -9,6 +9,7 @@ pub use skidpad_mcs as mcs;
 pub use skidpad_output as output;
 pub use skidpad_paper as paper;
 pub use skidpad_report as report;
+pub use skidpad_serve as serve;
 pub use skidpad_sim as sim;
 pub use skidpad_steer as steer;
 pub use skidpad_study as study;

@@ -12,6 +12,7 @@ mod cmd {
     pub mod map;
     pub mod paper;
     pub mod portrait;
+    pub mod serve;
     pub mod simulate;
     pub mod sweep;
     pub mod test;
@@ -19,7 +20,7 @@ mod cmd {
 }
 
 use clap::{Parser, Subcommand};
-use cmd::{bench, continue_, map, paper, portrait, simulate, sweep, test, tire};
+use cmd::{bench, continue_, map, paper, portrait, serve, simulate, sweep, test, tire};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -55,6 +56,9 @@ enum Command {
     /// Standard vehicle tests: iso4138 (steady-state circular driving), iso7401 (step steer),
     /// sine-dwell (FMVSS 126 / UN R140).
     Test(test::TestArgs),
+    /// The explorer: a local web app (sliders, diagram, maps, portrait, manoeuvres) and its
+    /// JSON API.
+    Serve(serve::ServeArgs),
     /// Reproduce the paper's figures and write a report.
     Paper {
         /// Output folder.
@@ -120,6 +124,7 @@ fn main() -> ExitCode {
         Command::Bench(args) => bench::run_bench(&args),
         Command::Tire(args) => tire::run_tire(&args),
         Command::Test(args) => test::run_test(&args),
+        Command::Serve(args) => serve::run_serve(&args),
         Command::Paper { out } => paper::run_paper(&out),
     };
     match result {

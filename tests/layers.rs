@@ -5,7 +5,7 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 /// The layer of each library crate (ARCHITECTURE.md).
-const LAYERS: [(&str, u32); 12] = [
+const LAYERS: [(&str, u32); 13] = [
     ("skidpad-core", 0),
     ("skidpad-report", 0),
     ("skidpad-tyre", 1),
@@ -18,6 +18,7 @@ const LAYERS: [(&str, u32); 12] = [
     ("skidpad-study", 4),
     ("skidpad-output", 5),
     ("skidpad-paper", 6),
+    ("skidpad-serve", 6),
 ];
 
 fn skidpad_deps(manifest: &Path, section: &str) -> Vec<String> {

@@ -173,19 +173,14 @@ pub struct OperatingPoint {
 impl OperatingPoint {
     /// Sets the speed and friction on `car`, each checked (finite, positive, plausible).
     pub fn apply(&self, car: &mut Car) -> Result<(), CliError> {
-        if let Some(v) = self.speed {
-            if !(v.is_finite() && v > 0.0 && v <= 150.0) {
-                return Err(usage!("--speed {v}: expected a speed in (0, 150] m/s"));
-            }
-            car.vehicle.speed = v;
+        // The library's checks and words, shared with the Python package and the explorer.
+        skidpad_vehicle::Adjust {
+            speed: self.speed,
+            mu: self.mu,
+            ..Default::default()
         }
-        if let Some(m) = self.mu {
-            if !(m.is_finite() && m > 0.0 && m <= 10.0) {
-                return Err(usage!("--mu {m}: expected a friction scale in (0, 10]"));
-            }
-            car.mu *= m;
-        }
-        Ok(())
+        .apply(car)
+        .map_err(|e| usage!("--{e}"))
     }
 }
 

@@ -110,16 +110,9 @@ fn compute(
     fold_curves(car, model, second, swin, dwin).map_err(CliError::from_diagram)
 }
 
-/// The default window of the second parameter, from the car: speed 5..60 m/s widened to hold
-/// half and twice the car's speed, friction 0.2..1.5.
+/// The default window of the second parameter (the library's, shared with the explorer).
 fn car_window(car: &Car, second: Param) -> (f64, f64) {
-    match second {
-        Param::Speed => {
-            let v = car.vehicle.speed;
-            ((0.5 * v).min(5.0), (2.0 * v).clamp(60.0, 150.0))
-        }
-        _ => second.default_window(),
-    }
+    skidpad_analysis::map_window(car, second)
 }
 
 /// `skidpad map`.

@@ -434,6 +434,18 @@ fn two_parameter_start(
     Ok((branch, VehicleModel::new(*car, model), par))
 }
 
+/// The default window of a map's second parameter for `car`: speed 5..60 m/s widened to hold
+/// half and twice the car's speed (at most 150 m/s), friction 0.2..1.5.
+pub fn map_window(car: &Car, second: Param) -> (f64, f64) {
+    match second {
+        Param::Speed => {
+            let v = car.vehicle.speed;
+            ((0.5 * v).min(5.0), (2.0 * v).clamp(60.0, 150.0))
+        }
+        _ => second.default_window(),
+    }
+}
+
 /// The fold (limit-point) curves of a car in `δ` and a second parameter (`speed` or `mu`):
 /// every LP of the one-parameter diagram in `δ` at the car's own speed and `μ = 1` is continued
 /// as a fold curve (Moore–Spence system, AD Jacobians) over `window` of the second parameter,

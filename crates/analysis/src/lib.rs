@@ -28,10 +28,12 @@ pub mod portrait;
 pub mod iso4138;
 pub mod region;
 pub use diagram::{
-    diagram, fold_curves, hopf_curves, step_defaults, switch, DiagramError, DiagramSpec, Start,
+    diagram, fold_curves, hopf_curves, map_window, step_defaults, switch, DiagramError,
+    DiagramSpec, Start,
 };
 pub use iso4138::{iso4138, steer_gradient_at_folds, Iso4138, SteadyTurn};
 pub use portrait::{
-    car_portrait, car_portrait_with_progress, Basin, EqType, Equilibrium, Portrait, PortraitSpec,
+    car_portrait, car_portrait_cancellable, car_portrait_with_progress, car_trajectory,
+    vector_field, Basin, EqType, Equilibrium, Portrait, PortraitSpec,
 };
 pub use region::{stability_region, Edge, RegionRow, StabilityRegion};

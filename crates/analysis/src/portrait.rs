@@ -129,6 +129,22 @@ impl<M: System> System for Reversed<'_, M> {
     }
 }
 
+/// Stops a run as soon as `cancelled` answers `true` (checked at every step), so that a
+/// cancelled portrait gives its cores back within one step of each trajectory.
+struct Halt<'a>(&'a (dyn Fn() -> bool + Sync));
+impl Event for Halt<'_> {
+    fn name(&self) -> &str {
+        "cancelled"
+    }
+    fn value(&self, _t: f64, _y: &[f64]) -> f64 {
+        if (self.0)() {
+            -1.0
+        } else {
+            1.0
+        }
+    }
+}
+
 /// Stops when the trajectory leaves the (slightly enlarged) window.
 struct Leave([(f64, f64); 2]);
 impl Event for Leave {
@@ -265,15 +281,58 @@ pub fn car_portrait_with_progress(
     spec: &PortraitSpec,
     progress: &(dyn Fn(u64) + Sync),
 ) -> Portrait {
+    car_portrait_cancellable(car, delta, spec, progress, &|| false)
+        .expect("a portrait that is never cancelled completes")
+}
+
+/// [`car_portrait_with_progress`] that gives up when `cancelled` answers `true` (asked before
+/// each row of basin cells): `None` then. An interactive client starts a new portrait when its
+/// user moves on, and the old one stops within one row's work.
+pub fn car_portrait_cancellable(
+    car: &Car,
+    delta: f64,
+    spec: &PortraitSpec,
+    progress: &(dyn Fn(u64) + Sync),
+    cancelled: &(dyn Fn() -> bool + Sync),
+) -> Option<Portrait> {
     let model = VehicleModel::new(*car, ModelKind::Full);
     let eqs = car_equilibria(&model, delta, spec.window);
-    portrait_with_progress(
+    portrait_cancellable(
         &model,
         &model.default_params(delta),
         eqs,
         spec,
         &SpinEv,
         progress,
+        cancelled,
+    )
+}
+
+/// A trajectory of the open-loop car (model (a)) at fixed steering `delta` from `state`
+/// `(β, r)` for `t_end` seconds, sampled every `dt`, ended when the car spins (`|β| = π/2`):
+/// what a portrait's reader follows from a point of the plane. DOP853 at rtol 1e-9, atol 1e-12.
+pub fn car_trajectory(
+    car: &Car,
+    delta: f64,
+    state: [f64; 2],
+    t_end: f64,
+    dt: f64,
+) -> Result<skidpad_sim::Trajectory, skidpad_sim::SimError> {
+    let model = VehicleModel::new(*car, ModelKind::Full);
+    let opts = SimOptions {
+        output: Output::Every(dt),
+        rtol: 1e-9,
+        atol: 1e-12,
+        ..Default::default()
+    };
+    simulate(
+        &model,
+        &Constant(model.default_params(delta)),
+        &state,
+        0.0,
+        t_end,
+        &opts,
+        &[&SpinEv],
     )
 }
 
@@ -299,6 +358,22 @@ pub fn portrait_with_progress<M: System + Sync, E: Event + Sync>(
     stop: &E,
     progress: &(dyn Fn(u64) + Sync),
 ) -> Portrait {
+    portrait_cancellable(system, params, eqs, spec, stop, progress, &|| false)
+        .expect("a portrait that is never cancelled completes")
+}
+
+/// [`portrait_with_progress`] that gives up (`None`) when `cancelled` answers `true`, asked
+/// before each separatrix and each row of basin cells.
+#[allow(clippy::too_many_arguments)]
+pub fn portrait_cancellable<M: System + Sync, E: Event + Sync>(
+    system: &M,
+    params: &[f64],
+    eqs: Vec<Equilibrium>,
+    spec: &PortraitSpec,
+    stop: &E,
+    progress: &(dyn Fn(u64) + Sync),
+    cancelled: &(dyn Fn() -> bool + Sync),
+) -> Option<Portrait> {
     let (window, t_end) = (spec.window, spec.t_end);
     let p = params.to_vec();
     let leave = Leave(window);
@@ -320,6 +395,9 @@ pub fn portrait_with_progress<M: System + Sync, E: Event + Sync>(
         for (lam, stable) in [(e.eigenvalues[0].re, false), (e.eigenvalues[1].re, true)] {
             let v = eigvec(a, lam);
             for sign in [1.0, -1.0] {
+                if cancelled() {
+                    return None;
+                }
                 let eps = 1e-6 * scale;
                 let y0 = [
                     e.state[0] + sign * eps * v[0],
@@ -330,11 +408,23 @@ pub fn portrait_with_progress<M: System + Sync, E: Event + Sync>(
                 // about 14/|λ| to reach the window's scale: integrate that long (at most 600 s;
                 // leaving the window ends the run).
                 let t_sep = t_end.max((15.0 / lam.abs().max(1e-12)).min(600.0));
+                let halt = Halt(cancelled);
                 let tr = if stable {
-                    simulate(&Reversed(system), &input, &y0, 0.0, t_sep, &opts, &[&leave])
+                    simulate(
+                        &Reversed(system),
+                        &input,
+                        &y0,
+                        0.0,
+                        t_sep,
+                        &opts,
+                        &[&leave, &halt],
+                    )
                 } else {
-                    simulate(system, &input, &y0, 0.0, t_sep, &opts, &[&leave])
+                    simulate(system, &input, &y0, 0.0, t_sep, &opts, &[&leave, &halt])
                 };
+                if cancelled() {
+                    return None;
+                }
                 if let Ok(tr) = tr {
                     let mut pts = vec![e.state];
                     pts.extend(tr.y.iter().map(|y| [y[0], y[1]]));
@@ -365,7 +455,7 @@ pub fn portrait_with_progress<M: System + Sync, E: Event + Sync>(
             t_end.max((10.0 / slow).min(600.0))
         })
         .unwrap_or(t_end);
-    let basin = basin_grid_with_progress(
+    let basin = basin_grid_cancellable(
         system,
         &p,
         window,
@@ -374,15 +464,16 @@ pub fn portrait_with_progress<M: System + Sync, E: Event + Sync>(
         stable_index.map(|i| eqs[i].state),
         stop,
         progress,
-    );
-    Portrait {
+        cancelled,
+    )?;
+    Some(Portrait {
         params: p,
         window,
         equilibria: eqs,
         separatrices: seps,
         basin,
         stable_index,
-    }
+    })
 }
 
 /// The basin of `target` on an `n × n` grid of cell centres: each initial state is integrated
@@ -412,13 +503,33 @@ pub fn basin_grid_with_progress<M: System + Sync, E: Event + Sync>(
     stop: &E,
     progress: &(dyn Fn(u64) + Sync),
 ) -> Basin {
+    basin_grid_cancellable(system, p, window, n, t_end, target, stop, progress, &|| {
+        false
+    })
+    .expect("a basin that is never cancelled completes")
+}
+
+/// [`basin_grid_with_progress`] that gives up (`None`) when `cancelled` answers `true`, asked
+/// before each row of cells.
+#[allow(clippy::too_many_arguments)]
+pub fn basin_grid_cancellable<M: System + Sync, E: Event + Sync>(
+    system: &M,
+    p: &[f64],
+    window: [(f64, f64); 2],
+    n: usize,
+    t_end: f64,
+    target: Option<[f64; 2]>,
+    stop: &E,
+    progress: &(dyn Fn(u64) + Sync),
+    cancelled: &(dyn Fn() -> bool + Sync),
+) -> Option<Basin> {
     let Some(target) = target else {
-        return Basin {
+        return Some(Basin {
             cells: vec![false; n * n],
             grid: n,
             area: 0.0,
             fraction: 0.0,
-        };
+        });
     };
     let [(b0, b1), (r0, r1)] = window;
     let opts = SimOptions {
@@ -426,6 +537,7 @@ pub fn basin_grid_with_progress<M: System + Sync, E: Event + Sync>(
         max_steps: 20_000,
         ..Default::default()
     };
+    let halt = Halt(cancelled);
     let cell = |k: usize| {
         let (i, jr) = (k % n, k / n);
         let y0 = [
@@ -439,7 +551,7 @@ pub fn basin_grid_with_progress<M: System + Sync, E: Event + Sync>(
             0.0,
             t_end,
             &opts,
-            &[stop],
+            &[stop, &halt],
         ) {
             Ok(tr) if tr.status == Status::Completed => {
                 let y = tr.final_state();
@@ -451,17 +563,24 @@ pub fn basin_grid_with_progress<M: System + Sync, E: Event + Sync>(
     // Row by row, each row in parallel, so progress is reported as rows finish.
     let mut cells = Vec::with_capacity(n * n);
     for row in 0..n {
+        if cancelled() {
+            return None;
+        }
         let r: Vec<bool> = (row * n..(row + 1) * n).into_par_iter().map(cell).collect();
         cells.extend(r);
         progress(n as u64);
     }
+    // A run halted in the last row would count as not converging.
+    if cancelled() {
+        return None;
+    }
     let fraction = cells.iter().filter(|c| **c).count() as f64 / (n * n) as f64;
-    Basin {
+    Some(Basin {
         cells,
         grid: n,
         area: fraction * (b1 - b0) * (r1 - r0),
         fraction,
-    }
+    })
 }
 
 /// The car spins: `|β|` (state 1) reaches π/2.
@@ -474,4 +593,28 @@ impl Event for SpinEv {
     fn value(&self, _t: f64, y: &[f64]) -> f64 {
         std::f64::consts::FRAC_PI_2 - y[0].abs()
     }
+}
+
+/// The vector field of a planar `system` at `params` on an `n × n` grid of cell centres over
+/// `window`: rows `[x1, x2, f1, f2]`, first state fastest (for drawing arrows).
+pub fn vector_field<M: System>(
+    system: &M,
+    params: &[f64],
+    window: [(f64, f64); 2],
+    n: usize,
+) -> Vec<[f64; 4]> {
+    let [(b0, b1), (r0, r1)] = window;
+    let mut out = Vec::with_capacity(n * n);
+    let mut f = [0.0; 2];
+    for j in 0..n {
+        for i in 0..n {
+            let x = [
+                b0 + (i as f64 + 0.5) * (b1 - b0) / n as f64,
+                r0 + (j as f64 + 0.5) * (r1 - r0) / n as f64,
+            ];
+            system.rhs(&x, params, &mut f);
+            out.push([x[0], x[1], f[0], f[1]]);
+        }
+    }
+    out
 }

@@ -294,6 +294,39 @@ pub fn portrait(pt: &Portrait, delta: f64) -> Value {
     })
 }
 
+/// The whole portrait for a client that draws it (the explorer): [`portrait`]'s document with
+/// every separatrix's points (`beta`, `r` arrays) and the basin's cells as a string of `0`/`1`,
+/// row-major with β fastest, row 0 at the lowest `r`.
+pub fn portrait_data(pt: &Portrait, delta: f64) -> Value {
+    let mut doc = portrait(pt, delta);
+    let seps: Vec<Value> = pt
+        .separatrices
+        .iter()
+        .map(|s| {
+            json!({
+                "saddle": s.saddle,
+                "manifold": if s.stable { "stable" } else { "unstable" },
+                "beta": s.points.iter().map(|q| q[0]).collect::<Vec<_>>(),
+                "r": s.points.iter().map(|q| q[1]).collect::<Vec<_>>(),
+            })
+        })
+        .collect();
+    let cells: String = pt
+        .basin
+        .cells
+        .iter()
+        .map(|&c| if c { '1' } else { '0' })
+        .collect();
+    let m = doc.as_object_mut().expect("object");
+    m.insert("separatrices".into(), Value::Array(seps));
+    m.insert(
+        "basin".into(),
+        json!({"grid": pt.basin.grid, "fraction": pt.basin.fraction, "area": pt.basin.area, "cells": cells}),
+    );
+    m.insert("stable_index".into(), json!(pt.stable_index));
+    doc
+}
+
 /// The document of `skidpad test iso4138 --json`.
 pub fn iso4138(r: &skidpad_analysis::Iso4138, name: &str) -> Value {
     json!({

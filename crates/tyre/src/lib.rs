@@ -154,6 +154,24 @@ pub enum AxleTyre {
 }
 
 impl AxleTyre {
+    /// The same axle with its peak force multiplied by `peak` and its cornering stiffness by
+    /// `stiffness` (the explorer's tyre sliders). The paper's formula: `D → peak·D` and
+    /// `B → stiffness·B/peak`, so that `BCD` scales by `stiffness`; a `.tir` axle: its `LMUY`
+    /// and `LKY` factors.
+    pub fn scaled(self, peak: f64, stiffness: f64) -> AxleTyre {
+        match self {
+            AxleTyre::Formula(mf) => AxleTyre::Formula(MagicFormula {
+                d: mf.d * peak,
+                b: mf.b * stiffness / peak,
+                ..mf
+            }),
+            AxleTyre::Tir(t) => AxleTyre::Tir(TirAxle {
+                model: t.model.scaled(peak, stiffness),
+                ..t
+            }),
+        }
+    }
+
     /// Lateral axle force at slip angle `alpha` \[rad\], friction scale `mu` and static axle
     /// load `axle_load` \[N\] (unused by [`AxleTyre::Formula`]).
     #[inline]

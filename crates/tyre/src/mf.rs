@@ -228,6 +228,15 @@ impl MfLateral {
         self
     }
 
+    /// The same tyre with its peak-friction scaling `LMUY` multiplied by `peak` and its
+    /// cornering-stiffness scaling `LKY` by `stiffness` (the file's own scaling factors, so the
+    /// peak force and the cornering stiffness `Kyα` scale by those factors).
+    pub fn scaled(mut self, peak: f64, stiffness: f64) -> Self {
+        self.c.lmuy *= peak;
+        self.c.lky *= stiffness;
+        self
+    }
+
     /// With `α* = tan α` instead of `α`.
     pub fn with_alpha_star(mut self, a: AlphaStar) -> Self {
         self.alpha_star = a;

@@ -21,10 +21,12 @@
 //! ```
 
 pub mod actuator;
+pub mod adjust;
 pub mod models;
 pub mod params;
 
 pub use actuator::{Actuator, ActuatorModel, Saturation};
+pub use adjust::{Adjust, AdjustError};
 pub use models::{Canonical, FrontTyre, ModelKind, Param, SingleTrack, Slip, VehicleModel};
 pub use params::{read_tir, Car, Vehicle, VehicleError, DEFAULT_STEERING_RATIO, GRAVITY};
 pub use skidpad_tyre::{
