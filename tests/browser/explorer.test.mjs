@@ -11,6 +11,7 @@
 import { chromium } from "playwright-core";
 import { spawn, execFileSync } from "node:child_process";
 import { mkdirSync, writeFileSync } from "node:fs";
+import { loadavg, cpus } from "node:os";
 import { dirname, resolve } from "node:path";
 import { fileURLToPath } from "node:url";
 import assert from "node:assert/strict";
@@ -62,7 +63,7 @@ const page = await browser.newPage({ viewport: { width: 1400, height: 1900 } });
 const consoleErrors = [];
 page.on("console", (m) => { if (m.type() === "error") consoleErrors.push(m.text()); });
 page.on("pageerror", (e) => consoleErrors.push(String(e)));
-const measures = { server_start_ms: server.startMs };
+const measures = { server_start_ms: server.startMs, browser: browser.version(), cpus: cpus().length, load_average_before: loadavg() };
 
 const ready = (what, n) => page.waitForFunction(([w, k]) => (window.explorer.ready[w] || 0) >= k, [what, n], { timeout: 30000 });
 
@@ -133,7 +134,8 @@ const runManoeuvre = async (controller) => {
 await check("manoeuvre: step steer open loop spins, MCS holds it, as `skidpad simulate` says", async () => {
   for (const c of ["none", "mcs"]) {
     const got = await runManoeuvre(c);
-    const ref = cli(["simulate", "--road", "lfr", "--speed", "25", "--steer", "step:0.03", "--t-end", "7", "--controller", c, "--json"]);
+    // The page steps at 0.5 s (so its plots show the car before the step).
+    const ref = cli(["simulate", "--road", "lfr", "--speed", "25", "--steer", "step:0.03@0.5", "--t-end", "7", "--controller", c, "--json"]);
     assert.equal(got.status, ref.status, `${c}: ${got.text}`);
     if (ref.status === "spun") assert.match(got.text, new RegExp(`SPUN .* t = ${ref.spin_time.toFixed(2)} s`));
     else assert.match(got.text, /completed 7 s without spinning/);
@@ -170,8 +172,25 @@ await check("a bad car file gets the command line's message", async () => {
   // The same words after the file's name: "vehicle.mass = -5 …".
   const tail = (s, name) => s.slice(s.indexOf(name) + name.length).trim().replace(/^:\s*/, "");
   assert.ok(shown.startsWith("bad.toml: "), shown);
-  assert.equal(tail(shown, "uploaded car file").trim(), tail(cliMsg, tmp).trim().split("\n")[0], `${shown} vs ${cliMsg}`);
+  assert.equal(tail(shown, "uploaded car file").split("\n")[0].trim(), tail(cliMsg, tmp).trim().split("\n")[0], `${shown} vs ${cliMsg}`);
   await page.screenshot({ path: resolve(out, "explorer-bad-file.png") });
+});
+
+await check("API round trip from the page (the LFR diagram, 40 calls)", async () => {
+  const r = await page.evaluate(async () => {
+    const rt = [], srv = [];
+    for (let k = 0; k < 40; k++) {
+      const t0 = performance.now();
+      const resp = await fetch("/api/diagram", { method: "POST", body: JSON.stringify({ car: { road: "lfr" } }) });
+      const doc = await resp.json();
+      rt.push(performance.now() - t0);
+      srv.push(doc.elapsed_s * 1e3);
+    }
+    const med = (a) => a.slice().sort((x, y) => x - y)[a.length >> 1];
+    return { round_trip_ms: med(rt.slice(5)), server_ms: med(srv.slice(5)) };
+  });
+  assert.ok(r.round_trip_ms > 0 && r.server_ms > 0);
+  measures.diagram_api = r;
 });
 
 await check("no errors on the console", async () => {
@@ -180,6 +199,7 @@ await check("no errors on the console", async () => {
 
 await browser.close();
 server.proc.kill();
+measures.load_average_after = loadavg();
 writeFileSync(resolve(out, "measurements.json"), JSON.stringify(measures, null, 1) + "\n");
 console.log("measurements:", JSON.stringify(measures));
 const failed = results.filter((r) => !r.ok);

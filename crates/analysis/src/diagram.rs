@@ -423,10 +423,26 @@ fn two_parameter_start(
     window: (f64, f64),
     delta_window: (f64, f64),
 ) -> Result<(Branch, VehicleModel, ContinuationPar), DiagramError> {
+    two_parameter_start_at(car, model, second, window, delta_window, None)
+}
+
+fn two_parameter_start_at(
+    car: &Car,
+    model: ModelKind,
+    second: Param,
+    window: (f64, f64),
+    delta_window: (f64, f64),
+    start: Option<f64>,
+) -> Result<(Branch, VehicleModel, ContinuationPar), DiagramError> {
     if second == Param::Delta {
         return Err(DiagramError::SecondParam(second));
     }
-    let spec = DiagramSpec::new(*car, model, Param::Delta).with_window(delta_window);
+    let mut spec = DiagramSpec::new(*car, model, Param::Delta).with_window(delta_window);
+    match (second, start) {
+        (Param::Speed, Some(v)) => spec.speed = v,
+        (Param::Mu, Some(m)) => spec.mu = m,
+        _ => {}
+    }
     let branch = diagram(&spec)?;
     let mut par = step_defaults(window);
     par.p_min = window.0;
@@ -462,6 +478,36 @@ pub fn fold_curves(
     let mut curves = Vec::new();
     for lp in branch.special(Label::Lp) {
         // An LP at an end of the branch has no neighbours to start the curve along.
+        if lp.index == 0 || lp.index + 1 >= branch.points.len() {
+            continue;
+        }
+        curves.push(fold_curve(
+            &system,
+            &branch,
+            lp,
+            second.index(),
+            delta_window,
+            &par,
+        )?);
+    }
+    Ok(curves)
+}
+
+/// [`fold_curves`] started from the diagram in `δ` at `start` of the second parameter instead
+/// of the car's own speed or `μ = 1`: a car with no fold inside `delta_window` at its own value
+/// (a fold beyond the actuator's reach at its speed) may have one elsewhere in the window.
+pub fn fold_curves_from(
+    car: &Car,
+    model: ModelKind,
+    second: Param,
+    window: (f64, f64),
+    delta_window: (f64, f64),
+    start: f64,
+) -> Result<Vec<FoldCurve>, DiagramError> {
+    let (branch, system, par) =
+        two_parameter_start_at(car, model, second, window, delta_window, Some(start))?;
+    let mut curves = Vec::new();
+    for lp in branch.special(Label::Lp) {
         if lp.index == 0 || lp.index + 1 >= branch.points.len() {
             continue;
         }

@@ -28,8 +28,8 @@ pub mod portrait;
 pub mod iso4138;
 pub mod region;
 pub use diagram::{
-    diagram, fold_curves, hopf_curves, map_window, step_defaults, switch, DiagramError,
-    DiagramSpec, Start,
+    diagram, fold_curves, fold_curves_from, hopf_curves, map_window, step_defaults, switch,
+    DiagramError, DiagramSpec, Start,
 };
 pub use iso4138::{iso4138, steer_gradient_at_folds, Iso4138, SteadyTurn};
 pub use portrait::{

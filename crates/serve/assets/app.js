@@ -17,6 +17,7 @@ const SLIDERS = [
   ["tyre_stiffness", "Tyre cornering-stiffness scale", "", 0.5, 1.5, 0.01],
   ["delta", "Road-wheel angle δ (operating point)", "rad", -0.1, 0.1, 0.0005],
 ];
+const MANOEUVRE = ["m-kind", "m-amp", "m-freq", "m-controller", "m-actuator", "m-maxangle", "m-maxrate", "m-tend"];
 const CAR_FIELDS = ["speed", "mu", "mass", "yaw_inertia", "a_f", "tyre_peak", "tyre_stiffness"];
 
 const S = {
@@ -34,6 +35,7 @@ const $ = (id) => document.getElementById(id);
 // ---------- API ----------
 function carInput(opts) {
   const c = {};
+  if (S.upload && S.upload.name) c.name = S.upload.name;
   if (S.upload && S.upload.toml) c.toml = S.upload.toml; else c.road = S.upload && S.upload.road ? S.upload.road : S.road;
   if (S.upload && S.upload.tir) c.tir = S.upload.tir;
   for (const f of CAR_FIELDS) c[f] = S[f];
@@ -104,7 +106,7 @@ function setSlider(name, v) {
 
 async function loadBase() {
   // The car's own values (before the sliders' changes) set the sliders' ranges and defaults.
-  const base = { road: S.upload ? undefined : S.road };
+  const base = { road: S.upload ? undefined : S.road, name: S.upload ? S.upload.name : undefined };
   if (S.upload && S.upload.toml) base.toml = S.upload.toml;
   if (S.upload && S.upload.tir) { base.tir = S.upload.tir; base.road = S.upload.road; }
   const doc = await api("base", "/api/car", { car: base });
@@ -113,6 +115,12 @@ async function loadBase() {
   $("s-a_f").min = (0.2 * l).toFixed(2);
   $("s-a_f").max = (0.8 * l).toFixed(2);
   return doc;
+}
+
+// A new car brings its own actuator limits into the manoeuvre panel.
+function actuatorFrom(doc) {
+  $("m-maxangle").value = (doc.actuator.max_angle * 180 / Math.PI).toFixed(2);
+  $("m-maxrate").value = (doc.actuator.max_rate * 180 / Math.PI).toFixed(2);
 }
 
 function resetSlidersTo(doc) {
@@ -132,8 +140,9 @@ async function refreshInfo() {
     $("car-info").textContent =
       `${d.name}: m = ${fmt(d.mass, 5)} kg, J = ${fmt(d.yaw_inertia, 5)} kg m², a_f = ${fmt(d.a_f, 4)} m, a_r = ${fmt(d.a_r, 4)} m\n` +
       `V = ${fmt(d.speed, 4)} m/s, μ = ${fmt(d.mu, 4)}, tyres: ${d.tyres.front}/${d.tyres.rear}\n` +
-      `cornering stiffness C_f = ${fmt(d.cornering_stiffness[0], 5)}, C_r = ${fmt(d.cornering_stiffness[1], 5)} N/rad\n` +
-      `peak axle force F_f = ${fmt(d.peak_forces[0], 5)}, F_r = ${fmt(d.peak_forces[1], 5)} N (μ = 1)\n` +
+      `static axle loads ${fmt(d.axle_loads[0], 5)}, ${fmt(d.axle_loads[1], 5)} N (the paper's lumped axles do not depend on them; .tir axles do)\n` +
+      `cornering stiffness at this μ: C_f = ${fmt(d.cornering_stiffness[0], 5)}, C_r = ${fmt(d.cornering_stiffness[1], 5)} N/rad\n` +
+      `peak axle force at μ = 1: F_f = ${fmt(d.peak_forces[0], 5)}, F_r = ${fmt(d.peak_forces[1], 5)} N\n` +
       `actuator: ${d.actuator.model}, |δ_f| ≤ ${d.actuator.max_angle} rad, ${d.actuator.max_rate} rad/s, lag ${d.actuator.time_constant} s`;
     docs.car = d;
     return true;
@@ -187,7 +196,7 @@ function drawDiagram() {
     plot.draw();
   }
   const lps = doc.special_points.filter((p) => p.label === "LP");
-  $("diagram-status").textContent = `${doc.points.length} points, ${lps.length} folds (LP), ${(doc.elapsed_s * 1e3).toFixed(2)} ms on the server`;
+  $("diagram-status").textContent = `the branch from straight-ahead driving: ${doc.points.length} points, ${lps.length} folds (LP), ${(doc.elapsed_s * 1e3).toFixed(2)} ms on the server; equilibria on other branches are in the portrait's table`;
 }
 
 async function refreshDiagram() {
@@ -221,7 +230,8 @@ function drawMaps() {
   drawMap(mapSpeed, docs.mapSpeed, "speed", S.speed);
   drawMap(mapMu, docs.mapMu, "mu", S.mu);
   const t = (d) => (d ? (d.elapsed_s * 1e3).toFixed(1) + " ms" : "…");
-  $("map-status").textContent = `server ${t(docs.mapSpeed)} (δ, V), ${t(docs.mapMu)} (δ, μ)`;
+  const none = (d, w) => (d && d.curves.length === 0 ? `; no fold with |δ| ≤ 0.3 rad over ${w}` : "");
+  $("map-status").textContent = `server ${t(docs.mapSpeed)} (δ, V), ${t(docs.mapMu)} (δ, μ)` + none(docs.mapSpeed, "V = 5…60 m/s") + none(docs.mapMu, "μ = 0.2…1.5");
 }
 
 async function refreshMaps() {
@@ -235,8 +245,10 @@ async function refreshMaps() {
   drawMaps();
 }
 
-mapSpeed.onclick = (x, y) => { setSlider("delta", clamp(x, -0.1, 0.1)); setSlider("speed", clamp(y, 5, 60)); changed("speed"); };
-mapMu.onclick = (x, y) => { setSlider("delta", clamp(x, -0.1, 0.1)); setSlider("mu", clamp(y, 0.2, 1.5)); changed("mu"); };
+// A click is snapped to the sliders' steps.
+const snap = (v, step) => Math.round(v / step) * step;
+mapSpeed.onclick = (x, y) => { setSlider("delta", +snap(clamp(x, -0.1, 0.1), 0.0005).toFixed(4)); setSlider("speed", +snap(clamp(y, 5, 60), 0.5).toFixed(1)); changed("speed"); };
+mapMu.onclick = (x, y) => { setSlider("delta", +snap(clamp(x, -0.1, 0.1), 0.0005).toFixed(4)); setSlider("mu", +snap(clamp(y, 0.2, 1.5), 0.01).toFixed(2)); changed("mu"); };
 const clamp = (v, lo, hi) => Math.min(hi, Math.max(lo, v));
 
 // ---------- portrait ----------
@@ -294,7 +306,7 @@ function drawEquilibria() {
     return `<tr><td>${e.type.replace("_", " ")}</td><td>${fmt(e.state.beta, 6)}</td><td>${fmt(e.state.r, 6)}</td><td>${evs.join(", ")}</td></tr>`;
   });
   $("equilibria").innerHTML = `<table><thead><tr><th>type</th><th>β [rad]</th><th>r [rad/s]</th><th>eigenvalues [1/s]</th></tr></thead><tbody>${rows.join("")}</tbody></table>` +
-    `<p>δ = ${S.delta} rad (${(S.delta * 180 / Math.PI).toFixed(2)}° road wheel, ${(S.delta * 180 / Math.PI * (docs.car ? docs.car.steering_ratio : 1)).toFixed(1)}° handwheel). ` +
+    `<p>δ = ${fmt(S.delta, 6)} rad (${(S.delta * 180 / Math.PI).toFixed(2)}° road wheel, ${(S.delta * 180 / Math.PI * (docs.car ? docs.car.steering_ratio : 1)).toFixed(1)}° handwheel). ` +
     (doc.stable_index === null ? "No stable steady turn at this δ in the window: the car cannot hold this corner." : `The shaded basin, the states from which the car settles into the steady turn, covers ${(100 * doc.basin.fraction).toFixed(1)} % of the window (${doc.basin.grid}×${doc.basin.grid} cells).`) + "</p>";
 }
 
@@ -305,7 +317,7 @@ function drawTrajectory(upto) {
   if (!trajectory || trajectory.delta !== S.delta || !portraitPlot.map) return;
   const m = portraitPlot.map;
   const k = upto === undefined ? trajectory.t.length : upto;
-  const g = window.SkidPlot.el("g", { id: "trajectory-layer" }, svg);
+  const g = window.SkidPlot.el("g", { id: "trajectory-layer", "clip-path": `url(#${portraitPlot.clipId})` }, svg);
   let d = "";
   for (let i = 0; i < k; i++) d += (i ? "L" : "M") + m.x(trajectory.beta[i]).toFixed(2) + " " + m.y(trajectory.r[i]).toFixed(2);
   window.SkidPlot.el("path", { id: "trajectory", d, fill: "none", stroke: "#6a1b9a", "stroke-width": 2.2, "data-points": k }, g);
@@ -370,14 +382,21 @@ const mR = new Plot($("m-r"), { xlabel: "t [s]", ylabel: "r [rad/s]", width: 330
 const mDelta = new Plot($("m-delta"), { xlabel: "t [s]", ylabel: "δ [rad]", width: 330, height: 230 });
 const mPath = new Plot($("m-path"), { xlabel: "X [m]", ylabel: "Y [m]", width: 1006, height: 340, equal: true, title: "path on the ground, car drawn to scale every 0.5 s" });
 
+// The driver's program; a step at 0.5 s so that the plots show the car before it.
 function steerSpec() {
   const kind = $("m-kind").value;
-  const a = Number($("m-amp").value) * Math.PI / 180;
+  const deg = $("m-amp").value.trim() === "" ? NaN : Number($("m-amp").value);
+  if (!isFinite(deg) || deg === 0) throw { ui: `Amplitude "${$("m-amp").value}": expected a non-zero number of degrees of road-wheel angle` };
+  if (kind === "dwell" && !(deg > 0 && deg <= 34.3)) throw { ui: `Amplitude ${deg}°: the sine with dwell takes (0, 34.3]° of road-wheel angle (0.6 rad)` };
+  const a = deg * Math.PI / 180;
   const f = Number($("m-freq").value);
-  if (kind === "step") return `step:${a}`;
-  if (kind === "sine") return `sine:${a},${f}`;
+  if (kind === "sine" && !(f > 0 && f <= 50)) throw { ui: `Frequency "${$("m-freq").value}": expected a frequency in (0, 50] Hz` };
+  if (kind === "step") return `step:${a}@0.5`;
+  if (kind === "sine") return `sine:${a},${f}@0.5`;
   return `dwell:${a}`;
 }
+const freqFollows = () => { $("m-freq").disabled = $("m-kind").value !== "sine"; };
+$("m-kind").addEventListener("change", freqFollows);
 
 async function runManoeuvre() {
   $("m-status").textContent = "running…";
@@ -387,12 +406,20 @@ async function runManoeuvre() {
       car: carInput(), steer: steerSpec(), controller: $("m-controller").value,
       // The actuator is the controller's: open loop, the driver's angle reaches the wheels.
       actuator: $("m-controller").value === "none" ? undefined : $("m-actuator").value,
+      max_steer: limited() ? Number($("m-maxangle").value) * Math.PI / 180 : undefined,
+      max_steer_rate: limited() ? Number($("m-maxrate").value) * Math.PI / 180 : undefined,
       t_end: Number($("m-tend").value),
     });
     docs.manoeuvre = doc;
     drawManoeuvre();
   } catch (e) {
-    if (showError(e, "m-status")) $("m-status").dataset.status = "error";
+    if (e && e.superseded) return;
+    // An error clears the old run's plots: nothing on the page belongs to another input.
+    docs.manoeuvre = null;
+    for (const p of [mBeta, mR, mDelta, mPath]) p.clear().draw();
+    $("m-status").textContent = e && e.ui ? e.ui : e && e.api ? e.api.error : String(e);
+    $("m-status").className = "info error";
+    $("m-status").dataset.status = "error";
   }
 }
 
@@ -402,7 +429,7 @@ function drawManoeuvre() {
   const s = doc.series;
   const marks = (p) => {
     if (doc.spin_time != null) { p.vline(doc.spin_time, { color: "#a40000", dash: "", width: 1.5 }); p.label(doc.spin_time, 0, "spin", { dx: 4, dy: -4, attrs: { fill: "#a40000" } }); }
-    if (doc.lost_control_at != null) p.vline(doc.lost_control_at, { color: "#d35400" });
+    if (doc.lost_control_at != null) { p.vline(doc.lost_control_at, { color: "#d35400" }); p.label(doc.lost_control_at, 0, "|β| > limit", { dx: -4, dy: 14, anchor: "end", attrs: { fill: "#d35400" } }); }
   };
   mBeta.clear().line(s.t, s.beta, { color: "#1f5fa8", legend: "β" });
   if (s.beta_ref) mBeta.line(s.t, s.beta_ref, { color: "#888", dash: "5 3", legend: "reference" });
@@ -439,7 +466,10 @@ function drawManoeuvre() {
   const st = $("m-status");
   const ctrl = $("m-controller").selectedOptions[0].textContent;
   let text;
-  if (doc.status === "spun") { text = `${ctrl}: the car SPUN (|β| reached 90°) at t = ${doc.spin_time.toFixed(2)} s`; st.className = "info spun"; }
+  if (doc.status === "spun") {
+    text = `${ctrl}: the car SPUN (|β| reached 90°) at t = ${doc.spin_time.toFixed(2)} s` + (doc.lost_control_at != null ? `, after losing control (|β| > ${fmt(doc.sideslip_limit * 180 / Math.PI, 3)}°) at t = ${doc.lost_control_at.toFixed(2)} s` : "");
+    st.className = "info spun";
+  }
   else if (doc.status === "failed") { text = `${ctrl}: integration failed: ${doc.failure}`; st.className = "info spun"; }
   else {
     text = `${ctrl}: completed ${doc.t_final} s without spinning` + (doc.lost_control_at != null ? `, but lost control (|β| > ${fmt(doc.sideslip_limit * 180 / Math.PI, 3)}°) at t = ${doc.lost_control_at.toFixed(2)} s` : ", control kept");
@@ -451,9 +481,14 @@ function drawManoeuvre() {
 }
 
 $("m-run").addEventListener("click", () => { saveHash(); runManoeuvre(); });
-const actuatorFollows = () => { $("m-actuator").disabled = $("m-controller").value === "none"; };
+const limited = () => $("m-controller").value !== "none" && $("m-actuator").value === "limited";
+const actuatorFollows = () => {
+  $("m-actuator").disabled = $("m-controller").value === "none";
+  $("m-maxangle").disabled = $("m-maxrate").disabled = !limited();
+};
+$("m-actuator").addEventListener("change", actuatorFollows);
 $("m-controller").addEventListener("change", () => { actuatorFollows(); saveHash(); });
-for (const id of ["m-kind", "m-amp", "m-freq", "m-actuator", "m-tend"]) $(id).addEventListener("change", saveHash);
+for (const id of MANOEUVRE) $(id).addEventListener("change", saveHash);
 
 // ---------- downloads ----------
 function download(name, text, type) {
@@ -500,9 +535,10 @@ for (const box of document.querySelectorAll(".downloads")) {
 // ---------- state in the URL ----------
 function saveHash() {
   const q = new URLSearchParams();
-  if (!S.upload) q.set("road", S.road);
+  if (!S.upload) q.set("road", S.road); else q.set("uploaded", "1");
+  if (docs.manoeuvre) q.set("run", "1");
   for (const f of CAR_FIELDS.concat(["delta"])) q.set(f, S[f]);
-  for (const id of ["m-kind", "m-amp", "m-freq", "m-controller", "m-actuator", "m-tend"]) q.set(id, $(id).value);
+  for (const id of MANOEUVRE) q.set(id, $(id).value);
   history.replaceState(null, "", "#" + q.toString());
   $("share").href = location.href;
 }
@@ -510,10 +546,24 @@ function saveHash() {
 function loadHash() {
   const q = new URLSearchParams(location.hash.slice(1));
   if (q.get("road") === "hfr" || q.get("road") === "lfr") S.road = q.get("road");
-  const over = {};
-  for (const f of CAR_FIELDS.concat(["delta"])) if (q.has(f) && isFinite(Number(q.get(f)))) over[f] = Number(q.get(f));
-  for (const id of ["m-kind", "m-amp", "m-freq", "m-controller", "m-actuator", "m-tend"]) if (q.has(id)) $(id).value = q.get(id);
+  const over = {}, bad = [];
+  for (const f of CAR_FIELDS.concat(["delta"])) {
+    if (!q.has(f)) continue;
+    const v = Number(q.get(f)), i = $("s-" + f);
+    // Outside a slider's range the value is not taken (the link was edited or is from elsewhere).
+    if (isFinite(v) && v >= Number(i.min) && v <= Number(i.max)) over[f] = v; else bad.push(`${f}=${q.get(f)}`);
+  }
+  if (q.get("uploaded")) bad.unshift("the link was made with an uploaded car file, which links do not carry: this is the LFR paper car with the link's values");
+  if (bad.length) window.explorer.hashNote = "link: " + bad.join("; ") + (bad.length > 1 || !q.get("uploaded") ? " (values outside the sliders' ranges are not taken)" : "");
+  if (q.get("run")) window.explorer.rerun = true;
+  for (const id of MANOEUVRE) {
+    if (!q.has(id)) continue;
+    const e = $(id);
+    if (e.tagName === "SELECT" && ![...e.options].some((o) => o.value === q.get(id))) continue;
+    e.value = q.get(id);
+  }
   actuatorFollows();
+  freqFollows();
   return over;
 }
 
@@ -527,10 +577,13 @@ async function changed(name) {
   if (name === "delta") {
     drawDiagram();
     drawMaps();
-    trajectory = null;
+    clearTrajectory();
     refreshPortrait().catch((e) => showError(e, "portrait-status"));
     return;
   }
+  // Results of the old car are not left standing: the released trajectory goes, the
+  // manoeuvre is run again after the views.
+  clearTrajectory();
   // The car's check, the diagram and the maps at once; the portrait (the heavy view, coarse
   // then fine) after them, so it does not compete with the views the slider must move.
   const info = refreshInfo();
@@ -544,7 +597,18 @@ async function changed(name) {
   } catch (e) {
     showError(e);
   }
-  if ((await info) && n === moveSeq) refreshPortrait().catch((e) => showError(e, "portrait-status"));
+  if ((await info) && n === moveSeq) {
+    if (docs.manoeuvre || window.explorer.rerun) { window.explorer.rerun = false; runManoeuvre(); }
+    refreshPortrait().catch((e) => showError(e, "portrait-status"));
+  }
+}
+
+function clearTrajectory() {
+  trajectory = null;
+  docs.trajectory = null;
+  $("trajectory-status").textContent = "";
+  delete $("trajectory-status").dataset.status;
+  drawTrajectory();
 }
 
 $("road").addEventListener("change", async () => {
@@ -552,7 +616,9 @@ $("road").addEventListener("change", async () => {
   if (S.road === "upload") return;
   S.upload = null;
   $("road").querySelector("[value=upload]").disabled = true;
-  resetSlidersTo(await loadBase());
+  const base = await loadBase();
+  resetSlidersTo(base);
+  actuatorFrom(base);
   changed("road");
 });
 
@@ -560,7 +626,11 @@ $("upload").addEventListener("change", async () => {
   const f = $("upload").files[0];
   if (!f) return;
   const text = await f.text();
-  const up = f.name.toLowerCase().endsWith(".tir") ? { tir: text, road: S.upload && S.upload.road ? S.upload.road : S.road === "upload" ? "lfr" : S.road } : { toml: text };
+  // A .tir goes on both axles of the current car (an uploaded car file keeps its body).
+  const prevToml = S.upload && S.upload.toml;
+  const up = f.name.toLowerCase().endsWith(".tir")
+    ? (prevToml ? { toml: prevToml, tir: text, name: `${S.upload.name} on ${f.name}` } : { tir: text, road: S.upload && S.upload.road ? S.upload.road : S.road === "upload" ? "lfr" : S.road, name: `${S.road === "upload" ? "lfr" : S.road} paper car on ${f.name}` })
+    : { toml: text, name: f.name };
   const prev = S.upload;
   S.upload = up;
   try {
@@ -569,11 +639,13 @@ $("upload").addEventListener("change", async () => {
     $("road").querySelector("[value=upload]").disabled = false;
     $("road").value = "upload";
     resetSlidersTo(base);
+    actuatorFrom(base);
     changed("upload");
   } catch (e) {
     S.upload = prev;
     const msg = e && e.api ? e.api.error : String(e);
-    $("car-error").textContent = `${f.name}: ${msg}`;
+    $("car-error").textContent = `${f.name}: ${msg}\n(the car before it is still the one shown)`;
+    $("upload").value = "";
   }
 });
 
@@ -588,5 +660,6 @@ $("upload").addEventListener("change", async () => {
   }
   for (const [k, v] of Object.entries(over)) setSlider(k, v);
   await changed("init");
+  if (window.explorer.hashNote) $("car-error").textContent = window.explorer.hashNote;
   window.explorer.ready.init = true;
 })();

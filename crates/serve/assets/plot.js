@@ -160,6 +160,7 @@ class Plot {
       ".halo{paint-order:stroke;stroke:#fff;stroke-width:3px;stroke-linejoin:round}";
     el("rect", { x: 0, y: 0, width: o.width, height: o.height, fill: "#fff" }, svg);
     const id = "clip" + Math.random().toString(36).slice(2);
+    this.clipId = id;
     const cp = el("clipPath", { id }, el("defs", {}, svg));
     el("rect", { x: m.left, y: m.top, width: m.right - m.left, height: m.bottom - m.top }, cp);
     // Grid and ticks.
@@ -221,7 +222,14 @@ class Plot {
         else el("circle", Object.assign(a, { cx: px, cy: py, r }), data);
       });
     } else if (it.kind === "label") {
-      const attrs = Object.assign({ x: m.x(it.x) + (s.dx || 0), y: m.y(it.y) + (s.dy || 0), "text-anchor": s.anchor || "start", class: "halo " + (s.cls || "") }, s.attrs || {});
+      // Kept inside the plot area: a label that would run past an edge goes to the other side.
+      let anchor = s.anchor || "start", dx = s.dx || 0;
+      const px = m.x(it.x), w = 6.6 * String(it.text).length;
+      if (anchor === "start" && px + dx + w > m.right) { anchor = "end"; dx = -Math.abs(dx); }
+      else if (anchor === "end" && px + dx - w < m.left) { anchor = "start"; dx = Math.abs(dx); }
+      let py = m.y(it.y) + (s.dy || 0);
+      py = Math.min(m.bottom - 3, Math.max(m.top + 12, py));
+      const attrs = Object.assign({ x: px + dx, y: py, "text-anchor": anchor, class: "halo " + (s.cls || "") }, s.attrs || {});
       el("text", attrs, labels).textContent = it.text;
     } else if (it.kind === "rects") {
       let d = "";

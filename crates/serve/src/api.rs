@@ -84,6 +84,8 @@ pub struct CarInput {
     /// A `.tir` file's text: its tyre on both axles of the car (two tyres per axle at the
     /// static load), in place of the car's own tyres.
     pub tir: Option<String>,
+    /// The name shown for an uploaded car (its file's name; at most 200 characters).
+    pub name: Option<String>,
     /// Speed \[m/s\] (the changes below are checked by [`Adjust::apply`], with the command
     /// line's words).
     pub speed: Option<f64>,
@@ -111,8 +113,14 @@ impl CarInput {
                 ))
             }
             (_, Some(text)) => {
-                let car = Car::from_toml_str(text, "uploaded car file")
-                    .map_err(|e| ApiError::invalid(e.to_string()))?;
+                let car = Car::from_toml_str(text, "uploaded car file").map_err(|e| {
+                    let m = printable(&e.to_string());
+                    if m.contains("cannot open") {
+                        ApiError::invalid(format!("{m} (the server reads no files: upload the .tir itself, it goes on both axles)"))
+                    } else {
+                        ApiError::invalid(m)
+                    }
+                })?;
                 (car, "uploaded car".to_string())
             }
             (road, None) => {
@@ -129,8 +137,9 @@ impl CarInput {
             }
         };
         if let Some(text) = &self.tir {
-            let model = MfLateral::from_tir_str(text)
-                .map_err(|e| ApiError::invalid(format!("car.tir: {e}")))?;
+            let model = MfLateral::from_tir_str(text).map_err(|e| {
+                ApiError::invalid(format!("car.tir: {}", printable(&e.to_string())))
+            })?;
             let axle = AxleTyre::Tir(TirAxle {
                 model,
                 scaling: Default::default(),
@@ -138,6 +147,14 @@ impl CarInput {
             car.tyres.front = axle;
             car.tyres.rear = axle;
             name.push_str(" on the uploaded .tir tyre");
+        }
+        if let Some(n) = &self.name {
+            if n.chars().count() > 200 {
+                return Err(ApiError::invalid(
+                    "car.name: expected at most 200 characters",
+                ));
+            }
+            name = printable(n);
         }
         Adjust {
             speed: self.speed,
@@ -154,6 +171,26 @@ impl CarInput {
             .map_err(|e| ApiError::invalid(format!("car: {e}")))?;
         Ok((car, name))
     }
+}
+
+/// A message with control characters (from a binary file's text, say) shown as `�`, and cut
+/// at 2000 characters.
+fn printable(s: &str) -> String {
+    let mut out: String = s
+        .chars()
+        .map(|c| {
+            if c.is_control() && c != '\n' {
+                '\u{fffd}'
+            } else {
+                c
+            }
+        })
+        .take(2000)
+        .collect();
+    if s.chars().count() > 2000 {
+        out.push('…');
+    }
+    out
 }
 
 fn parse<'a, T: Deserialize<'a>>(body: &'a [u8]) -> Result<T, ApiError> {
@@ -326,12 +363,40 @@ pub fn map(body: &[u8]) -> Result<Value, ApiError> {
             second.as_str()
         )));
     }
-    let curves = fold_curves(&car, ModelKind::Full, second, sw, dw).map_err(diagram_error)?;
+    // From the car's own value first; a car with no fold in the δ window there (its folds
+    // beyond the window at its speed, say) is searched from eight other values of the window.
+    let own = match second {
+        Param::Speed => car.vehicle.speed,
+        _ => 1.0,
+    };
+    let mut curves = Vec::new();
+    let mut start = own;
+    let starts =
+        std::iter::once(own).chain((1..=8).map(|k| sw.0 + (sw.1 - sw.0) * (k as f64 - 0.5) / 8.0));
+    for s0 in starts {
+        let c = if s0 == own {
+            fold_curves(&car, ModelKind::Full, second, sw, dw)
+        } else {
+            skidpad_analysis::fold_curves_from(&car, ModelKind::Full, second, sw, dw, s0)
+        };
+        // A start value with no straight-ahead branch or no fold: try the next.
+        match c {
+            Ok(c) if !c.is_empty() => {
+                curves = c;
+                start = s0;
+                break;
+            }
+            Ok(_) => {}
+            Err(e) if e.is_invalid_input() => return Err(diagram_error(e)),
+            Err(_) => {}
+        }
+    }
     checked(with_time(
         json!({
             "second": second.as_str(),
             "window": [sw.0, sw.1],
             "delta_window": [dw.0, dw.1],
+            "started_at": start,
             "curves": curves.iter().map(docs::fold_curve).collect::<Vec<_>>(),
         }),
         t0,
