@@ -13,6 +13,7 @@ use skidpad_analysis::{
     car_portrait_cancellable, car_trajectory, diagram, fold_curves, map_window, vector_field,
     DiagramSpec, PortraitSpec,
 };
+use skidpad_core::validate::short;
 use skidpad_output::json as docs;
 use skidpad_steer::options::{self, ManoeuvreOptions};
 use skidpad_steer::Controller;
@@ -24,8 +25,13 @@ use std::time::Instant;
 /// The largest basin grid a portrait request may ask for (cells per axis): 200² = 40 000
 /// simulations, a few seconds on two cores. Larger is refused (the command line allows 400).
 pub const MAX_GRID: usize = 200;
-/// The longest manoeuvre or trajectory a request may ask for \[s\].
+/// The longest manoeuvre, trajectory or portrait integration a request may ask for \[s\].
 pub const MAX_T_END: f64 = 120.0;
+/// The wall time a portrait may take \[s\] before it is stopped (a 200 × 200 basin of the paper
+/// car takes about 2 s on two cores).
+pub const PORTRAIT_BUDGET_S: f64 = 30.0;
+/// The largest |δ| of a portrait or trajectory \[rad\] (as `simulate`: below π/2).
+pub const MAX_DELTA: f64 = 1.5;
 
 /// What went wrong with a request: an HTTP status and a message.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -129,7 +135,8 @@ impl CarInput {
                     "hfr" => Road::High,
                     other => {
                         return Err(ApiError::invalid(format!(
-                            "car.road {other:?}: expected \"lfr\" or \"hfr\""
+                            "car.road {:?}: expected \"lfr\" or \"hfr\"",
+                            clip(other)
                         )))
                     }
                 };
@@ -173,6 +180,15 @@ impl CarInput {
     }
 }
 
+/// An echoed input string cut at 60 characters.
+fn clip(s: &str) -> String {
+    if s.chars().count() > 60 {
+        format!("{}…", s.chars().take(60).collect::<String>())
+    } else {
+        s.to_string()
+    }
+}
+
 /// A message with control characters (from a binary file's text, say) shown as `�`, and cut
 /// at 2000 characters.
 fn printable(s: &str) -> String {
@@ -194,6 +210,12 @@ fn printable(s: &str) -> String {
 }
 
 fn parse<'a, T: Deserialize<'a>>(body: &'a [u8]) -> Result<T, ApiError> {
+    let first = body.iter().find(|b| !b.is_ascii_whitespace());
+    if first.is_some_and(|&b| b != b'{') {
+        return Err(ApiError::invalid(
+            "request body: expected a JSON object {…}",
+        ));
+    }
     serde_json::from_slice(body).map_err(|e| {
         // A syntax error is malformed; a well-formed body with a wrong field is invalid input.
         if e.is_syntax() || e.is_eof() {
@@ -210,7 +232,20 @@ fn window(w: Option<[f64; 2]>, default: (f64, f64), what: &str) -> Result<(f64, 
         Ok((lo, hi))
     } else {
         Err(ApiError::invalid(format!(
-            "{what} [{lo}, {hi}]: expected a finite window [lo, hi] with lo < hi"
+            "{what} [{}, {}]: expected a finite window [lo, hi] with lo < hi",
+            short(lo),
+            short(hi)
+        )))
+    }
+}
+
+fn angle(d: f64) -> Result<f64, ApiError> {
+    if d.is_finite() && d.abs() <= MAX_DELTA {
+        Ok(d)
+    } else {
+        Err(ApiError::invalid(format!(
+            "delta {}: expected a road-wheel angle within ±{MAX_DELTA} rad",
+            short(d)
         )))
     }
 }
@@ -220,7 +255,8 @@ fn finite(v: f64, what: &str) -> Result<f64, ApiError> {
         Ok(v)
     } else {
         Err(ApiError::invalid(format!(
-            "{what} {v}: expected a finite number"
+            "{what} {}: expected a finite number",
+            short(v)
         )))
     }
 }
@@ -341,7 +377,8 @@ pub fn map(body: &[u8]) -> Result<Value, ApiError> {
         "mu" => Param::Mu,
         other => {
             return Err(ApiError::invalid(format!(
-                "second {other:?}: expected \"speed\" or \"mu\""
+                "second {:?}: expected \"speed\" or \"mu\"",
+                clip(other)
             )))
         }
     };
@@ -443,15 +480,21 @@ pub fn portrait(body: &[u8], cancel: &Cancel) -> Result<Value, ApiError> {
     let t0 = Instant::now();
     let req: PortraitRequest = parse(body)?;
     let (car, _) = req.car.build()?;
-    let delta = finite(req.delta, "delta")?;
+    let delta = angle(req.delta)?;
     let w = [
         window(req.beta, (-0.3, 0.3), "beta")?,
         window(req.r, (-0.6, 0.6), "r")?,
     ];
-    for (name, (lo, hi)) in [("beta", w[0]), ("r", w[1])] {
-        if lo.abs().max(hi.abs()) > 1e3 {
+    // The car spins at |β| = π/2; yaw rates beyond 20 rad/s are no car's.
+    for (name, (lo, hi), cap, what) in [
+        ("beta", w[0], 1.6, "±1.6 rad (the car spins at |β| = π/2)"),
+        ("r", w[1], 20.0, "±20 rad/s"),
+    ] {
+        if lo.abs().max(hi.abs()) > cap {
             return Err(ApiError::invalid(format!(
-                "{name} [{lo}, {hi}]: expected a window within ±1000"
+                "{name} [{}, {}]: expected a window within {what}",
+                short(lo),
+                short(hi)
             )));
         }
     }
@@ -468,9 +511,10 @@ pub fn portrait(body: &[u8], cancel: &Cancel) -> Result<Value, ApiError> {
         )));
     }
     let t_end = req.t_end.unwrap_or(20.0);
-    if !(t_end > 0.0 && t_end <= 600.0) {
+    if !(0.1..=MAX_T_END).contains(&t_end) {
         return Err(ApiError::invalid(format!(
-            "t_end {t_end}: expected a positive time up to 600 s"
+            "t_end {}: expected a time in [0.1, {MAX_T_END}] s",
+            short(t_end)
         )));
     }
     let token = match &req.cancel {
@@ -482,9 +526,19 @@ pub fn portrait(body: &[u8], cancel: &Cancel) -> Result<Value, ApiError> {
         grid,
         t_end,
     };
-    let superseded = || token.as_ref().is_some_and(|t| cancel.superseded(t));
-    let pt =
-        car_portrait_cancellable(&car, delta, &spec, &|_| {}, &superseded).ok_or_else(cancelled)?;
+    // A portrait past its time budget stops as a cancelled one does (one client cannot hold
+    // the cores for minutes).
+    let over_budget = || t0.elapsed().as_secs_f64() > PORTRAIT_BUDGET_S;
+    let superseded = || token.as_ref().is_some_and(|t| cancel.superseded(t)) || over_budget();
+    let pt = car_portrait_cancellable(&car, delta, &spec, &|_| {}, &superseded).ok_or_else(|| {
+        if over_budget() {
+            ApiError::invalid(format!(
+                "portrait: more than {PORTRAIT_BUDGET_S} s of work; ask for a smaller grid, window or t_end"
+            ))
+        } else {
+            cancelled()
+        }
+    })?;
     let model = VehicleModel::new(car, ModelKind::Full);
     let field = vector_field(&model, &model.default_params(delta), w, arrows);
     let mut doc = docs::portrait_data(&pt, delta);
@@ -530,15 +584,23 @@ pub fn trajectory(body: &[u8]) -> Result<Value, ApiError> {
     let t0 = Instant::now();
     let req: TrajectoryRequest = parse(body)?;
     let (car, _) = req.car.build()?;
-    let delta = finite(req.delta, "delta")?;
+    let delta = angle(req.delta)?;
     let state = [
         finite(req.state[0], "state[0]")?,
         finite(req.state[1], "state[1]")?,
     ];
+    if state[0].abs() > 1.6 || state[1].abs() > 20.0 {
+        return Err(ApiError::invalid(format!(
+            "state [{}, {}]: expected |β| ≤ 1.6 rad and |r| ≤ 20 rad/s",
+            short(state[0]),
+            short(state[1])
+        )));
+    }
     let t_end = req.t_end.unwrap_or(10.0);
     if !(t_end > 0.0 && t_end <= MAX_T_END) {
         return Err(ApiError::invalid(format!(
-            "t_end {t_end}: expected a positive time up to {MAX_T_END} s"
+            "t_end {}: expected a positive time up to {MAX_T_END} s",
+            short(t_end)
         )));
     }
     let tr = car_trajectory(&car, delta, state, t_end, 0.02)
@@ -623,7 +685,8 @@ pub fn simulate(body: &[u8]) -> Result<Value, ApiError> {
     let t_end = req.t_end.unwrap_or(4.0);
     if !(t_end > 0.0 && t_end <= MAX_T_END) {
         return Err(ApiError::invalid(format!(
-            "t_end {t_end}: expected a positive time up to {MAX_T_END} s"
+            "t_end {}: expected a positive time up to {MAX_T_END} s",
+            short(t_end)
         )));
     }
     o.t_end = Some(t_end);

@@ -137,7 +137,7 @@ pub fn respond(method: &str, path: &str, body: &[u8], cancel: &Cancel) -> Respon
         };
     }
     if path == "/api" {
-        return if method == "GET" {
+        return if method == "GET" || method == "HEAD" {
             Response::json(200, &api::describe())
         } else {
             Response::error(&method_not_allowed(method, path, "GET"))

@@ -19,13 +19,16 @@ use std::thread::JoinHandle;
 use std::time::Duration;
 
 /// The largest request body read \[bytes\] (a car file or a `.tir` is a few kB).
-pub const MAX_BODY: usize = 4 << 20;
+pub const MAX_BODY: usize = 1 << 20;
 /// The largest request head \[bytes\].
 pub const MAX_HEAD: usize = 16 << 10;
 /// Connections served at once; more are answered 503 and closed.
 pub const MAX_CONNECTIONS: usize = 64;
 /// An idle keep-alive connection is closed after this long.
 pub const IDLE: Duration = Duration::from_secs(30);
+/// A request's head and body must arrive within this long of its first byte, and a response
+/// must be taken within it: a client that drips bytes or never reads loses its connection.
+pub const DEADLINE: Duration = Duration::from_secs(10);
 
 /// Why the server could not start.
 #[derive(Debug, thiserror::Error)]
@@ -129,13 +132,14 @@ impl Running {
 
 /// Requests on one connection until it closes, asks to close, errs or idles out.
 fn serve_connection(stream: TcpStream, cancel: &Cancel) {
-    let _ = stream.set_read_timeout(Some(IDLE));
     let _ = stream.set_nodelay(true);
+    let _ = stream.set_write_timeout(Some(DEADLINE));
     let Ok(mut write) = stream.try_clone() else {
         return;
     };
     let mut read = BufReader::new(stream);
     loop {
+        let _ = read.get_ref().set_read_timeout(Some(IDLE));
         let head = match read_head(&mut read) {
             Ok(Some(h)) => h,
             Ok(None) => break,
@@ -161,6 +165,13 @@ fn serve_connection(stream: TcpStream, cancel: &Cancel) {
                 break;
             }
         };
+        if req.expect_continue
+            && req.content_length > 0
+            && req.content_length <= MAX_BODY
+            && write.write_all(b"HTTP/1.1 100 Continue\r\n\r\n").is_err()
+        {
+            break;
+        }
         let body = match read_body(&mut read, &req) {
             Ok(b) => b,
             Err(e) => {
@@ -205,7 +216,13 @@ fn serve_connection(stream: TcpStream, cancel: &Cancel) {
 /// requests.
 fn read_head(r: &mut BufReader<TcpStream>) -> Result<Option<Vec<u8>>, ApiError> {
     let mut head = Vec::new();
+    let mut deadline = None;
     loop {
+        if let Some(d) = deadline {
+            if !set_remaining(r, d) {
+                return Err(timeout("request head"));
+            }
+        }
         let mut line = Vec::new();
         let n = r
             .by_ref()
@@ -224,6 +241,7 @@ fn read_head(r: &mut BufReader<TcpStream>) -> Result<Option<Vec<u8>>, ApiError> 
         if head.is_empty() && (line == b"\r\n" || line == b"\n") {
             continue;
         }
+        deadline.get_or_insert_with(|| std::time::Instant::now() + DEADLINE);
         head.extend_from_slice(&line);
         if head.len() > MAX_HEAD {
             return Err(ApiError {
@@ -238,11 +256,29 @@ fn read_head(r: &mut BufReader<TcpStream>) -> Result<Option<Vec<u8>>, ApiError> 
     }
 }
 
+/// Sets the read timeout to what is left until `deadline`; `false` when nothing is.
+fn set_remaining(r: &BufReader<TcpStream>, deadline: std::time::Instant) -> bool {
+    let left = deadline.saturating_duration_since(std::time::Instant::now());
+    !left.is_zero() && r.get_ref().set_read_timeout(Some(left)).is_ok()
+}
+
+fn timeout(what: &str) -> ApiError {
+    ApiError {
+        status: 408,
+        kind: "timeout",
+        message: format!(
+            "{what}: not received within {} s of its first byte",
+            DEADLINE.as_secs()
+        ),
+    }
+}
+
 struct Head {
     method: String,
     path: String,
     content_length: usize,
     keep_alive: bool,
+    expect_continue: bool,
 }
 
 fn parse_head(head: &[u8]) -> Result<Head, ApiError> {
@@ -257,13 +293,26 @@ fn parse_head(head: &[u8]) -> Result<Head, ApiError> {
     }
     let version = req.version.unwrap_or(1);
     let mut keep_alive = version >= 1;
-    let mut content_length = 0usize;
+    let mut content_length = None;
+    let mut expect_continue = false;
     for h in req.headers.iter() {
         let v = String::from_utf8_lossy(h.value);
         if h.name.eq_ignore_ascii_case("content-length") {
-            content_length = v.trim().parse().map_err(|_| {
-                ApiError::malformed(format!("Content-Length {v:?}: expected a number"))
-            })?;
+            let t = v.trim();
+            let n: usize = t
+                .bytes()
+                .all(|b| b.is_ascii_digit())
+                .then(|| t.parse().ok())
+                .flatten()
+                .ok_or_else(|| {
+                    ApiError::malformed(format!("Content-Length {v:?}: expected a number of bytes"))
+                })?;
+            if content_length.is_some_and(|c| c != n) {
+                return Err(ApiError::malformed("Content-Length: two different values"));
+            }
+            content_length = Some(n);
+        } else if h.name.eq_ignore_ascii_case("expect") {
+            expect_continue = v.trim().eq_ignore_ascii_case("100-continue");
         } else if h.name.eq_ignore_ascii_case("transfer-encoding") {
             return Err(ApiError {
                 status: 411,
@@ -282,8 +331,9 @@ fn parse_head(head: &[u8]) -> Result<Head, ApiError> {
     Ok(Head {
         method: req.method.unwrap_or("").to_string(),
         path: req.path.unwrap_or("/").to_string(),
-        content_length,
+        content_length: content_length.unwrap_or(0),
         keep_alive,
+        expect_continue,
     })
 }
 
@@ -295,9 +345,24 @@ fn read_body(r: &mut BufReader<TcpStream>, h: &Head) -> Result<Vec<u8>, ApiError
             message: format!("request body: more than {MAX_BODY} bytes"),
         });
     }
+    let deadline = std::time::Instant::now() + DEADLINE;
     let mut body = vec![0; h.content_length];
-    r.read_exact(&mut body)
-        .map_err(|e| ApiError::malformed(format!("request body: {e}")))?;
+    let mut got = 0;
+    while got < body.len() {
+        if !set_remaining(r, deadline) {
+            return Err(timeout("request body"));
+        }
+        match r.read(&mut body[got..]) {
+            Ok(0) => {
+                return Err(ApiError::malformed(
+                    "request body: shorter than its Content-Length",
+                ))
+            }
+            Ok(n) => got += n,
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+            Err(_) => return Err(timeout("request body")),
+        }
+    }
     Ok(body)
 }
 
@@ -307,6 +372,7 @@ fn reason(status: u16) -> &'static str {
         400 => "Bad Request",
         404 => "Not Found",
         405 => "Method Not Allowed",
+        408 => "Request Timeout",
         409 => "Conflict",
         411 => "Length Required",
         413 => "Content Too Large",

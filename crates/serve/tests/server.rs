@@ -261,6 +261,20 @@ fn bad_requests_get_a_clear_4xx() {
             "max_steer",
         ),
         ("/api/nothing", "{}", 404, "no such"),
+        ("/api/car", "[]", 422, "expected a JSON object"),
+        ("/api/portrait", r#"{"delta": 1000}"#, 422, "delta 1000"),
+        (
+            "/api/trajectory",
+            r#"{"delta": 0, "state": [1e300, 0]}"#,
+            422,
+            "state [1e300, 0]",
+        ),
+        (
+            "/api/diagram",
+            r#"{"car": {"mass": 1e-9}}"#,
+            422,
+            "car.mass 1e-9",
+        ),
     ];
     // A car file with a negative mass: the library's message, naming the field.
     let toml = include_str!("../../../examples/vehicles/paper-lfr.toml")
@@ -287,6 +301,30 @@ fn bad_requests_get_a_clear_4xx() {
     let big = vec![b' '; skidpad_serve::server::MAX_BODY + 10];
     let (st, _) = request(srv.addr, "POST", "/api/diagram", &big);
     assert_eq!(st, 413);
+    let (st, _) = request(srv.addr, "HEAD", "/api", b"");
+    assert_eq!(st, 200);
+    // Two different lengths: refused, not guessed.
+    {
+        let mut s = TcpStream::connect(srv.addr).unwrap();
+        s.write_all(b"POST /api/car HTTP/1.1\r\nContent-Length: 2\r\nContent-Length: 3\r\n\r\n{}")
+            .unwrap();
+        let mut out = String::new();
+        let _ = s.read_to_string(&mut out);
+        assert!(out.starts_with("HTTP/1.1 400"), "{out}");
+    }
+    // A client that asks before sending its body is told to go on.
+    {
+        let mut s = TcpStream::connect(srv.addr).unwrap();
+        s.write_all(b"POST /api/car HTTP/1.1\r\nContent-Length: 2\r\nExpect: 100-continue\r\nConnection: close\r\n\r\n")
+            .unwrap();
+        let mut buf = [0u8; 25];
+        s.read_exact(&mut buf).unwrap();
+        assert_eq!(&buf, b"HTTP/1.1 100 Continue\r\n\r\n");
+        s.write_all(b"{}").unwrap();
+        let mut out = String::new();
+        let _ = s.read_to_string(&mut out);
+        assert!(out.starts_with("HTTP/1.1 200"), "{out}");
+    }
     // Garbage that is not HTTP at all leaves the server answering.
     {
         let mut s = TcpStream::connect(srv.addr).unwrap();

@@ -23,9 +23,9 @@ pub struct Adjust {
     /// Friction scale, in (0, 10]: multiplies the car's own `μ` (the car file's), as the
     /// command line's `--mu` does.
     pub mu: Option<f64>,
-    /// Mass \[kg\], in (0, 10⁵].
+    /// Mass \[kg\], in (10, 10⁵].
     pub mass: Option<f64>,
-    /// Yaw moment of inertia [kg m²], in (0, 10⁶].
+    /// Yaw moment of inertia [kg m²], in (1, 10⁶].
     pub yaw_inertia: Option<f64>,
     /// Distance from the centre of gravity to the front axle \[m\], in (0, l): the wheelbase
     /// `l = a_f + a_r` is kept, so the centre of gravity moves and `a_r = l − a_f`.
@@ -49,7 +49,7 @@ fn check(
     } else {
         Err(AdjustError {
             field,
-            message: format!("{v}: expected {what}"),
+            message: format!("{}: expected {what}", skidpad_core::validate::short(v)),
         })
     }
 }
@@ -65,15 +65,16 @@ impl Adjust {
             c.mu *= check("mu", m, 0.0, 10.0, "a friction scale in (0, 10]")?;
         }
         if let Some(m) = self.mass {
-            c.vehicle.mass = check("mass", m, 0.0, 1e5, "a mass in (0, 100000] kg")?;
+            // Plausible bounds: a car (or a small robot car) to a truck.
+            c.vehicle.mass = check("mass", m, 10.0, 1e5, "a mass in (10, 100000] kg")?;
         }
         if let Some(j) = self.yaw_inertia {
             c.vehicle.yaw_inertia = check(
                 "yaw_inertia",
                 j,
-                0.0,
+                1.0,
                 1e6,
-                "a yaw moment of inertia in (0, 1000000] kg m²",
+                "a yaw moment of inertia in (1, 1000000] kg m²",
             )?;
         }
         if let Some(a) = self.a_f {
@@ -83,7 +84,7 @@ impl Adjust {
             if a >= l {
                 return Err(AdjustError {
                     field: "a_f",
-                    message: format!("{a}: expected {what}"),
+                    message: format!("{}: expected {what}", skidpad_core::validate::short(a)),
                 });
             }
             c.vehicle.a_f = a;
