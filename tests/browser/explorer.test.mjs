@@ -108,6 +108,7 @@ await check("speed slider: fold labels equal `skidpad continue` at the new speed
 
 await check("portrait: a click releases the car and its trajectory is drawn", async () => {
   await ready("portrait", 1);
+  measures.portrait = await page.evaluate(() => window.explorer.portraitTimes);
   const box = await page.locator("#portrait").boundingBox();
   // A point right of the centre of the plot area: β ≈ 0.1, r ≈ 0.15.
   await page.mouse.click(box.x + box.width * 0.62, box.y + box.height * 0.40);

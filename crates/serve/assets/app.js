@@ -343,10 +343,12 @@ async function refreshPortrait() {
   drawPortrait();
   $("portrait-status").textContent = `coarse basin 24×24 (${(coarse.elapsed_s * 1e3).toFixed(0)} ms); refining…`;
   window.explorer.ready.portraitCoarse = n;
+  window.explorer.portraitTimes = { coarse_server_ms: coarse.elapsed_s * 1e3 };
   const fine = await api("portrait", "/api/portrait", Object.assign({ grid: 96, cancel: { key, seq: 2 * n + 1 } }, base));
   docs.portrait = fine;
   drawPortrait();
   $("portrait-status").textContent = `basin 96×96 cells: ${(100 * fine.basin.fraction).toFixed(1)} % of the window (${(fine.elapsed_s * 1e3).toFixed(0)} ms)`;
+  window.explorer.portraitTimes.fine_server_ms = fine.elapsed_s * 1e3;
   window.explorer.ready.portrait = n;
 }
 
