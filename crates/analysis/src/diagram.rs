@@ -474,23 +474,7 @@ pub fn fold_curves(
     window: (f64, f64),
     delta_window: (f64, f64),
 ) -> Result<Vec<FoldCurve>, DiagramError> {
-    let (branch, system, par) = two_parameter_start(car, model, second, window, delta_window)?;
-    let mut curves = Vec::new();
-    for lp in branch.special(Label::Lp) {
-        // An LP at an end of the branch has no neighbours to start the curve along.
-        if lp.index == 0 || lp.index + 1 >= branch.points.len() {
-            continue;
-        }
-        curves.push(fold_curve(
-            &system,
-            &branch,
-            lp,
-            second.index(),
-            delta_window,
-            &par,
-        )?);
-    }
-    Ok(curves)
+    fold_curves_at(car, model, second, window, delta_window, None)
 }
 
 /// [`fold_curves`] started from the diagram in `δ` at `start` of the second parameter instead
@@ -504,10 +488,22 @@ pub fn fold_curves_from(
     delta_window: (f64, f64),
     start: f64,
 ) -> Result<Vec<FoldCurve>, DiagramError> {
+    fold_curves_at(car, model, second, window, delta_window, Some(start))
+}
+
+fn fold_curves_at(
+    car: &Car,
+    model: ModelKind,
+    second: Param,
+    window: (f64, f64),
+    delta_window: (f64, f64),
+    start: Option<f64>,
+) -> Result<Vec<FoldCurve>, DiagramError> {
     let (branch, system, par) =
-        two_parameter_start_at(car, model, second, window, delta_window, Some(start))?;
+        two_parameter_start_at(car, model, second, window, delta_window, start)?;
     let mut curves = Vec::new();
     for lp in branch.special(Label::Lp) {
+        // An LP at an end of the branch has no neighbours to start the curve along.
         if lp.index == 0 || lp.index + 1 >= branch.points.len() {
             continue;
         }

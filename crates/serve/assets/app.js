@@ -477,7 +477,9 @@ function drawManoeuvre() {
     text = `${ctrl}: completed ${doc.t_final} s without spinning` + (doc.lost_control_at != null ? `, but lost control (|β| > ${fmt(doc.sideslip_limit * 180 / Math.PI, 3)}°) at t = ${doc.lost_control_at.toFixed(2)} s` : ", control kept");
     st.className = doc.lost_control_at != null ? "info spun" : "info held";
   }
-  text += `; peak |δ_f| = ${fmt(doc.peak_delta_f, 3)} rad, peak rate ${fmt(doc.peak_delta_f_rate, 3)} rad/s` + (doc.warnings.length ? "\n" + doc.warnings.join("\n") : "");
+  // Open loop the driver's program reaches the wheels as given (no actuator): no rate to state.
+  text += ($("m-controller").value === "none" ? `; peak |δ| = ${fmt(doc.peak_delta_f, 3)} rad (the driver's, no actuator in the loop)` :
+    `; actuator peak |δ_f| = ${fmt(doc.peak_delta_f, 3)} rad, peak rate ${fmt(doc.peak_delta_f_rate, 3)} rad/s`) + (doc.warnings.length ? "\n" + doc.warnings.join("\n") : "");
   st.textContent = text;
   st.dataset.status = doc.status;
 }

@@ -37,11 +37,12 @@ pub const MAX_DELTA: f64 = 1.5;
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("{message}")]
 pub struct ApiError {
-    /// HTTP status: 400 malformed, 404 no such route, 405 wrong method, 409 superseded by a
-    /// newer request, 413 body too large, 422 invalid value, 500 numerical failure.
+    /// HTTP status: 400 malformed, 404 no such route, 405 wrong method, 408 too slow, 409
+    /// superseded by a newer request, 411 chunked body, 413 body too large, 422 invalid value,
+    /// 431 head too large, 500 numerical failure (or a caught bug), 503 too many connections.
     pub status: u16,
-    /// `malformed`, `not_found`, `method`, `cancelled`, `too_large`, `invalid_input`,
-    /// `numerical`.
+    /// `malformed`, `not_found`, `method`, `timeout`, `cancelled`, `too_large`,
+    /// `invalid_input`, `numerical`, `internal`, `busy`.
     pub kind: &'static str,
     /// The message, naming the field.
     pub message: String,
@@ -79,6 +80,8 @@ impl ApiError {
 }
 
 /// The car of a request: a paper car or an uploaded car file, with slider changes on top.
+/// (The changes repeat [`Adjust`]'s fields rather than flattening it: serde's `flatten` cannot
+/// be combined with `deny_unknown_fields`, and an unknown field must be refused.)
 #[derive(Debug, Clone, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CarInput {
@@ -739,7 +742,7 @@ pub fn describe() -> Value {
     json!({
         "name": "skidpad explorer API",
         "version": env!("CARGO_PKG_VERSION"),
-        "conventions": "POST a JSON object; unknown fields are refused. Errors: {error, kind, status} with 400 (malformed JSON), 404, 405, 409 (cancelled by a newer request with the same cancel key), 413 (body over 4 MiB), 422 (invalid value, the message names the field), 500 (numerical failure). Every result carries elapsed_s, the server's compute time.",
+        "conventions": "POST a JSON object; unknown fields are refused. Errors: {error, kind, status} with 400 (malformed JSON), 404, 405, 409 (cancelled by a newer request with the same cancel key), 408 (head or body not received within 10 s), 413 (body over 1 MiB), 422 (invalid value, the message names the field), 500 (numerical failure). Every computed result carries elapsed_s, the server's compute time.",
         "car": "every route takes car: {road: lfr|hfr | toml: car-file text, tir: .tir text (on both axles), speed, mu (scale), mass, yaw_inertia, a_f (wheelbase kept), tyre_peak, tyre_stiffness}",
         "routes": [
             {"path": "/api/car", "fields": ["car"], "returns": "the car's values"},

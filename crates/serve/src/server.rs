@@ -93,7 +93,7 @@ impl Server {
                         message: format!("more than {MAX_CONNECTIONS} connections at once"),
                     };
                     let mut s = stream;
-                    let _ = write_response(&mut s, &Response::json(503, &e.body()), false, false);
+                    refuse(&mut s, &e);
                     continue;
                 }
                 let (cancel, open) = (cancel.clone(), open.clone());
@@ -130,6 +130,11 @@ impl Running {
     }
 }
 
+/// Writes an error as the connection's last response.
+fn refuse(w: &mut TcpStream, e: &ApiError) {
+    let _ = write_response(w, &Response::json(e.status, &e.body()), false, false);
+}
+
 /// Requests on one connection until it closes, asks to close, errs or idles out.
 fn serve_connection(stream: TcpStream, cancel: &Cancel) {
     let _ = stream.set_nodelay(true);
@@ -144,24 +149,14 @@ fn serve_connection(stream: TcpStream, cancel: &Cancel) {
             Ok(Some(h)) => h,
             Ok(None) => break,
             Err(e) => {
-                let _ = write_response(
-                    &mut write,
-                    &Response::json(e.status, &e.body()),
-                    false,
-                    false,
-                );
+                refuse(&mut write, &e);
                 break;
             }
         };
         let req = match parse_head(&head) {
             Ok(r) => r,
             Err(e) => {
-                let _ = write_response(
-                    &mut write,
-                    &Response::json(e.status, &e.body()),
-                    false,
-                    false,
-                );
+                refuse(&mut write, &e);
                 break;
             }
         };
@@ -178,12 +173,7 @@ fn serve_connection(stream: TcpStream, cancel: &Cancel) {
                 // The rest of the body is not read: the connection cannot go on. The client may
                 // still be sending: drain a little (at most 1 s, 16 MiB) so that it reads the
                 // answer instead of a reset.
-                let _ = write_response(
-                    &mut write,
-                    &Response::json(e.status, &e.body()),
-                    false,
-                    false,
-                );
+                refuse(&mut write, &e);
                 let _ = write.shutdown(Shutdown::Write);
                 let _ = read
                     .get_ref()
