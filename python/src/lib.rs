@@ -45,12 +45,10 @@ fn diagram_error(py: Python<'_>, e: DiagramError) -> PyErr {
 }
 
 fn steer_error(py: Python<'_>, e: skidpad_steer::SteerError) -> PyErr {
-    use skidpad_steer::SteerError as S;
-    match e {
-        S::Baseline(_) | S::Mcs(_) | S::Vehicle(_) | S::Sim(_) | S::SideslipLimit { .. } => {
-            invalid(py, e.to_string())
-        }
-        e => failure(py, e.to_string()),
+    if e.is_invalid_input() {
+        invalid(py, e.to_string())
+    } else {
+        failure(py, e.to_string())
     }
 }
 
@@ -716,11 +714,8 @@ fn spec_of(
 ) -> PyResult<(SimSpec, Vec<String>, Tuned)> {
     let o = options_from(py, steer, kw)?;
     let (mut spec, warnings) = options::build(car.car, &o).map_err(|e| option_error(py, e))?;
-    let tuned = skidpad_steer::optimise::tune_if_needed(&spec, 100)
+    let tuned = skidpad_steer::optimise::ensure_c_e(&mut spec, 100)
         .map_err(|e| failure(py, format!("tuning C_e: {e}")))?;
-    if let (Some(t), Some(m)) = (&tuned, spec.mcs_mut()) {
-        m.c_e = Some(t.c_e.clone());
-    }
     Ok((
         spec,
         warnings

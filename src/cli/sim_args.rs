@@ -201,10 +201,6 @@ pub fn spec_from(a: &SimulateArgs) -> Result<SimSpec, CliError> {
 
 /// Tunes `C_e` for an untransformed-plant spec without one (Fig. 11's procedure) and sets it.
 pub fn ensure_c_e(spec: &mut SimSpec) -> Result<Option<optimise::Tuned>, CliError> {
-    let tuned = optimise::tune_if_needed(spec, 100)
-        .map_err(|e| CliError::runtime(anyhow::anyhow!("tuning C_e: {e}")))?;
-    if let (Some(t), Some(m)) = (&tuned, spec.mcs_mut()) {
-        m.c_e = Some(t.c_e.clone());
-    }
-    Ok(tuned)
+    optimise::ensure_c_e(spec, 100)
+        .map_err(|e| CliError::runtime(anyhow::anyhow!("tuning C_e: {e}")))
 }

@@ -706,18 +706,13 @@ pub fn simulate(body: &[u8]) -> Result<Value, ApiError> {
     o.actuator_lag = req.actuator_lag;
     let (mut spec, warnings) =
         options::build(car, &o).map_err(|e| ApiError::invalid(e.render(|n| n.to_string())))?;
-    let tuned = skidpad_steer::optimise::tune_if_needed(&spec, 100)
+    let tuned = skidpad_steer::optimise::ensure_c_e(&mut spec, 100)
         .map_err(|e| ApiError::numerical(format!("tuning C_e: {e}")))?;
-    if let (Some(t), Some(m)) = (&tuned, spec.mcs_mut()) {
-        m.c_e = Some(t.c_e.clone());
-    }
     let r = skidpad_steer::run(&spec).map_err(|e| {
-        use skidpad_steer::SteerError as S;
-        match e {
-            S::Baseline(_) | S::Mcs(_) | S::Vehicle(_) | S::Sim(_) | S::SideslipLimit { .. } => {
-                ApiError::invalid(e.to_string())
-            }
-            e => ApiError::numerical(e.to_string()),
+        if e.is_invalid_input() {
+            ApiError::invalid(e.to_string())
+        } else {
+            ApiError::numerical(e.to_string())
         }
     })?;
     let mut doc = docs::run(&spec, &r, tuned.as_ref());

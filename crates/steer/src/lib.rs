@@ -364,6 +364,23 @@ pub enum SteerError {
     },
 }
 
+impl SteerError {
+    /// Whether the error is the input's (a controller that cannot be designed for the car, an
+    /// invalid car or integrator option, a sideslip limit out of range) rather than a
+    /// computation's: Python's `InvalidInputError` against `NumericalError`, the explorer's 422
+    /// against 500.
+    pub fn is_invalid_input(&self) -> bool {
+        matches!(
+            self,
+            SteerError::Baseline(_)
+                | SteerError::Mcs(_)
+                | SteerError::Vehicle(_)
+                | SteerError::Sim(_)
+                | SteerError::SideslipLimit { .. }
+        )
+    }
+}
+
 /// RMS tracking errors of a run with a controller.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Tracking {

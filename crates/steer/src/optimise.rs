@@ -219,6 +219,16 @@ pub fn needs_tuning(spec: &SimSpec) -> bool {
         .is_some_and(|m| m.plant == Plant::Untransformed && m.c_e.is_none())
 }
 
+/// [`tune_if_needed`] with the tuned `C_e` set on `spec`'s MCS: what every client does before
+/// it runs a spec (the command line, the Python package, the explorer).
+pub fn ensure_c_e(spec: &mut SimSpec, max_iters: u64) -> Result<Option<Tuned>, TuneError> {
+    let tuned = tune_if_needed(spec, max_iters)?;
+    if let (Some(t), Some(m)) = (&tuned, spec.mcs_mut()) {
+        m.c_e = Some(t.c_e.clone());
+    }
+    Ok(tuned)
+}
+
 /// Fig. 11's procedure for any spec that needs it (see [`needs_tuning`]): `C_e` tuned on
 /// [`tuning_spec`] with `spec`'s car, weights and reference, from its own `[0 1] P`. `None` when
 /// no tuning is needed.
