@@ -35,6 +35,7 @@
 
 pub mod bp;
 pub mod branch;
+pub mod cycle;
 pub mod fold;
 pub mod foldcurve;
 pub mod hopfcurve;
@@ -43,6 +44,10 @@ pub mod palc;
 pub mod switch;
 
 pub use branch::{Branch, Kernel, Label, Location, Point, SpecialPoint, Stats, StopReason};
+pub use cycle::{
+    cycles_from_hopf, cycles_from_orbit, CycleBranch, CycleLabel, CycleOptions, CyclePoint,
+    CycleSpecial, CycleStats, CycleStop, HopfOrigin, Orbit,
+};
 pub use foldcurve::{
     fold_curve, fold_curve_from, FoldCurve, FoldLabel, FoldPoint, FoldSpecial, FoldStart,
     MooreSpence,

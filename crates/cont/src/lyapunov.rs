@@ -166,3 +166,47 @@ fn third<M: System>(
     ev.counts.second_derivative_evals += 1;
     f.iter().map(|d| d.eps1eps2eps3).collect()
 }
+
+/// The speed at which the critical pair crosses the imaginary axis at the Hopf point
+/// `z = (x, p)` with frequency `omega`: `d Re λ / dp` along the branch whose unit tangent is
+/// `tangent` (`(ẋ, ṗ)`, length `n + 1`). With `A q = iω q`, `Aᵀ p = −iω p`, `⟨p, q⟩ = 1`,
+/// `λ' = ⟨p, A' q⟩` where `A' q = D²F(z)[(q, 0), tangent]` (exact by hyper-duals). `None` when
+/// the eigenvectors cannot be computed or the branch is vertical there (`ṗ = 0`).
+pub fn hopf_transversality<M: System>(
+    ev: &mut Evaluator<'_, M>,
+    z: &[f64],
+    omega: f64,
+    tangent: &[f64],
+) -> Option<f64> {
+    let n = ev.n();
+    if tangent.len() != n + 1 || tangent[n] == 0.0 {
+        return None;
+    }
+    let mut f = vec![0.0; n];
+    let mut jac = vec![0.0; n * (n + 1)];
+    ev.f_jac(z, &mut f, &mut jac);
+    let a = state_block(&jac, n);
+    let mut shift = vec![0.0; n * n];
+    for i in 0..n {
+        shift[i * n + i] = -omega;
+    }
+    let (qr, qi) = cnull(&a, &shift, n)?;
+    let at = skidpad_core::linalg::transpose(&a, n);
+    shift.iter_mut().for_each(|v| *v = -*v);
+    let (pr, pi) = cnull(&at, &shift, n)?;
+    let ext = |v: &[f64]| {
+        let mut e = v.to_vec();
+        e.push(0.0);
+        e
+    };
+    let (mut dr, mut di) = (vec![0.0; n], vec![0.0; n]);
+    ev.d2(z, &ext(&qr), tangent, &mut dr);
+    ev.d2(z, &ext(&qi), tangent, &mut di);
+    let num = inner((&pr, &pi), (&dr, &di));
+    let den = inner((&pr, &pi), (&qr, &qi));
+    // Re(num / den)
+    let d2 = den.0 * den.0 + den.1 * den.1;
+    let re = (num.0 * den.0 + num.1 * den.1) / d2;
+    let v = re / tangent[n];
+    v.is_finite().then_some(v)
+}

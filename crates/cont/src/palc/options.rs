@@ -140,6 +140,14 @@ pub enum ContError {
         /// Its parameter value.
         param: f64,
     },
+    /// The first periodic orbit of a cycle branch did not converge.
+    #[error("the first periodic orbit did not converge at {param} (first step {ds}): try a smaller first step, a finer mesh, or another start")]
+    CycleNotConverged {
+        /// Parameter value of the start.
+        param: f64,
+        /// The first step (0 for a start from an orbit).
+        ds: f64,
+    },
     /// Branch switching found no second branch at the point: `F_z` has no two-dimensional null
     /// space there, the bifurcation equation has no second real root, or the corrector did not
     /// converge onto it.
