@@ -34,7 +34,7 @@
 //! let opts = CycleOptions { p_max: 1.0, ..Default::default() };
 //! let cycles = cycles_from_hopf(&problem, &eq, h, &opts).unwrap();
 //! let last = cycles.points.last().unwrap();
-//! assert!((last.max[0] - last.param.sqrt()).abs() < 1e-9);
+//! assert!((last.max[0] - last.param.sqrt()).abs() < 1e-7); // O(h^{m+1}) between mesh points
 //! assert!((last.period - 2.0 * std::f64::consts::PI).abs() < 1e-9);
 //! assert!(last.stable);
 //! ```
