@@ -22,11 +22,13 @@
 //! assert!((folds[1] - 0.015841341802151).abs() < 1e-12);
 //! ```
 
+pub mod cycles;
 pub mod diagram;
 pub mod portrait;
 
 pub mod iso4138;
 pub mod region;
+pub use cycles::{simulate_cycle, CycleSimError, CycleSimSpec, SimulatedCycle};
 pub use diagram::{
     diagram, fold_curves, fold_curves_from, hopf_curves, map_window, step_defaults, switch,
     DiagramError, DiagramSpec, Start,
