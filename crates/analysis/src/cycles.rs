@@ -256,3 +256,230 @@ pub fn simulate_cycle<M: System>(
         std::mem::swap(&mut f_old, &mut f_new);
     }
 }
+
+/// The driver-in-the-loop car's equilibria in one parameter and the cycles born at their Hopf
+/// points (see [`driver_cycles`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct DriverStudy {
+    /// The car.
+    pub car: skidpad_vehicle::Car,
+    /// The driver.
+    pub driver: skidpad_vehicle::Driver,
+    /// Path curvature `κ` [1/m]: 0 for the straight line.
+    pub curvature: f64,
+    /// The continuation parameter.
+    pub param: skidpad_vehicle::DriverParam,
+    /// Its window; the branch of equilibria starts at the car's (or driver's) own value, which
+    /// must lie inside.
+    pub window: (f64, f64),
+    /// Options of the cycle branches (their parameter window is `window`).
+    pub cycles: skidpad_cont::CycleOptions,
+    /// A cycle branch stops when its period exceeds this many times the Hopf period `2π/ω`
+    /// (an orbit approaching a homoclinic one).
+    pub period_factor: f64,
+}
+
+impl DriverStudy {
+    /// The study of `car` with its own driver (or [`skidpad_vehicle::Driver::DEFAULT`]) on a
+    /// straight line, in `param` over `window`, with 30 mesh intervals of degree 4.
+    pub fn new(
+        car: skidpad_vehicle::Car,
+        param: skidpad_vehicle::DriverParam,
+        window: (f64, f64),
+    ) -> Self {
+        Self {
+            car,
+            driver: car.driver.unwrap_or_default(),
+            curvature: 0.0,
+            param,
+            window,
+            cycles: skidpad_cont::CycleOptions {
+                ntst: 30,
+                ncol: 4,
+                ds: 1e-3,
+                ds_max: 0.5,
+                max_points: 400,
+                ..Default::default()
+            },
+            period_factor: 10.0,
+        }
+    }
+
+    /// The system and its parameter vector at the start.
+    pub fn system(&self) -> (skidpad_vehicle::DriverCar, Vec<f64>) {
+        let sys = skidpad_vehicle::DriverCar::new(self.car, self.driver.pade_order);
+        let params = sys.params(&self.driver, self.curvature);
+        (sys, params)
+    }
+}
+
+/// The result of [`driver_cycles`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct DriverCycles {
+    /// The branch of equilibria (straight running or the steady turn on the circle).
+    pub equilibria: skidpad_cont::Branch,
+    /// One cycle branch per Hopf point of `equilibria`, in order.
+    pub cycles: Vec<skidpad_cont::CycleBranch>,
+    /// Hopf points whose cycle branch did not start: `(parameter, reason)`.
+    pub failed: Vec<(f64, String)>,
+}
+
+/// Errors of [`driver_cycles`].
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum DriverStudyError {
+    /// An input is out of range (the field is named).
+    #[error(transparent)]
+    Invalid(#[from] skidpad_core::validate::InvalidValue),
+    /// The car is invalid.
+    #[error(transparent)]
+    Car(#[from] skidpad_vehicle::VehicleError),
+    /// The continuation could not start.
+    #[error(transparent)]
+    Continuation(#[from] skidpad_cont::ContError),
+    /// No steady state on the path at the start value.
+    #[error("no steady state of the car and driver on the path at {param} = {value}: {reason}")]
+    NoEquilibrium {
+        /// The continuation parameter.
+        param: String,
+        /// Its start value.
+        value: f64,
+        /// Newton's failure.
+        reason: String,
+    },
+}
+
+/// The equilibrium of the driver-in-the-loop car at the start: straight running (all zero) on
+/// a straight line; on a circle the steady turn, by Newton from the kinematic turn.
+fn driver_equilibrium(
+    study: &DriverStudy,
+    sys: &skidpad_vehicle::DriverCar,
+    params: &[f64],
+) -> Result<Vec<f64>, DriverStudyError> {
+    let n = sys.n_states();
+    if study.curvature == 0.0 {
+        return Ok(vec![0.0; n]);
+    }
+    use skidpad_vehicle::DriverParam as P;
+    let v = params[P::Speed.index()];
+    let k = params[P::Gain.index()];
+    let l = params[P::Preview.index()];
+    let kappa = study.curvature;
+    let delta = kappa * study.car.vehicle.wheelbase();
+    let mut x0 = vec![0.0; n];
+    x0[1] = kappa * v;
+    x0[4] = delta;
+    // steady preview error −δ/K, with ψ = 0: e = κL²/2 − δ/K
+    x0[2] = if k > 0.0 {
+        kappa * l * l * 0.5 - delta / k
+    } else {
+        0.0
+    };
+    if sys.pade_order > 0 {
+        x0[5] = delta * skidpad_vehicle::pade_coefficients(sys.pade_order)[sys.pade_order];
+    }
+    skidpad_core::newton::solve_equilibrium(sys, params, &x0, 1e-12, 50)
+        .map(|(x, _)| x)
+        .map_err(|e| DriverStudyError::NoEquilibrium {
+            param: study.param.to_string(),
+            value: params[study.param.index()],
+            reason: e.to_string(),
+        })
+}
+
+/// Checks the study's inputs, naming the field.
+fn check_study(study: &DriverStudy) -> Result<(), DriverStudyError> {
+    use skidpad_core::validate::{finite, window, InvalidValue};
+    study.car.validate()?;
+    study.driver.validate()?;
+    finite("curvature", study.curvature)?;
+    window("window", study.window)?;
+    if !(study.period_factor.is_finite() && study.period_factor > 1.0) {
+        return Err(
+            InvalidValue::new("period_factor", study.period_factor, "a number above 1").into(),
+        );
+    }
+    let (_, params) = study.system();
+    let p0 = params[study.param.index()];
+    if p0 < study.window.0 || p0 > study.window.1 {
+        return Err(InvalidValue::new(
+            "window",
+            p0,
+            "a window holding the start value of the parameter",
+        )
+        .into());
+    }
+    Ok(())
+}
+
+/// The equilibria of the driver-in-the-loop car in `study.param` over `study.window` (from
+/// the start value both ways), with Hopf points located and their first Lyapunov
+/// coefficients, and the branch of limit cycles born at each Hopf point, with Floquet
+/// multipliers and the bifurcations of cycles.
+pub fn driver_cycles(study: &DriverStudy) -> Result<DriverCycles, DriverStudyError> {
+    check_study(study)?;
+    study.cycles.validate()?;
+    let (sys, params) = study.system();
+    let x0 = driver_equilibrium(study, &sys, &params)?;
+    let problem = skidpad_cont::Problem::new(sys, params, study.param.index());
+    let mut par = crate::diagram::step_defaults(study.window);
+    par.p_min = study.window.0;
+    par.p_max = study.window.1;
+    par.ds_max = (study.window.1 - study.window.0) / 200.0;
+    par.ds = par.ds.min(par.ds_max);
+    let equilibria = skidpad_cont::continuation(&problem, &x0, &par)?;
+    let mut cycles = Vec::new();
+    let mut failed = Vec::new();
+    for h in equilibria.special(skidpad_cont::Label::Hopf) {
+        let mut opts = study.cycles.clone();
+        opts.p_min = study.window.0;
+        opts.p_max = study.window.1;
+        if let Some(w) = h.frequency {
+            opts.period_max = opts
+                .period_max
+                .min(study.period_factor * 2.0 * std::f64::consts::PI / w);
+        }
+        match skidpad_cont::cycles_from_hopf(&problem, &equilibria, h, &opts) {
+            Ok(b) => cycles.push(b),
+            Err(e) => failed.push((h.param, e.to_string())),
+        }
+    }
+    Ok(DriverCycles {
+        equilibria,
+        cycles,
+        failed,
+    })
+}
+
+/// The Hopf curves of the driver-in-the-loop car in `study.param` and `second` over
+/// `second_window`: every Hopf point of the one-parameter branch continued in two parameters
+/// (e.g. the critical speed against the driver's delay).
+pub fn driver_hopf_curves(
+    study: &DriverStudy,
+    equilibria: &skidpad_cont::Branch,
+    second: skidpad_vehicle::DriverParam,
+    second_window: (f64, f64),
+) -> Result<Vec<skidpad_cont::HopfCurve>, DriverStudyError> {
+    check_study(study)?;
+    skidpad_core::validate::window("second window", second_window)?;
+    if second == study.param {
+        return Err(skidpad_core::validate::InvalidValue::new(
+            "second",
+            second.index() as f64,
+            "a second parameter other than the first",
+        )
+        .into());
+    }
+    let (sys, _) = study.system();
+    let mut par = crate::diagram::step_defaults(second_window);
+    par.p_min = second_window.0;
+    par.p_max = second_window.1;
+    par.ds_max = (second_window.1 - second_window.0) / 100.0;
+    par.ds = par.ds.min(par.ds_max);
+    equilibria
+        .special(skidpad_cont::Label::Hopf)
+        .map(|h| {
+            skidpad_cont::hopf_curve(&sys, equilibria, h, second.index(), &par)
+                .map_err(DriverStudyError::from)
+        })
+        .collect()
+}

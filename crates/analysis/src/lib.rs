@@ -28,7 +28,10 @@ pub mod portrait;
 
 pub mod iso4138;
 pub mod region;
-pub use cycles::{simulate_cycle, CycleSimError, CycleSimSpec, SimulatedCycle};
+pub use cycles::{
+    driver_cycles, driver_hopf_curves, simulate_cycle, CycleSimError, CycleSimSpec, DriverCycles,
+    DriverStudy, DriverStudyError, SimulatedCycle,
+};
 pub use diagram::{
     diagram, fold_curves, fold_curves_from, hopf_curves, map_window, step_defaults, switch,
     DiagramError, DiagramSpec, Start,

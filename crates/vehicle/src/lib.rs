@@ -22,11 +22,13 @@
 
 pub mod actuator;
 pub mod adjust;
+pub mod driver;
 pub mod models;
 pub mod params;
 
 pub use actuator::{Actuator, ActuatorModel, Saturation};
 pub use adjust::{Adjust, AdjustError};
+pub use driver::{pade_coefficients, Driver, DriverCar, DriverParam};
 pub use models::{Canonical, FrontTyre, ModelKind, Param, SingleTrack, Slip, VehicleModel};
 pub use params::{read_tir, Car, Vehicle, VehicleError, DEFAULT_STEERING_RATIO, GRAVITY};
 pub use skidpad_tyre::{

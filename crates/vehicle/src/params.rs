@@ -34,6 +34,14 @@ pub enum VehicleError {
         /// `file:line: ` prefix, empty when not from a file.
         location: String,
     },
+    /// A field is outside what it accepts.
+    #[error("{location}{source}")]
+    Invalid {
+        /// `file:line: ` prefix, empty when not from a file.
+        location: String,
+        /// The field, its value and what is accepted.
+        source: skidpad_core::validate::InvalidValue,
+    },
     /// The TOML text is malformed or has unknown or missing keys.
     #[error("{path}: {message}")]
     Parse {
@@ -170,6 +178,9 @@ pub struct Car {
     /// Steering ratio, handwheel angle over road-wheel angle (`[steering] ratio`; default
     /// [`DEFAULT_STEERING_RATIO`]).
     pub steering_ratio: f64,
+    /// The driver of the driver-in-the-loop model (`[driver]`; `None` when the file has none:
+    /// [`crate::Driver::DEFAULT`] is used then).
+    pub driver: Option<crate::Driver>,
 }
 
 /// The steering ratio of a car whose file gives none, and of the paper's car (the paper gives
@@ -186,6 +197,18 @@ struct CarFile {
     tyres: TyresFile,
     actuator: Option<ActuatorFile>,
     steering: Option<SteeringFile>,
+    driver: Option<DriverFile>,
+}
+
+/// `[driver]`: every key optional, defaults of [`crate::Driver::DEFAULT`].
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct DriverFile {
+    gain: Option<f64>,
+    preview: Option<f64>,
+    delay: Option<f64>,
+    lag: Option<f64>,
+    pade_order: Option<usize>,
 }
 
 /// `[steering]`: the steering ratio (handwheel over road-wheel angle).
@@ -266,6 +289,7 @@ impl Car {
             mu: 1.0,
             actuator: Actuator::DEFAULT,
             steering_ratio: DEFAULT_STEERING_RATIO,
+            driver: None,
         }
     }
 
@@ -381,7 +405,23 @@ impl Car {
                 .as_ref()
                 .and_then(|s| s.ratio)
                 .unwrap_or(DEFAULT_STEERING_RATIO),
+            driver: f.driver.as_ref().map(|d| {
+                let def = crate::Driver::DEFAULT;
+                crate::Driver {
+                    gain: d.gain.unwrap_or(def.gain),
+                    preview: d.preview.unwrap_or(def.preview),
+                    delay: d.delay.unwrap_or(def.delay),
+                    lag: d.lag.unwrap_or(def.lag),
+                    pade_order: d.pade_order.unwrap_or(def.pade_order),
+                }
+            }),
         };
+        if let Some(d) = &car.driver {
+            d.validate().map_err(|e| VehicleError::Invalid {
+                location: loc("driver", e.field.trim_start_matches("driver.")),
+                source: e,
+            })?;
+        }
         check_positive(
             "steering.ratio",
             car.steering_ratio,

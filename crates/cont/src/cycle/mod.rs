@@ -433,6 +433,10 @@ pub struct CyclePoint {
     pub trivial_error: f64,
     /// Every non-trivial multiplier lies inside the unit circle.
     pub stable: bool,
+    /// Whether the multipliers are accurate enough to detect bifurcations
+    /// (`trivial_error < 1e-5`); far from it near a homoclinic orbit, where some multipliers
+    /// are huge.
+    pub multipliers_trusted: bool,
     /// Signed pseudo-arclength from the start.
     pub arclength: f64,
     /// Label when this point is a located special point.
@@ -617,6 +621,8 @@ impl CycleBranch {
 
 /// The state of the continuation between steps.
 struct State {
+    /// Whether its multipliers are accurate enough for the test functions.
+    trusted: bool,
     u: Unknowns,
     tau: Unknowns,
     tests: Tests,
@@ -647,6 +653,11 @@ struct Engine<'a, M: System> {
     opts: CycleOptions,
     stats: CycleStats,
 }
+
+/// Largest distance of the trivial multiplier from 1 for which the multipliers are trusted
+/// for the detection of PD, NS and LPC (the product of the condensed blocks loses the small
+/// multipliers' accuracy when others are huge).
+const TRIVIAL_TOL: f64 = 1e-5;
 
 /// Sorted by decreasing modulus.
 fn sort_multipliers(mut mu: Vec<Eigenvalue>) -> Vec<Eigenvalue> {
@@ -857,6 +868,7 @@ impl<'a, M: System> Engine<'a, M> {
             multipliers: c.multipliers.clone(),
             trivial_error: (m0.re - 1.0).hypot(m0.im),
             stable: is_stable(&c.multipliers),
+            multipliers_trusted: (m0.re - 1.0).hypot(m0.im) < TRIVIAL_TOL,
             arclength,
             label,
             newton_iterations: c.iterations,
@@ -1021,6 +1033,10 @@ impl<'a, M: System> Engine<'a, M> {
         let mut orbits = vec![self.orbit(&first.u)];
         let mut special = Vec::new();
         let mut st = State {
+            trusted: {
+                let m0 = first.multipliers[trivial_index(&first.multipliers)];
+                (m0.re - 1.0).hypot(m0.im) < TRIVIAL_TOL
+            },
             tests: tests_of(first.tau.param, &first.multipliers),
             u: first.u,
             tau: first.tau,
@@ -1102,7 +1118,13 @@ impl<'a, M: System> Engine<'a, M> {
                 );
             }
             let tests = tests_of(c.tau.param, &c.multipliers);
-            if self.opts.detect {
+            // multipliers from a product of many blocks lose their accuracy when some of them
+            // are huge (near a homoclinic orbit); their test functions are not trusted then
+            let trusted = |mu: &[Eigenvalue]| {
+                let m0 = mu[trivial_index(mu)];
+                (m0.re - 1.0).hypot(m0.im) < TRIVIAL_TOL
+            };
+            if self.opts.detect && trusted(&c.multipliers) && st.trusted {
                 let mut found: Vec<(CycleLabel, f64, f64)> = Vec::new();
                 let pairs = [
                     (CycleLabel::Lpc, st.tests.lpc, tests.lpc),
@@ -1176,6 +1198,7 @@ impl<'a, M: System> Engine<'a, M> {
                 ds = (ds * 0.6).max(self.opts.ds_min);
             }
             st = State {
+                trusted: trusted(&c.multipliers),
                 u: c.u,
                 tau: c.tau,
                 tests,
