@@ -9,6 +9,7 @@ mod cmd {
     //! One module per subcommand; each imports only `cli` and the library crates.
     pub mod bench;
     pub mod continue_;
+    pub mod cycles;
     pub mod map;
     pub mod paper;
     pub mod portrait;
@@ -20,7 +21,7 @@ mod cmd {
 }
 
 use clap::{Parser, Subcommand};
-use cmd::{bench, continue_, map, paper, portrait, serve, simulate, sweep, test, tire};
+use cmd::{bench, continue_, cycles, map, paper, portrait, serve, simulate, sweep, test, tire};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -40,6 +41,10 @@ struct Cli {
 enum Command {
     /// Continue the car's equilibria in one parameter (MATCONT-style table of special points).
     Continue(continue_::ContinueArgs),
+    /// Limit cycles of the car with a path-following driver: equilibria in one parameter,
+    /// the cycles born at their Hopf points (period, amplitude, Floquet multipliers, LPC/PD/NS),
+    /// Hopf curves in two parameters.
+    Cycles(cycles::CyclesArgs),
     /// Simulate a manoeuvre, open loop or with active steering (MCS, PI or LQR).
     Simulate(cli::SimulateArgs),
     /// Time the standard problems (warm-up, repeats, median and minimum, RHS statistics).
@@ -117,6 +122,7 @@ fn main() -> ExitCode {
     }
     let result = match cli.command {
         Command::Continue(args) => continue_::run_continue(&args),
+        Command::Cycles(args) => cycles::run_cycles(&args),
         Command::Simulate(args) => simulate::run_simulate(&args),
         Command::Map(args) => map::run_map(&args),
         Command::Portrait(args) => portrait::run_portrait(&args),

@@ -473,7 +473,9 @@ pub fn driver_hopf_curves(
     let mut par = crate::diagram::step_defaults(second_window);
     par.p_min = second_window.0;
     par.p_max = second_window.1;
-    par.ds_max = (second_window.1 - second_window.0) / 100.0;
+    // the arclength runs in (x, p_a, p_b): the carried parameter (a speed in m/s, say) may move
+    // much faster than the second one, so the step is not limited by p_b's window alone
+    par.ds_max = ((second_window.1 - second_window.0) / 40.0).max(0.25);
     par.ds = par.ds.min(par.ds_max);
     equilibria
         .special(skidpad_cont::Label::Hopf)

@@ -100,6 +100,13 @@ pub fn axis_label(name: &str) -> &'static str {
         "delta" => "δ [rad]",
         "speed" => "V [m/s]",
         "mu" => "μ [-]",
+        "e" => "e [m]",
+        "psi" => "ψ [rad]",
+        "gain" => "K [rad/m]",
+        "preview" => "L [m]",
+        "delay" => "τ [s]",
+        "lag" => "T_n [s]",
+        "curvature" => "κ [1/m]",
         _ => "",
     }
 }

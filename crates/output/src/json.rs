@@ -434,6 +434,92 @@ pub fn closed_loop_scan(rows: &[ClosedLoopSlice], second: Param) -> Value {
     })
 }
 
+/// The document of `skidpad cycles --json`: the equilibrium branch (as `skidpad continue`'s
+/// `points` and `special_points`) and every cycle branch with its Hopf origin, its points
+/// (period, extrema, multipliers, stability), special points, stop reason and statistics.
+pub fn cycles(
+    equilibria: &Branch,
+    branches: &[skidpad_cont::CycleBranch],
+    failed: &[(f64, String)],
+    car: &str,
+    param_names: &[String],
+) -> Value {
+    let eq_points: Vec<Value> = equilibria
+        .points
+        .iter()
+        .map(|p| {
+            json!({
+                "param": p.param,
+                "state": named(&equilibria.state_names, &p.state),
+                "stable": p.stable,
+                "label": p.label.map(|l| l.as_str()),
+            })
+        })
+        .collect();
+    let cyc: Vec<Value> = branches
+        .iter()
+        .map(|b| {
+            let pts: Vec<Value> = b
+                .points
+                .iter()
+                .map(|p| {
+                    json!({
+                        "param": p.param,
+                        "period": p.period,
+                        "l2_norm": p.l2_norm,
+                        "min": named(&b.state_names, &p.min),
+                        "max": named(&b.state_names, &p.max),
+                        "multipliers": p.multipliers.iter().map(|m| m.pair()).collect::<Vec<_>>(),
+                        "max_multiplier": crate::largest_multiplier(p),
+                        "trivial_error": p.trivial_error,
+                        "multipliers_trusted": p.multipliers_trusted,
+                        "stable": p.stable,
+                        "label": p.label.map(|l| l.as_str()),
+                    })
+                })
+                .collect();
+            let sps: Vec<Value> = b
+                .special_points
+                .iter()
+                .map(|s| {
+                    json!({
+                        "label": s.label.as_str(),
+                        "index": s.index,
+                        "param": s.param,
+                        "period": s.period,
+                        "multipliers": s.multipliers.iter().map(|m| m.pair()).collect::<Vec<_>>(),
+                        "test_value": s.test_value,
+                        "status": s.status,
+                        "iterations": s.iterations,
+                    })
+                })
+                .collect();
+            json!({
+                "hopf": b.hopf,
+                "points": pts,
+                "special_points": sps,
+                "stop_reason": b.stop.describe(&b.param_name),
+                "stop": b.stop,
+                "stats": b.stats,
+            })
+        })
+        .collect();
+    json!({
+        "car": car,
+        "param_name": equilibria.param_name,
+        "state_names": equilibria.state_names,
+        "params": named(param_names, &equilibria.params),
+        "equilibria": {
+            "points": eq_points,
+            "special_points": special_points(equilibria),
+            "stop_reason": equilibria.stop_summary(),
+            "stats": equilibria.stats,
+        },
+        "cycles": cyc,
+        "failed": failed.iter().map(|(p, e)| json!({"param": p, "error": e})).collect::<Vec<_>>(),
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

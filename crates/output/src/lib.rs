@@ -18,6 +18,7 @@
 //! ```
 
 mod branch;
+mod cycles;
 pub mod json;
 mod map;
 mod portrait;
@@ -27,6 +28,10 @@ pub mod text;
 mod tyre;
 
 pub use branch::{axis_label, branch_csv, branch_series, diagram_figure, write_branch_csv};
+pub use cycles::{
+    cycles_csv, cycles_figure, hopf_curves_csv, hopf_map_figure, largest_multiplier, orbits_csv,
+    write_cycles,
+};
 pub use map::{
     closed_loop_map_figure, fold_curve_series, map_figure, region_map_figure,
     write_closed_loop_scan, write_curves, write_region,

@@ -494,3 +494,110 @@ pub fn scaling(rows: &[skidpad_study::bench::ScalingRow], c: f64) -> String {
     }
     s
 }
+
+/// The cycle branches of `skidpad cycles`: for each, its Hopf origin (with `l₁` and what it
+/// means), its bifurcations of cycles, a sample of its orbits, why it stopped and its work.
+pub fn cycles(branches: &[skidpad_cont::CycleBranch], failed: &[(f64, String)]) -> String {
+    let mut s = String::new();
+    for (i, b) in branches.iter().enumerate() {
+        let p = &b.param_name;
+        match &b.hopf {
+            Some(h) => {
+                let crit = match h.l1 {
+                    Some(l) if l < 0.0 => "supercritical: stable cycles where the equilibrium is unstable",
+                    Some(l) if l > 0.0 => "subcritical: unstable cycles where the equilibrium is stable — they bound its basin",
+                    _ => "degenerate or unknown criticality",
+                };
+                let _ = writeln!(
+                    s,
+                    "\nCycles {} from H at {p} = {:.12}: T = {:.6}, l1 = {}, d Re λ/d{p} = {} ({crit})",
+                    i + 1,
+                    h.param,
+                    2.0 * std::f64::consts::PI / h.omega,
+                    h.l1.map_or("n/a".into(), |v| format!("{v:.6e}")),
+                    h.transversality.map_or("n/a".into(), |v| format!("{v:.6e}")),
+                );
+            }
+            None => {
+                let _ = writeln!(s, "\nCycles {}:", i + 1);
+            }
+        }
+        let names = &b.state_names;
+        let show = names.len().min(5);
+        let _ = write!(s, "{:<5} {:>14} {:>12}", "label", p, "period");
+        for n in &names[..show] {
+            let _ = write!(s, " {:>12}", format!("max {n}"));
+        }
+        let _ = writeln!(s, " {:>12} {:>8}", "max |mu|", "stable");
+        let n = b.points.len();
+        let step = (n / 12).max(1);
+        for (k, pt) in b.points.iter().enumerate() {
+            if pt.label.is_none() && k % step != 0 && k + 1 != n {
+                continue;
+            }
+            let _ = write!(
+                s,
+                "{:<5} {:>14.9} {:>12.6}",
+                pt.label.map(|l| l.as_str()).unwrap_or(""),
+                pt.param,
+                pt.period
+            );
+            for v in &pt.max[..show] {
+                let _ = write!(s, " {v:>12.6}");
+            }
+            let trusted = if pt.multipliers_trusted { "" } else { "?" };
+            let _ = writeln!(
+                s,
+                " {:>12.5e} {:>8}",
+                crate::largest_multiplier(pt),
+                format!("{}{trusted}", if pt.stable { "yes" } else { "no" })
+            );
+        }
+        for sp in &b.special_points {
+            let what = match sp.label {
+                skidpad_cont::CycleLabel::Lpc => {
+                    "fold of cycles: a stable and an unstable cycle meet and vanish"
+                }
+                skidpad_cont::CycleLabel::Pd => {
+                    "period doubling: a cycle of twice the period branches off"
+                }
+                skidpad_cont::CycleLabel::Ns => {
+                    "Neimark–Sacker: a torus (quasi-periodic motion) branches off"
+                }
+            };
+            let _ = writeln!(
+                s,
+                "  {} at {p} = {:.12} (T = {:.6}, {:?}): {what}",
+                sp.label.as_str(),
+                sp.param,
+                sp.period,
+                sp.status
+            );
+        }
+        if b.points.iter().any(|p| !p.multipliers_trusted) {
+            let _ = writeln!(
+                s,
+                "  ?: multipliers inaccurate there (the trivial one off by more than 1e-5: some are huge); no bifurcation is detected on those orbits"
+            );
+        }
+        let st = &b.stats;
+        let _ = writeln!(
+            s,
+            "  stopped: {}\n  {} orbits, {} Newton iterations, {} linear solves, {} rejected steps, {} Jacobians, {:.1} ms",
+            b.stop.describe(p),
+            st.points,
+            st.newton_iterations,
+            st.linear_solves,
+            st.rejected_steps,
+            st.evals.jacobian_evals,
+            st.wall_time_s * 1e3
+        );
+    }
+    for (p, e) in failed {
+        let _ = writeln!(s, "\nno cycles from the H point at {p}: {e}");
+    }
+    if branches.is_empty() && failed.is_empty() {
+        let _ = writeln!(s, "\n(no Hopf point on the branch: no cycles born there)");
+    }
+    s
+}

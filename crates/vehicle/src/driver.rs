@@ -247,8 +247,9 @@ impl System for DriverCar {
         };
         f[4] = (ud - delta) / lag;
     }
-    /// The car's domain (`|β| < π/2`, `V > 0`), a positive lag and delay, and the path's
-    /// centre not reached (`κ e < 1`).
+    /// The car's domain (`|β| < π/2`, `V > 0`), a positive lag and delay, the path's centre
+    /// not reached (`κ e < 1`) and the car heading along the path (`|ψ| < π/2`): beyond that
+    /// a preview driver no longer describes anyone driving.
     fn in_domain(&self, x: &[f64], p: &[f64]) -> bool {
         let v = p[DriverParam::Speed.index()];
         let kappa = p[DriverParam::Curvature.index()];
@@ -256,6 +257,7 @@ impl System for DriverCar {
             && p[DriverParam::Lag.index()] > 0.0
             && (self.pade_order == 0 || p[DriverParam::Delay.index()] > 0.0)
             && kappa * x[2] < 1.0
+            && x[3].abs() < 0.5 * std::f64::consts::PI
             && x.iter().all(|v| v.is_finite())
     }
 }

@@ -525,7 +525,7 @@ impl CycleStop {
                 format!("point budget reached ({max_points} points)")
             }
             CycleStop::PeriodBlowUp { param: p, period } => format!(
-                "period {} above the limit at {param} = {} (approaching a homoclinic orbit)",
+                "period {} above the limit at {param} = {} (the orbit slows down: a homoclinic orbit is near, or the restoring action vanishes)",
                 short(*period),
                 short(*p)
             ),
