@@ -265,7 +265,7 @@ pub struct DriverStudy {
     pub car: skidpad_vehicle::Car,
     /// The driver.
     pub driver: skidpad_vehicle::Driver,
-    /// Path curvature `κ` [1/m]: 0 for the straight line.
+    /// Path curvature `κ` \[1/m\]: 0 for the straight line.
     pub curvature: f64,
     /// The continuation parameter.
     pub param: skidpad_vehicle::DriverParam,

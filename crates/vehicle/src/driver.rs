@@ -38,13 +38,13 @@ skidpad_core::named_enum! {
         Mu = "mu",
         /// Driver gain `K` [rad of road-wheel angle per m of preview error].
         Gain = "gain",
-        /// Preview distance `L` [m].
+        /// Preview distance `L` \[m\].
         Preview = "preview",
         /// Reaction delay `τ` \[s\].
         Delay = "delay",
         /// Neuromuscular lag `T_n` \[s\].
         Lag = "lag",
-        /// Path curvature `κ` [1/m]: 0 for a straight line, `1/R` for a left-hand circle.
+        /// Path curvature `κ` \[1/m\]: 0 for a straight line, `1/R` for a left-hand circle.
         Curvature = "curvature",
     }
 }
@@ -78,9 +78,9 @@ impl DriverParam {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Driver {
-    /// Gain `K` [rad/m].
+    /// Gain `K` \[rad/m\].
     pub gain: f64,
-    /// Preview distance `L` [m].
+    /// Preview distance `L` \[m\].
     pub preview: f64,
     /// Reaction delay `τ` \[s\].
     pub delay: f64,

@@ -1,6 +1,6 @@
 //! Periodic orbits: continuation of limit cycles in one parameter, as AUTO-07p and MATCONT do it.
 //!
-//! A cycle is discretised by orthogonal collocation on an adaptive mesh ([`colloc`]: Gauss
+//! A cycle is discretised by orthogonal collocation on an adaptive mesh (Gauss
 //! points, integral phase condition, the period as an unknown) and followed by pseudo-arclength
 //! continuation. A branch starts from a Hopf point of an equilibrium branch
 //! ([`cycles_from_hopf`]: the critical eigenvector gives the shape, the first Lyapunov
