@@ -601,7 +601,15 @@ fn sweep_bad_specs_are_usage_errors() {
 fn bench_reports_every_standard_problem() {
     let v = json(&["bench", "--json", "--sweep-runs", "8"]);
     let probs = v["problems"].as_array().unwrap();
-    assert_eq!(probs.len(), 4);
+    assert_eq!(probs.len(), 6);
+    assert!(probs[4]["name"]
+        .as_str()
+        .unwrap()
+        .starts_with("driver_cycles"));
+    assert!(probs[5]["name"]
+        .as_str()
+        .unwrap()
+        .starts_with("brusselator_cycles"));
     // C measured in the same run, every time also in units of it; no overhead ratio below 1.
     let c = v["c_s"].as_f64().unwrap();
     assert!(c > 0.0 && c < 1e-5, "C = {c} s");

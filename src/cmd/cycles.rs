@@ -300,7 +300,7 @@ pub fn run_cycles(a: &CyclesArgs) -> Result<(), CliError> {
         print_json(&doc)?;
     } else {
         out(&text::special_points(&r.equilibria, &title))?;
-        out(&text::cycles(&r.cycles, &r.failed))?;
+        out(&text::cycles(&r.equilibria, &r.cycles, &r.failed))?;
         if !curves.is_empty() {
             out("\n")?;
             out(&text::hopf_curves(&curves))?;

@@ -497,15 +497,40 @@ pub fn scaling(rows: &[skidpad_study::bench::ScalingRow], c: f64) -> String {
 
 /// The cycle branches of `skidpad cycles`: for each, its Hopf origin (with `l₁` and what it
 /// means), its bifurcations of cycles, a sample of its orbits, why it stopped and its work.
-pub fn cycles(branches: &[skidpad_cont::CycleBranch], failed: &[(f64, String)]) -> String {
+pub fn cycles(
+    equilibria: &Branch,
+    branches: &[skidpad_cont::CycleBranch],
+    failed: &[(f64, String)],
+) -> String {
     let mut s = String::new();
     for (i, b) in branches.iter().enumerate() {
         let p = &b.param_name;
         match &b.hopf {
             Some(h) => {
-                let crit = match h.l1 {
-                    Some(l) if l < 0.0 => "supercritical: stable cycles where the equilibrium is unstable",
-                    Some(l) if l > 0.0 => "subcritical: unstable cycles where the equilibrium is stable — they bound its basin",
+                // whether the equilibrium is stable on either side of the Hopf point: only then
+                // do the cycles say something about its basin
+                let stable_side = equilibria
+                    .special_points
+                    .iter()
+                    .find(|sp| sp.param == h.param && sp.label == skidpad_cont::Label::Hopf)
+                    .map(|sp| {
+                        let (a, c) = equilibria.sides(sp);
+                        a.is_some_and(|x| x.stable) || c.is_some_and(|x| x.stable)
+                    })
+                    .unwrap_or(false);
+                let crit = match (h.l1, stable_side) {
+                    (Some(l), true) if l < 0.0 => {
+                        "supercritical: stable cycles where the equilibrium is unstable"
+                    }
+                    (Some(l), true) if l > 0.0 => {
+                        "subcritical: unstable cycles where the equilibrium is stable — they bound its basin"
+                    }
+                    (Some(l), false) if l < 0.0 => {
+                        "supercritical in the critical pair; the equilibrium is unstable on both sides"
+                    }
+                    (Some(l), false) if l > 0.0 => {
+                        "subcritical in the critical pair; the equilibrium is unstable on both sides"
+                    }
                     _ => "degenerate or unknown criticality",
                 };
                 let _ = writeln!(

@@ -187,10 +187,13 @@ pub enum BenchError {
     /// The sweep failed.
     #[error("sweep: {0}")]
     Sweep(std::io::Error),
+    /// The driver-in-the-loop car had no Hopf point to start the cycle problem from.
+    #[error("the driver-in-the-loop car has no Hopf point in speed")]
+    NoHopf,
 }
 
 /// Times the standard problems: the LFR diagram, the open-loop and MCS 4 s step steers, the
-/// (δ, V) fold curves, and a sweep of `sweep_runs` MCS step steers on 1 and on all threads.
+/// (δ, V) fold curves, the branch of limit cycles of the driver-in-the-loop car, and a sweep of `sweep_runs` MCS step steers on 1 and on all threads.
 pub fn standard_problems(sweep_runs: u64) -> Result<BenchReport, BenchError> {
     let load = load_average();
     let c = calibration_c();
@@ -274,7 +277,87 @@ pub fn standard_problems(sweep_runs: u64) -> Result<BenchReport, BenchError> {
             fc.iter().map(|c| c.points.len()).sum::<usize>()
         ),
     });
-    // 5. Sweep of controlled step steers, exactly as `skidpad sweep` runs by default
+    // 5. Limit cycles: the HFR car with the default driver, the branch of cycles from its Hopf
+    // point in speed (60 orbits on 30 intervals of degree 4, the command line's mesh).
+    let study = skidpad_analysis::DriverStudy::new(
+        Car::paper(Road::High),
+        skidpad_vehicle::DriverParam::Speed,
+        (5.0, 40.0),
+    );
+    let (dsys, dparams) = study.system();
+    let dprob = Continuation::new(dsys, dparams, skidpad_vehicle::DriverParam::Speed.index());
+    let mut dpar = ContinuationPar {
+        p_min: 5.0,
+        p_max: 40.0,
+        ds_max: 35.0 / 200.0,
+        ..Default::default()
+    };
+    dpar.ds = dpar.ds.min(dpar.ds_max);
+    let eq = continuation(&dprob, &[0.0; 7], &dpar)?;
+    let h = eq
+        .special(skidpad_cont::Label::Hopf)
+        .next()
+        .cloned()
+        .ok_or(BenchError::NoHopf)?;
+    let mut copts = study.cycles.clone();
+    copts.p_min = 5.0;
+    copts.p_max = 40.0;
+    copts.max_points = 60;
+    let cyc = || skidpad_cont::cycles_from_hopf(&dprob, &eq, &h, &copts);
+    let cb = cyc()?;
+    let timing = time(cyc);
+    let n = 7u64;
+    problems.push(Problem {
+        name: "driver_cycles (HFR + driver, 60 orbits, NTST 30, NCOL 4)",
+        timing,
+        rhs_evals: Some(cb.stats.evals.rhs_evals + cb.stats.evals.jacobian_evals * (n + 1)),
+        bare_rhs_s: None,
+        note: format!(
+            "{} orbits, {} Newton iterations, {} linear solves",
+            cb.points.len(),
+            cb.stats.newton_iterations,
+            cb.stats.linear_solves
+        ),
+    });
+    // 6. The Brusselator's cycles from its Hopf point to B = 3, with AUTO-07p's settings of
+    // benches/auto07p (NTST 40, NCOL 4, DS 0.02, DSMAX 0.1) for a side-by-side comparison.
+    let bprob = Continuation::new(Brusselator, vec![1.0, 1.5], 1);
+    let bpar = ContinuationPar {
+        p_min: 1.5,
+        p_max: 3.0,
+        ..Default::default()
+    };
+    let beq = continuation(&bprob, &[1.0, 1.5], &bpar)?;
+    let bh = beq
+        .special(skidpad_cont::Label::Hopf)
+        .next()
+        .cloned()
+        .ok_or(BenchError::NoHopf)?;
+    let bopts = skidpad_cont::CycleOptions {
+        ntst: 40,
+        ncol: 4,
+        ds: 0.02,
+        ds_max: 0.1,
+        p_min: 1.5,
+        p_max: 3.0,
+        ..Default::default()
+    };
+    let bcyc = || skidpad_cont::cycles_from_hopf(&bprob, &beq, &bh, &bopts);
+    let bb = bcyc()?;
+    let timing = time(bcyc);
+    problems.push(Problem {
+        name: "brusselator_cycles (A = 1, Hopf to B = 3, NTST 40, NCOL 4)",
+        timing,
+        rhs_evals: Some(bb.stats.evals.rhs_evals + bb.stats.evals.jacobian_evals * 3),
+        bare_rhs_s: None,
+        note: format!(
+            "{} orbits, {} Newton iterations, {} linear solves",
+            bb.points.len(),
+            bb.stats.newton_iterations,
+            bb.stats.linear_solves
+        ),
+    });
+    // 7. Sweep of controlled step steers, exactly as `skidpad sweep` runs by default
     // (metrics on a 0.05 s grid), on 1 thread and on all.
     let design = Design::MonteCarlo {
         ranges: vec![(SweepParam::Delta, 0.01, 0.05), (SweepParam::Mu, 0.8, 1.2)],
@@ -304,6 +387,25 @@ pub fn standard_problems(sweep_runs: u64) -> Result<BenchReport, BenchError> {
         c,
         load,
     })
+}
+
+/// The Brusselator `x' = A − (B + 1) x + x² y`, `y' = B x − x² y`, parameters `(A, B)`: the
+/// periodic-orbit problem timed beside AUTO-07p.
+#[derive(Debug, Clone, Copy)]
+struct Brusselator;
+
+impl System for Brusselator {
+    fn n_states(&self) -> usize {
+        2
+    }
+    fn n_params(&self) -> usize {
+        2
+    }
+    fn rhs<S: skidpad_core::Scalar>(&self, x: &[S], p: &[S], f: &mut [S]) {
+        let x2y = x[0] * x[0] * x[1];
+        f[0] = p[0] - (p[1] + 1.0) * x[0] + x2y;
+        f[1] = p[1] * x[0] - x2y;
+    }
 }
 
 /// What [`scaling`] measured: the rows, the unit `C` \[s\] and the load averages before the

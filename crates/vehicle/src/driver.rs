@@ -136,10 +136,19 @@ impl Default for Driver {
 /// Coefficients `a_k`, `k = 0..=q`, of the `[q/q]` Padé approximant of `e^{−σ}`:
 /// `Σ a_k (−σ)^k / Σ a_k σ^k`, `a_k = (2q − k)! q! / ((2q)! k! (q − k)!)`.
 pub fn pade_coefficients(q: usize) -> Vec<f64> {
+    pade_table(q)[..=q.min(Driver::MAX_PADE_ORDER)].to_vec()
+}
+
+/// [`pade_coefficients`] without allocating (the right-hand side calls it every evaluation);
+/// entries past `q` are zero.
+fn pade_table(q: usize) -> [f64; Driver::MAX_PADE_ORDER + 1] {
+    let q = q.min(Driver::MAX_PADE_ORDER);
     let fact = |n: usize| (1..=n).fold(1.0, |a, k| a * k as f64);
-    (0..=q)
-        .map(|k| fact(2 * q - k) * fact(q) / (fact(2 * q) * fact(k) * fact(q - k)))
-        .collect()
+    let mut a = [0.0; Driver::MAX_PADE_ORDER + 1];
+    for (k, ak) in a.iter_mut().enumerate().take(q + 1) {
+        *ak = fact(2 * q - k) * fact(q) / (fact(2 * q) * fact(k) * fact(q - k));
+    }
+    a
 }
 
 /// The single-track car (model (a)) with a path-following driver (see the module docs).
@@ -228,7 +237,7 @@ impl System for DriverCar {
         } else {
             // controllable canonical form of N(σ)/D(σ), σ = τ s, D monic:
             // w_i' = w_{i+1}/τ, w_{q−1}' = (u − Σ d_i w_i)/τ, y = Σ c_i w_i + (−1)^q u
-            let a = pade_coefficients(q);
+            let a = pade_table(q);
             let w = &x[5..5 + q];
             let sign = if q.is_multiple_of(2) { 1.0 } else { -1.0 };
             let mut y = u * sign;

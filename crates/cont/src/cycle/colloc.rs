@@ -429,25 +429,25 @@ impl<'a, M: System> Colloc<'a, M> {
             cd.bottom.extend_from_slice(&e[ni * cols..]);
         }
         // the border rows, with the inner nodes substituted: a_I·I = y·(rhs − T_L L − …) where
-        // U_Iᵀ y = a_I
+        // U_Iᵀ y = a_I; coefficients on the mesh values and (T, p), and their right-hand sides
         let size = ntst * n + 2;
-        let mut big = vec![0.0; size * size];
-        let mut big_rhs = vec![vec![0.0; size]; nr];
+        let mut brow = [vec![0.0; size], vec![0.0; size]];
+        let mut brhs = [vec![0.0; nr], vec![0.0; nr]];
+        let mut y = vec![0.0; ni];
         for (b, border) in borders.iter().enumerate() {
-            let row = ntst * n + b;
-            big[row * size + ntst * n] = border.period;
-            big[row * size + ntst * n + 1] = border.param;
+            let row = &mut brow[b];
+            row[ntst * n] = border.period;
+            row[ntst * n + 1] = border.param;
             for (q, (_, br)) in rhs.iter().enumerate() {
-                big_rhs[q][row] = br[b];
+                brhs[b][q] = br[b];
             }
             for j in 0..ntst {
                 let top = &self.cond[j].top;
                 // mesh node j (left) coefficient of the border itself
                 let left = self.node(j, 0);
                 for a in 0..n {
-                    big[row * size + left * n / m + a] += border.x[left * n + a];
+                    row[j * n + a] += border.x[left * n + a];
                 }
-                let mut y = vec![0.0; ni];
                 for c in 0..ni {
                     let node = self.node(j, 1 + c / n);
                     let mut s = border.x[node * n + c % n];
@@ -464,42 +464,20 @@ impl<'a, M: System> Colloc<'a, M> {
                     }
                     let tr = &top[r * cols..(r + 1) * cols];
                     for a in 0..n {
-                        big[row * size + jl + a] -= yr * tr[cl + a];
-                        big[row * size + jr + a] -= yr * tr[cr + a];
+                        row[jl + a] -= yr * tr[cl + a];
+                        row[jr + a] -= yr * tr[cr + a];
                     }
-                    big[row * size + ntst * n] -= yr * tr[ct];
-                    big[row * size + ntst * n + 1] -= yr * tr[ct + 1];
+                    row[ntst * n] -= yr * tr[ct];
+                    row[ntst * n + 1] -= yr * tr[ct + 1];
                     for q in 0..nr {
-                        big_rhs[q][row] -= yr * tr[ct + 2 + q];
+                        brhs[b][q] -= yr * tr[ct + 2 + q];
                     }
                 }
             }
         }
-        for j in 0..ntst {
-            let bottom = &self.cond[j].bottom;
-            let jl = j * n;
-            let jr = ((j + 1) % ntst) * n;
-            for a in 0..n {
-                let src = &bottom[a * cols..(a + 1) * cols];
-                let row = j * n + a;
-                for c in 0..n {
-                    big[row * size + jl + c] += src[cl + c];
-                    big[row * size + jr + c] += src[cr + c];
-                }
-                big[row * size + ntst * n] = src[ct];
-                big[row * size + ntst * n + 1] = src[ct + 1];
-                for q in 0..nr {
-                    big_rhs[q][row] = src[ct + 2 + q];
-                }
-            }
-        }
-        let lu = Lu::new(big, size);
-        if lu.is_singular() {
-            return None;
-        }
+        let sols = self.reduced_solve(&brow, &brhs, cols, nr)?;
         let mut steps = Vec::with_capacity(nr);
-        for (q, b) in big_rhs.iter().enumerate() {
-            let s = lu.solve(b)?;
+        for (q, s) in sols.iter().enumerate() {
             let (dt, dp) = (s[ntst * n], s[ntst * n + 1]);
             let mut dx = vec![0.0; ntst * m * n];
             for j in 0..ntst {
@@ -540,6 +518,201 @@ impl<'a, M: System> Colloc<'a, M> {
             None
         };
         Some(Solved { steps, monodromy })
+    }
+
+    /// Solves the reduced system — the condensed rows `C_L,j Y_j + C_R,j Y_{j+1} + C_g,j g = r_j`
+    /// (`Y_N = Y_0`) and the two border rows — for the mesh values `Y_j` and `g = (T, p)`, one
+    /// solution (`N n + 2` values) per right-hand side.
+    ///
+    /// The system is cyclic block-bidiagonal with two dense rows and columns; instead of a dense
+    /// LU (`(N n)³`) the mesh values are eliminated one after the other (`N n³`), each by
+    /// Gaussian elimination with partial pivoting over the `2n` rows that hold it (the rows
+    /// accumulated so far and the next interval's), as a banded LU pivots within its band. The
+    /// border rows are carried along, and the last `n + 2` equations in `(Y_0, g)` are solved
+    /// densely; back substitution gives the rest.
+    fn reduced_solve(
+        &self,
+        brow: &[Vec<f64>; 2],
+        brhs: &[Vec<f64>; 2],
+        cols: usize,
+        nr: usize,
+    ) -> Option<Vec<Vec<f64>>> {
+        let (m, n, ntst) = (self.basis.m, self.n, self.ntst());
+        let ni = (m - 1) * n;
+        let (cl, cr, ct) = (ni, ni + n, ni + 2 * n);
+        // work rows: [Y_j (n) | Y_0 (n) | Y_{j+1} (n) | T, p | rhs (nr)]
+        let w = 3 * n + 2 + nr;
+        let (oj, o0, on, og, or) = (0, n, 2 * n, 3 * n, 3 * n + 2);
+        let bottom = |j: usize, a: usize| &self.cond[j].bottom[a * cols..(a + 1) * cols];
+        // the accumulated block: interval 0's rows, in Y_0 and Y_1
+        let mut acc = vec![0.0; n * w];
+        for a in 0..n {
+            let src = bottom(0, a);
+            let row = &mut acc[a * w..(a + 1) * w];
+            row[o0..o0 + n].copy_from_slice(&src[cl..cl + n]);
+            // Y_1 is the next to eliminate
+            row[oj..oj + n].copy_from_slice(&src[cr..cr + n]);
+            row[og..og + 2 + nr].copy_from_slice(&src[ct..ct + 2 + nr]);
+        }
+        // the border rows in the same layout, their Y_1 coefficients in the Y_j slot
+        let mut bw = vec![0.0; 2 * w];
+        for b in 0..2 {
+            let row = &mut bw[b * w..(b + 1) * w];
+            row[o0..o0 + n].copy_from_slice(&brow[b][..n]);
+            row[oj..oj + n].copy_from_slice(&brow[b][n..2 * n]);
+            row[og..og + 2].copy_from_slice(&brow[b][ntst * n..ntst * n + 2]);
+            row[or..or + nr].copy_from_slice(&brhs[b][..nr]);
+        }
+        let mut pivots: Vec<Vec<f64>> = Vec::with_capacity(ntst);
+        let mut stack = vec![0.0; 2 * n * w];
+        for j in 1..ntst {
+            let last = j + 1 == ntst;
+            stack[..n * w].copy_from_slice(&acc);
+            stack[n * w..].iter_mut().for_each(|v| *v = 0.0);
+            for a in 0..n {
+                let src = bottom(j, a);
+                let row = &mut stack[(n + a) * w..(n + a + 1) * w];
+                row[oj..oj + n].copy_from_slice(&src[cl..cl + n]);
+                // Y_N is Y_0
+                let next = if last { o0 } else { on };
+                for c in 0..n {
+                    row[next + c] += src[cr + c];
+                }
+                row[og..og + 2 + nr].copy_from_slice(&src[ct..ct + 2 + nr]);
+            }
+            // eliminate Y_j with partial pivoting over the 2n rows
+            for c in 0..n {
+                let (mut best, mut piv) = (0.0, c);
+                for r in c..2 * n {
+                    let v = stack[r * w + oj + c].abs();
+                    if v > best {
+                        best = v;
+                        piv = r;
+                    }
+                }
+                if best == 0.0 || !best.is_finite() {
+                    return None;
+                }
+                if piv != c {
+                    for q in 0..w {
+                        stack.swap(c * w + q, piv * w + q);
+                    }
+                }
+                let d = stack[c * w + oj + c];
+                for r in c + 1..2 * n {
+                    let f = stack[r * w + oj + c] / d;
+                    if f != 0.0 {
+                        for q in c..w {
+                            stack[r * w + q] -= f * stack[c * w + q];
+                        }
+                    }
+                }
+            }
+            // the border rows lose their Y_j coefficients: y·U = b_j
+            let piv = &stack[..n * w];
+            for b in 0..2 {
+                let mut y = vec![0.0; n];
+                for c in 0..n {
+                    let mut s = bw[b * w + oj + c];
+                    for (r, yr) in y.iter().enumerate().take(c) {
+                        s -= piv[r * w + oj + c] * yr;
+                    }
+                    y[c] = s / piv[c * w + oj + c];
+                }
+                let row = &mut bw[b * w..(b + 1) * w];
+                for (r, &yr) in y.iter().enumerate() {
+                    if yr == 0.0 {
+                        continue;
+                    }
+                    for q in n..w {
+                        row[q] -= yr * piv[r * w + q];
+                    }
+                }
+                // the next mesh value's own coefficient joins the Y_j slot
+                for c in 0..n {
+                    row[oj + c] = row[on + c] + if last { 0.0 } else { brow[b][(j + 1) * n + c] };
+                    row[on + c] = 0.0;
+                }
+                if last {
+                    for c in 0..n {
+                        row[oj + c] = 0.0;
+                    }
+                }
+            }
+            pivots.push(piv.to_vec());
+            // the new accumulated block: in Y_0 and Y_{j+1} (moved to the Y_j slot)
+            for a in 0..n {
+                let src = &stack[(n + a) * w..(n + a + 1) * w];
+                let row = &mut acc[a * w..(a + 1) * w];
+                row.copy_from_slice(src);
+                for c in 0..n {
+                    row[oj + c] = src[on + c];
+                    row[on + c] = 0.0;
+                }
+            }
+        }
+        // with a single interval Y_1 = Y_0: fold the Y_j slot into Y_0
+        if ntst == 1 {
+            for row in acc.chunks_mut(w).chain(bw.chunks_mut(w)) {
+                for c in 0..n {
+                    row[o0 + c] += row[oj + c];
+                    row[oj + c] = 0.0;
+                }
+            }
+        }
+        // n + 2 equations in (Y_0, T, p)
+        let k = n + 2;
+        let mut a = vec![0.0; k * k];
+        let mut rhs = vec![vec![0.0; k]; nr];
+        for (i, row) in acc.chunks(w).chain(bw.chunks(w)).enumerate() {
+            for c in 0..n {
+                a[i * k + c] = row[o0 + c];
+            }
+            a[i * k + n] = row[og];
+            a[i * k + n + 1] = row[og + 1];
+            for q in 0..nr {
+                rhs[q][i] = row[or + q];
+            }
+        }
+        let lu = Lu::new(a, k);
+        if lu.is_singular() {
+            return None;
+        }
+        let mut out = Vec::with_capacity(nr);
+        for r in rhs {
+            let z = lu.solve(&r)?;
+            let mut s = vec![0.0; ntst * n + 2];
+            s[..n].copy_from_slice(&z[..n]);
+            s[ntst * n] = z[n];
+            s[ntst * n + 1] = z[n + 1];
+            // back substitution, last mesh value first (Y_N = Y_0)
+            for j in (1..ntst).rev() {
+                let piv = &pivots[j - 1];
+                let q = out.len();
+                let next = if j + 1 == ntst { 0 } else { (j + 1) * n };
+                let mut yj = vec![0.0; n];
+                for c in (0..n).rev() {
+                    let row = &piv[c * w..(c + 1) * w];
+                    let mut v = row[or + q] - row[og] * z[n] - row[og + 1] * z[n + 1];
+                    for d in 0..n {
+                        v -= row[o0 + d] * s[d];
+                        if j + 1 < ntst {
+                            v -= row[on + d] * s[next + d];
+                        }
+                    }
+                    for d in c + 1..n {
+                        v -= row[oj + d] * yj[d];
+                    }
+                    yj[c] = v / row[oj + c];
+                }
+                s[j * n..(j + 1) * n].copy_from_slice(&yj);
+            }
+            if !s.iter().all(|v| v.is_finite()) {
+                return None;
+            }
+            out.push(s);
+        }
+        Some(out)
     }
 
     /// `∏ (−C_R,j⁻¹ C_L,j)` from the condensed blocks of the last [`Colloc::solve`].
@@ -592,6 +765,73 @@ mod tests {
                 let q: f64 = z.iter().zip(&w).map(|(z, w)| w * z.powi(k as i32)).sum();
                 assert!((q - 1.0 / (k as f64 + 1.0)).abs() < 1e-14, "m {m} k {k}");
             }
+        }
+    }
+
+    /// A nonlinear 3-state system for the linear-algebra check.
+    struct Three;
+    impl System for Three {
+        fn n_states(&self) -> usize {
+            3
+        }
+        fn n_params(&self) -> usize {
+            1
+        }
+        fn rhs<S: skidpad_core::Scalar>(&self, x: &[S], p: &[S], f: &mut [S]) {
+            f[0] = x[1] * p[0] - x[0] * x[2];
+            f[1] = -x[0] + x[1] * x[2].sin();
+            f[2] = x[0] * x[1] - x[2] * 0.5 + p[0] * p[0];
+        }
+    }
+
+    #[test]
+    fn the_condensed_solve_solves_the_full_newton_system() {
+        // J δ = b checked row by row: the collocation rows by central differences of the
+        // residual along δ (independent of the condensation), the border rows directly
+        for (ntst, m) in [(2, 2), (5, 3), (9, 4), (6, 7)] {
+            let mesh: Vec<f64> = (0..=ntst)
+                .map(|j| (j as f64 / ntst as f64).powf(1.3))
+                .collect();
+            let ev = Evaluator::new(&Three, &[0.7], 0);
+            let mut co = Colloc::new(ev, m, mesh);
+            let nodes = ntst * m * 3;
+            let wiggle = |i: usize, a: f64| ((i as f64 * a).sin() * 0.8).tanh();
+            let u = Unknowns {
+                x: (0..nodes).map(|i| wiggle(i, 1.3)).collect(),
+                period: 4.2,
+                param: 0.7,
+            };
+            let b0 = Border {
+                x: (0..nodes).map(|i| wiggle(i, 2.1)).collect(),
+                period: 0.3,
+                param: -0.2,
+            };
+            let b1 = Border {
+                x: (0..nodes).map(|i| wiggle(i, 0.7) * 0.1).collect(),
+                period: -0.5,
+                param: 1.1,
+            };
+            let rhs: Vec<f64> = (0..nodes).map(|i| wiggle(i, 0.37)).collect();
+            let br = [0.25, -0.75];
+            let sol = co
+                .solve(&u, [&b0, &b1], &[(rhs.clone(), br)], false)
+                .expect("nonsingular");
+            let d = &sol.steps[0];
+            let h = 1e-6;
+            let (mut rp, mut rm) = (Vec::new(), Vec::new());
+            co.residual(&u.axpy(h, d), &mut rp);
+            co.residual(&u.axpy(-h, d), &mut rm);
+            let scale = rhs.iter().fold(1.0_f64, |a, v| a.max(v.abs()));
+            for i in 0..nodes {
+                let jd = (rp[i] - rm[i]) / (2.0 * h);
+                assert!(
+                    (jd - rhs[i]).abs() < 1e-6 * scale,
+                    "ntst {ntst} m {m} row {i}: {jd} vs {}",
+                    rhs[i]
+                );
+            }
+            assert!((b0.apply(d) - br[0]).abs() < 1e-10);
+            assert!((b1.apply(d) - br[1]).abs() < 1e-10);
         }
     }
 

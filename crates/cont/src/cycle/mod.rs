@@ -111,9 +111,10 @@ impl Orbit {
         };
         let h = self.mesh[j + 1] - self.mesh[j];
         let z = ((t - self.mesh[j]) / h).clamp(0.0, 1.0);
-        let m = self.ncol;
-        let mut l = vec![0.0; m + 1];
-        lagrange(m, z, &mut l);
+        let m = self.ncol.min(7);
+        let mut l = [0.0; 8];
+        lagrange(m, z, &mut l[..m + 1]);
+        let l = &l[..m + 1];
         out.iter_mut().for_each(|v| *v = 0.0);
         for (k, lk) in l.iter().enumerate() {
             let node = (j * m + k) % (ntst * m);
@@ -135,57 +136,69 @@ impl Orbit {
     /// Minimum and maximum of state `a` over the orbit (of the collocation polynomial,
     /// refined by golden-section search around the extreme samples).
     pub fn extrema(&self, a: usize) -> (f64, f64) {
-        let ntst = self.ntst();
-        let per = 4 * self.ncol;
-        let mut x = vec![0.0; self.n];
-        let mut value = |t: f64| {
-            self.eval(t, &mut x);
-            x[a]
-        };
-        let (mut tmin, mut vmin, mut tmax, mut vmax) = (0.0, f64::INFINITY, 0.0, f64::NEG_INFINITY);
-        let mut grid = Vec::with_capacity(ntst * per);
+        let (lo, hi) = self.all_extrema();
+        (lo[a], hi[a])
+    }
+
+    /// Minima and maxima of every state: one pass over `2 NCOL` samples per interval for all
+    /// states, then a golden-section refinement of each extreme on the polynomial.
+    pub fn all_extrema(&self) -> (Vec<f64>, Vec<f64>) {
+        let (ntst, n) = (self.ntst(), self.n);
+        let per = 2 * self.ncol;
+        let mut x = vec![0.0; n];
+        let mut tmin = vec![0.0; n];
+        let mut tmax = vec![0.0; n];
+        let mut vmin = vec![f64::INFINITY; n];
+        let mut vmax = vec![f64::NEG_INFINITY; n];
         for j in 0..ntst {
             let h = self.mesh[j + 1] - self.mesh[j];
             for q in 0..per {
-                grid.push(self.mesh[j] + h * q as f64 / per as f64);
-            }
-        }
-        for &t in &grid {
-            let v = value(t);
-            if v < vmin {
-                (vmin, tmin) = (v, t);
-            }
-            if v > vmax {
-                (vmax, tmax) = (v, t);
+                let t = self.mesh[j] + h * q as f64 / per as f64;
+                self.eval(t, &mut x);
+                for i in 0..n {
+                    if x[i] < vmin[i] {
+                        (vmin[i], tmin[i]) = (x[i], t);
+                    }
+                    if x[i] > vmax[i] {
+                        (vmax[i], tmax[i]) = (x[i], t);
+                    }
+                }
             }
         }
         let spacing = |t: f64| {
             let j = self.mesh.partition_point(|m| *m <= t).clamp(1, ntst) - 1;
             (self.mesh[j + 1] - self.mesh[j]) / per as f64
         };
-        let refine = |t0: f64, sign: f64, value: &mut dyn FnMut(f64) -> f64| {
+        // 60 golden-section steps shrink the bracket by 0.618^60 ≈ 3e-13
+        let refine = |t0: f64, i: usize, sign: f64, x: &mut Vec<f64>| {
+            let mut value = |t: f64| {
+                self.eval(t, x);
+                sign * x[i]
+            };
             let w = spacing(t0);
             let (mut lo, mut hi) = (t0 - w, t0 + w);
             let g = 0.5 * (5f64.sqrt() - 1.0);
             let (mut c, mut d) = (hi - g * (hi - lo), lo + g * (hi - lo));
-            let (mut fc, mut fd) = (sign * value(c), sign * value(d));
-            for _ in 0..80 {
+            let (mut fc, mut fd) = (value(c), value(d));
+            for _ in 0..60 {
                 if fc > fd {
                     hi = d;
                     (d, fd) = (c, fc);
                     c = hi - g * (hi - lo);
-                    fc = sign * value(c);
+                    fc = value(c);
                 } else {
                     lo = c;
                     (c, fc) = (d, fd);
                     d = lo + g * (hi - lo);
-                    fd = sign * value(d);
+                    fd = value(d);
                 }
             }
             sign * fc.max(fd)
         };
-        let vmax = refine(tmax, 1.0, &mut value).max(vmax);
-        let vmin = refine(tmin, -1.0, &mut value).min(vmin);
+        for i in 0..n {
+            vmax[i] = refine(tmax[i], i, 1.0, &mut x).max(vmax[i]);
+            vmin[i] = refine(tmin[i], i, -1.0, &mut x).min(vmin[i]);
+        }
         (vmin, vmax)
     }
 
@@ -847,12 +860,7 @@ impl<'a, M: System> Engine<'a, M> {
 
     fn point(&self, c: &Corrected, arclength: f64, label: Option<CycleLabel>) -> CyclePoint {
         let orbit = self.orbit(&c.u);
-        let (mut min, mut max) = (Vec::new(), Vec::new());
-        for a in 0..self.co.n {
-            let (lo, hi) = orbit.extrema(a);
-            min.push(lo);
-            max.push(hi);
-        }
+        let (min, max) = orbit.all_extrema();
         let t = trivial_index(&c.multipliers);
         let m0 = c
             .multipliers
