@@ -99,10 +99,85 @@ fn cycles_writes_tables_and_figures() {
 }
 
 #[test]
+fn a_circle_tighter_than_the_car_can_hold_is_refused_with_its_limit() {
+    let out = skidpad(&["cycles", "--road", "hfr", "--radius", "50"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("reaches its limit") && err.contains("53.2"),
+        "{err}"
+    );
+    let out = skidpad(&[
+        "cycles",
+        "--road",
+        "hfr",
+        "--radius",
+        "100",
+        "--max-points",
+        "20",
+        "--json",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: Value = serde_json::from_slice(&out.stdout).unwrap();
+    // the steady turn: yaw rate V/R at 20 m/s on 100 m
+    let p0 = v["equilibria"]["points"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|p| p["param"] == 20.0)
+        .expect("the start point");
+    assert!(
+        (p0["state"]["r"].as_f64().unwrap() - 0.2).abs() < 0.01,
+        "{p0}"
+    );
+}
+
+#[test]
+fn a_branch_between_two_hopf_points_is_followed_once() {
+    let out = skidpad(&["cycles", "--param", "preview", "--json"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: Value = serde_json::from_slice(&out.stdout).unwrap();
+    let hopf = v["equilibria"]["special_points"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|s| s["label"] == "H")
+        .count();
+    assert_eq!(hopf, 2);
+    let cycles = v["cycles"].as_array().unwrap();
+    assert_eq!(cycles.len(), 1);
+    assert_eq!(cycles[0]["stop"]["kind"], "collapsed");
+    assert!(cycles[0]["special_points"].as_array().unwrap().is_empty());
+}
+
+#[test]
 fn bad_cycles_input_is_a_usage_error_naming_the_flag() {
     for (args, needle) in [
-        (vec!["--param", "speed", "--speed", "20"], "--speed"),
+        (
+            vec!["--param", "speed", "--speed", "20", "--min", "25"],
+            "outside the window",
+        ),
+        (vec!["--speed", "200"], "--speed"),
         (vec!["--gain", "-1"], "gain"),
+        (vec!["--gain", "0"], "--gain 0"),
+        (vec!["--lag", "1e9"], "--lag"),
+        (vec!["--min", "-5"], "--min -5"),
+        (vec!["--max", "1000"], "--max 1000"),
+        (
+            vec!["--map", "speed", "--param", "gain", "--map-min", "-10"],
+            "--map-min",
+        ),
+        (vec!["--pade", "0", "--map", "delay"], "--pade 0"),
+        (vec!["--ds", "1", "--ds-max", "0.1"], "ds"),
+        (vec!["--ntst", "2000"], "--ntst"),
         (vec!["--lag", "0"], "lag"),
         (vec!["--pade", "9"], "pade"),
         (vec!["--param", "delay", "--pade", "0"], "--pade"),
@@ -112,6 +187,7 @@ fn bad_cycles_input_is_a_usage_error_naming_the_flag() {
         (vec!["--ncol", "9"], "ncol"),
         (vec!["--ds", "0"], "ds"),
         (vec!["--max-points", "0"], "--max-points"),
+        (vec!["--max-points", "10000"], "--max-points"),
         (vec!["--map", "speed"], "--map"),
         (vec!["--map-min", "0.1"], "--map"),
         (vec!["--period-factor", "0.5"], "period_factor"),

@@ -13,7 +13,9 @@ use std::path::PathBuf;
 #[derive(Debug, Args)]
 pub struct CyclesArgs {
     /// The car: built-in on a road, or from a file (its `[driver]` section, if any, is the
-    /// driver; else the default driver).
+    /// driver; else the default driver). The driver steers the road wheels directly: the car's
+    /// [actuator] (for active steering) is not in this model, and the driver's angle and rate
+    /// are not limited.
     #[command(flatten)]
     pub car: CarArgs,
     /// Free parameter: speed, gain, preview, delay, lag, mu or curvature.
@@ -27,32 +29,35 @@ pub struct CyclesArgs {
     /// delay 1, lag 1, mu 1.5, curvature 0.02).
     #[arg(long, allow_hyphen_values = true)]
     pub max: Option<f64>,
-    /// Speed when it is not free [m/s] (default: the car's; `90kph` for km/h).
+    /// Speed [m/s] when it is not free, or the branch's start with --param speed (default:
+    /// the car's; `90kph` for km/h).
     #[arg(long, allow_hyphen_values = true, value_parser = crate::cli::parse_speed)]
     pub speed: Option<f64>,
     /// Friction scale when it is not free.
     #[arg(long, default_value_t = 1.0, allow_hyphen_values = true)]
     pub mu: f64,
-    /// Driver gain K [rad of road-wheel angle per m of preview error].
+    /// Driver gain K [rad of road-wheel angle per m of preview error] (default: the car file's
+    /// [driver] section, else 0.02).
     #[arg(long, allow_hyphen_values = true)]
     pub gain: Option<f64>,
-    /// Preview distance L [m].
+    /// Preview distance L [m] (default: the car file's, else 20).
     #[arg(long, allow_hyphen_values = true)]
     pub preview: Option<f64>,
-    /// Reaction delay τ [s].
+    /// Reaction delay τ [s] (default: the car file's, else 0.2).
     #[arg(long, allow_hyphen_values = true)]
     pub delay: Option<f64>,
-    /// Neuromuscular lag T_n [s].
+    /// Neuromuscular lag T_n [s] (default: the car file's, else 0.1).
     #[arg(long, allow_hyphen_values = true)]
     pub lag: Option<f64>,
-    /// Order of the Padé approximant of the delay (0..=6; 0: no delay).
+    /// Order of the Padé approximant of the delay (0..=5; 0: no delay; default: the car
+    /// file's, else 2).
     #[arg(long)]
     pub pade: Option<usize>,
     /// Follow a left-hand circle of this radius [m] instead of a straight line (negative:
     /// right-hand).
     #[arg(long, allow_hyphen_values = true)]
     pub radius: Option<f64>,
-    /// Mesh intervals of the collocation (AUTO's NTST).
+    /// Mesh intervals of the collocation (AUTO's NTST, at most 200).
     #[arg(long, default_value_t = 30)]
     pub ntst: usize,
     /// Collocation points per interval (AUTO's NCOL, 2..=7).
@@ -64,7 +69,7 @@ pub struct CyclesArgs {
     /// Largest step of a cycle branch.
     #[arg(long, allow_hyphen_values = true, default_value_t = 0.5)]
     pub ds_max: f64,
-    /// Orbits per cycle branch (at most 10^4).
+    /// Orbits per cycle branch (at most 2000).
     #[arg(long, default_value_t = 400)]
     pub max_points: usize,
     /// A cycle branch stops when the period exceeds this many Hopf periods (an orbit near a
@@ -77,7 +82,7 @@ pub struct CyclesArgs {
     /// Lower end of the map's second parameter (default as --min for that parameter).
     #[arg(long, allow_hyphen_values = true)]
     pub map_min: Option<f64>,
-    /// Upper end of the map's second parameter.
+    /// Upper end of the map's second parameter (default as --max for that parameter).
     #[arg(long, allow_hyphen_values = true)]
     pub map_max: Option<f64>,
     /// Print one JSON document on stdout instead of the tables.
@@ -117,16 +122,21 @@ fn study_error(e: DriverStudyError) -> CliError {
 /// `skidpad cycles`.
 pub fn run_cycles(a: &CyclesArgs) -> Result<(), CliError> {
     let (mut car, car_name) = a.car.load()?;
+    // --speed is the fixed speed, or with --param speed the branch's start
     if let Some(v) = a.speed {
-        if a.param == DriverParam::Speed {
+        if !DriverParam::Speed.accepts(v) {
             return Err(usage!(
-                "--speed fixes the speed when another parameter is free; with --param speed use --min/--max"
+                "--speed {v}: expected {}",
+                DriverParam::Speed.range_text()
             ));
         }
-        if !(v.is_finite() && v > 0.0 && v <= 150.0) {
-            return Err(usage!("--speed {v}: expected a speed in (0, 150] m/s"));
-        }
         car.vehicle.speed = v;
+    }
+    if a.ntst > 200 {
+        return Err(usage!(
+            "--ntst {}: expected at most 200 mesh intervals (the cost grows with NTST·n³ per step and every orbit is kept)",
+            a.ntst
+        ));
     }
     if !(a.mu.is_finite() && a.mu > 0.0 && a.mu <= 10.0) {
         return Err(usage!(
@@ -139,9 +149,9 @@ pub fn run_cycles(a: &CyclesArgs) -> Result<(), CliError> {
             "--mu fixes the friction scale when another parameter is free; with --param mu use --min/--max"
         ));
     }
-    if a.max_points == 0 || a.max_points > 10_000 {
+    if a.max_points == 0 || a.max_points > 2000 {
         return Err(usage!(
-            "--max-points {}: expected 1..=10^4 orbits",
+            "--max-points {}: expected 1..=2000 orbits",
             a.max_points
         ));
     }
@@ -170,16 +180,28 @@ pub fn run_cycles(a: &CyclesArgs) -> Result<(), CliError> {
         driver.pade_order = q;
     }
     driver.validate().map_err(|e| {
-        usage!(
-            "--{}: {e}",
-            e.field
-                .trim_start_matches("driver.")
-                .replace("pade_order", "pade")
-        )
+        let flag = e
+            .field
+            .trim_start_matches("driver.")
+            .replace("pade_order", "pade");
+        let from_file = match flag.as_str() {
+            "gain" => a.gain.is_none(),
+            "preview" => a.preview.is_none(),
+            "delay" => a.delay.is_none(),
+            "lag" => a.lag.is_none(),
+            _ => a.pade.is_none(),
+        };
+        if from_file {
+            usage!("[driver] {e}")
+        } else {
+            usage!("--{flag} {}: expected {}", short(e.value), e.expected)
+        }
     })?;
-    if a.param == DriverParam::Delay && driver.pade_order == 0 {
+    if (a.param == DriverParam::Delay || a.map == Some(DriverParam::Delay))
+        && driver.pade_order == 0
+    {
         return Err(usage!(
-            "--param delay with --pade 0: the delay acts only through its Padé states; give --pade 1..=6"
+            "--pade 0 has no delay states: the delay cannot be a parameter (--param/--map delay); give --pade 1..=5"
         ));
     }
     let curvature = match a.radius {
@@ -198,9 +220,14 @@ pub fn run_cycles(a: &CyclesArgs) -> Result<(), CliError> {
     }
     let (dmin, dmax) = default_window(a.param, car.vehicle.speed);
     let window = (a.min.unwrap_or(dmin), a.max.unwrap_or(dmax));
-    if !(window.0.is_finite() && window.1.is_finite()) || window.0 >= window.1 {
+    for (flag, v) in [("--min", window.0), ("--max", window.1)] {
+        if !a.param.accepts(v) {
+            return Err(usage!("{flag} {v}: expected {}", a.param.range_text()));
+        }
+    }
+    if window.0 >= window.1 {
         return Err(usage!(
-            "--min {} and --max {}: expected a non-empty window, finite with --min < --max",
+            "--min {} and --max {}: expected a non-empty window, --min < --max",
             window.0,
             window.1
         ));
@@ -251,7 +278,12 @@ pub fn run_cycles(a: &CyclesArgs) -> Result<(), CliError> {
         Some(m) => {
             let (lo, hi) = default_window(m, car.vehicle.speed);
             let w = (a.map_min.unwrap_or(lo), a.map_max.unwrap_or(hi));
-            if !(w.0.is_finite() && w.1.is_finite()) || w.0 >= w.1 {
+            for (flag, v) in [("--map-min", w.0), ("--map-max", w.1)] {
+                if !m.accepts(v) {
+                    return Err(usage!("{flag} {v}: expected {}", m.range_text()));
+                }
+            }
+            if w.0 >= w.1 {
                 return Err(usage!(
                     "--map-min {} and --map-max {}: expected a non-empty window",
                     w.0,
@@ -269,20 +301,38 @@ pub fn run_cycles(a: &CyclesArgs) -> Result<(), CliError> {
         None => Vec::new(),
         Some((m, w)) => driver_hopf_curves(&study, &r.equilibria, m, w).map_err(study_error)?,
     };
-    let path = if curvature == 0.0 {
+    let path = if a.param == DriverParam::Curvature {
+        "path curvature free".to_string()
+    } else if curvature == 0.0 {
         "straight line".to_string()
     } else {
         format!("circle of radius {} m", short(1.0 / curvature))
     };
     let d = &study.driver;
-    let title = format!(
-        "{car_name} with driver K = {} rad/m, L = {} m, τ = {} s (Padé {}), T_n = {} s, {path}",
-        short(d.gain),
-        short(d.preview),
-        short(d.delay),
-        d.pade_order,
-        short(d.lag)
-    );
+    let fixed = |p: DriverParam, text: String| (a.param != p).then_some(text);
+    let parts: Vec<String> = [
+        fixed(
+            DriverParam::Speed,
+            format!("V = {} m/s", short(study.car.vehicle.speed)),
+        ),
+        fixed(DriverParam::Mu, format!("μ = {}", short(study.car.mu))),
+        fixed(DriverParam::Gain, format!("K = {} rad/m", short(d.gain))),
+        fixed(DriverParam::Preview, format!("L = {} m", short(d.preview))),
+        if d.pade_order == 0 {
+            Some("no delay".to_string())
+        } else {
+            fixed(
+                DriverParam::Delay,
+                format!("τ = {} s (Padé {})", short(d.delay), d.pade_order),
+            )
+        },
+        fixed(DriverParam::Lag, format!("T_n = {} s", short(d.lag))),
+        Some(path),
+    ]
+    .into_iter()
+    .flatten()
+    .collect();
+    let title = format!("{car_name} with a driver: {}", parts.join(", "));
     if a.json {
         let (sys, _) = study.system();
         let mut doc = json::cycles(
@@ -324,7 +374,7 @@ pub fn run_cycles(a: &CyclesArgs) -> Result<(), CliError> {
         let fig = cycles_figure(
             &format!(
                 "Driver in the loop, {}: cycles against {}",
-                a.car.title(),
+                a.car.short_title(),
                 a.param.as_str()
             ),
             &r.equilibria,
@@ -338,7 +388,10 @@ pub fn run_cycles(a: &CyclesArgs) -> Result<(), CliError> {
             let p = dir.join(format!("{stem}_hopf_curves.csv"));
             let csv = hopf_curves_csv(&curves, &names, &p).map_err(CliError::runtime)?;
             skidpad_report::write_atomic(&p, csv.as_bytes()).map_err(CliError::runtime)?;
-            let fig = hopf_map_figure(&format!("Driver in the loop, {}", a.car.title()), &curves);
+            let fig = hopf_map_figure(
+                &format!("Driver in the loop, {}", a.car.short_title()),
+                &curves,
+            );
             skidpad_report::render(&fig, &dir.join(format!("{stem}_hopf_map")))
                 .map_err(CliError::runtime)?;
         }

@@ -349,50 +349,94 @@ pub enum DriverStudyError {
 }
 
 /// The equilibrium of the driver-in-the-loop car at the start: straight running (all zero) on
-/// a straight line; on a circle the steady turn, by Newton from the kinematic turn.
+/// a straight line; on a circle the steady turn, followed from straight running by
+/// continuation in the curvature (a Newton guess from the kinematic turn fails for cars that
+/// understeer strongly, and the homotopy also says when the circle cannot be driven).
 fn driver_equilibrium(
     study: &DriverStudy,
     sys: &skidpad_vehicle::DriverCar,
     params: &[f64],
 ) -> Result<Vec<f64>, DriverStudyError> {
+    use skidpad_vehicle::DriverParam as P;
     let n = sys.n_states();
-    if study.curvature == 0.0 {
+    let kappa = params[P::Curvature.index()];
+    if kappa == 0.0 {
         return Ok(vec![0.0; n]);
     }
-    use skidpad_vehicle::DriverParam as P;
-    let v = params[P::Speed.index()];
-    let k = params[P::Gain.index()];
-    let l = params[P::Preview.index()];
-    let kappa = study.curvature;
-    let delta = kappa * study.car.vehicle.wheelbase();
-    let mut x0 = vec![0.0; n];
-    x0[1] = kappa * v;
-    x0[4] = delta;
-    // steady preview error −δ/K, with ψ = 0: e = κL²/2 − δ/K
-    x0[2] = if k > 0.0 {
-        kappa * l * l * 0.5 - delta / k
-    } else {
-        0.0
+    let mut p0 = params.to_vec();
+    p0[P::Curvature.index()] = 0.0;
+    let problem = skidpad_cont::Problem::new(*sys, p0, P::Curvature.index());
+    let par = skidpad_cont::ContinuationPar {
+        p_min: kappa.min(0.0),
+        p_max: kappa.max(0.0),
+        ds: 1e-4,
+        ds_max: 0.05,
+        max_points: 5000,
+        directions: if kappa > 0.0 {
+            skidpad_cont::Directions::Forward
+        } else {
+            skidpad_cont::Directions::Backward
+        },
+        detect_bp: false,
+        detect_hopf: false,
+        ..Default::default()
     };
-    if sys.pade_order > 0 {
-        x0[5] = delta * skidpad_vehicle::pade_coefficients(sys.pade_order)[sys.pade_order];
-    }
-    skidpad_core::newton::solve_equilibrium(sys, params, &x0, 1e-12, 50)
-        .map(|(x, _)| x)
-        .map_err(|e| DriverStudyError::NoEquilibrium {
-            param: study.param.to_string(),
-            value: params[study.param.index()],
-            reason: e.to_string(),
-        })
+    let fail = |reason: String| DriverStudyError::NoEquilibrium {
+        param: study.param.to_string(),
+        value: params[study.param.index()],
+        reason,
+    };
+    let b = skidpad_cont::continuation(&problem, &vec![0.0; n], &par)
+        .map_err(|e| fail(e.to_string()))?;
+    let fold = b.special(skidpad_cont::Label::Lp).next().map(|lp| lp.param);
+    let end = b
+        .points
+        .iter()
+        .find(|p| p.param == kappa)
+        .filter(|_| fold.is_none())
+        .ok_or_else(|| match fold {
+            Some(k) => fail(format!(
+                "at {} m/s the steady turn reaches its limit (a fold, the most lateral acceleration this car and driver hold) at a radius of {} m; a {} m circle is tighter: choose a larger radius or a lower speed",
+                skidpad_core::validate::short(params[P::Speed.index()]),
+                skidpad_core::validate::short(1.0 / k.abs()),
+                skidpad_core::validate::short(1.0 / kappa.abs())
+            )),
+            None => fail(format!(
+                "the steady turn from straight running does not reach the circle (curvature {}): {}",
+                kappa,
+                b.stop_summary()
+            )),
+        })?;
+    Ok(end.state.clone())
 }
 
 /// Checks the study's inputs, naming the field.
 fn check_study(study: &DriverStudy) -> Result<(), DriverStudyError> {
-    use skidpad_core::validate::{finite, window, InvalidValue};
+    use skidpad_core::validate::{window, InvalidValue};
     study.car.validate()?;
     study.driver.validate()?;
-    finite("curvature", study.curvature)?;
+    if !skidpad_vehicle::DriverParam::Curvature.accepts(study.curvature) {
+        return Err(InvalidValue::new(
+            "curvature",
+            study.curvature,
+            skidpad_vehicle::DriverParam::Curvature.range_text(),
+        )
+        .into());
+    }
     window("window", study.window)?;
+    for v in [study.window.0, study.window.1] {
+        if !study.param.accepts(v) {
+            return Err(InvalidValue::new("window", v, study.param.range_text()).into());
+        }
+    }
+    if study.param == skidpad_vehicle::DriverParam::Delay && study.driver.pade_order == 0 {
+        return Err(InvalidValue::new(
+            "pade_order",
+            0.0,
+            "a Padé order above 0 when the delay is a parameter (it acts only through its states)",
+        )
+        .into());
+    }
     if !(study.period_factor.is_finite() && study.period_factor > 1.0) {
         return Err(
             InvalidValue::new("period_factor", study.period_factor, "a number above 1").into(),
@@ -424,12 +468,24 @@ pub fn driver_cycles(study: &DriverStudy) -> Result<DriverCycles, DriverStudyErr
     let mut par = crate::diagram::step_defaults(study.window);
     par.p_min = study.window.0;
     par.p_max = study.window.1;
-    par.ds_max = (study.window.1 - study.window.0) / 200.0;
+    // the arclength runs in the states too (a lateral offset in metres moves fast with the
+    // curvature): a floor on the step keeps the point budget enough for any window
+    par.ds_max = ((study.window.1 - study.window.0) / 200.0).max(0.05);
     par.ds = par.ds.min(par.ds_max);
+    par.max_points = 5000;
     let equilibria = skidpad_cont::continuation(&problem, &x0, &par)?;
-    let mut cycles = Vec::new();
+    let mut cycles: Vec<skidpad_cont::CycleBranch> = Vec::new();
     let mut failed = Vec::new();
+    let width = study.window.1 - study.window.0;
     for h in equilibria.special(skidpad_cont::Label::Hopf) {
+        // a branch that ended at this Hopf point (it joins two) is already this one's
+        let joined = cycles.iter().any(|b| match b.stop {
+            skidpad_cont::CycleStop::Collapsed { param } => (param - h.param).abs() < 0.01 * width,
+            _ => false,
+        });
+        if joined {
+            continue;
+        }
         let mut opts = study.cycles.clone();
         opts.p_min = study.window.0;
         opts.p_max = study.window.1;
@@ -461,6 +517,24 @@ pub fn driver_hopf_curves(
 ) -> Result<Vec<skidpad_cont::HopfCurve>, DriverStudyError> {
     check_study(study)?;
     skidpad_core::validate::window("second window", second_window)?;
+    for v in [second_window.0, second_window.1] {
+        if !second.accepts(v) {
+            return Err(skidpad_core::validate::InvalidValue::new(
+                "second window",
+                v,
+                second.range_text(),
+            )
+            .into());
+        }
+    }
+    if second == skidpad_vehicle::DriverParam::Delay && study.driver.pade_order == 0 {
+        return Err(skidpad_core::validate::InvalidValue::new(
+            "pade_order",
+            0.0,
+            "a Padé order above 0 when the delay is a parameter (it acts only through its states)",
+        )
+        .into());
+    }
     if second == study.param {
         return Err(skidpad_core::validate::InvalidValue::new(
             "second",

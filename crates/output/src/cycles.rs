@@ -3,8 +3,8 @@
 use crate::branch::{axis_label, branch_series, write_branch_csv};
 use skidpad_cont::{Branch, CycleBranch};
 use skidpad_report::{
-    csv_text, write_atomic, Figure, Key, LineStyle, Marker, MarkerShape, Panel, ReportError,
-    Series, Value, DOUBLE_COLUMN,
+    csv_text, write_atomic, Figure, Key, LineStyle, Marker, Panel, ReportError, Series, Value,
+    DOUBLE_COLUMN,
 };
 use std::path::Path;
 
@@ -81,7 +81,8 @@ pub fn cycles_csv(branches: &[CycleBranch], path: &Path) -> Result<String, Repor
 }
 
 /// The CSV text of sampled orbits: `samples` points per orbit of every `every`-th cycle of
-/// each branch (and every special one) — branch, index, parameter, physical time, states.
+/// each branch (and every special one, the last one and those [`cycles_figure`] draws) —
+/// branch, index, parameter, physical time, states.
 pub fn orbits_csv(
     branches: &[CycleBranch],
     every: usize,
@@ -100,8 +101,13 @@ pub fn orbits_csv(
     header.extend(first.state_names.iter().cloned());
     let mut rows = Vec::new();
     for (b, br) in branches.iter().enumerate() {
+        let picks = orbit_picks(br.points.len());
         for (i, (p, o)) in br.points.iter().zip(&br.orbits).enumerate() {
-            if i % every.max(1) != 0 && p.label.is_none() && i + 1 != br.points.len() {
+            if i % every.max(1) != 0
+                && p.label.is_none()
+                && i + 1 != br.points.len()
+                && !picks.contains(&i)
+            {
                 continue;
             }
             for (k, x) in o.sample(samples).iter().enumerate() {
@@ -155,6 +161,33 @@ fn runs(
     out
 }
 
+/// Indices of the orbits drawn in [`cycles_figure`] (and always written by [`orbits_csv`]):
+/// five spread along the branch (five colours free beside the equilibria's, the cycles' and
+/// the black of the line-style key).
+pub fn orbit_picks(n: usize) -> Vec<usize> {
+    if n <= 5 {
+        (0..n).collect()
+    } else {
+        (1..=5).map(|k| (k * (n - 1)) / 5).collect()
+    }
+}
+
+/// `value` with the unit of the named parameter (`25.3000 m/s`).
+fn with_unit(name: &str, value: f64) -> String {
+    let unit = axis_label(name)
+        .split('[')
+        .nth(1)
+        .map(|u| u.trim_end_matches(']').to_string())
+        .filter(|u| u != "-")
+        .unwrap_or_default();
+    let v = format!("{value:.4}");
+    if unit.is_empty() {
+        v
+    } else {
+        format!("{v} {unit}")
+    }
+}
+
 fn sym_of(name: &str) -> String {
     let l = axis_label(name);
     if l.is_empty() {
@@ -167,7 +200,7 @@ fn sym_of(name: &str) -> String {
 /// The bifurcation diagram with cycles: the equilibria's `state` (solid stable, dashed
 /// unstable, H marked) and each cycle branch's maximum and minimum of `state` against the
 /// parameter (the same convention, LPC/PD/NS marked); beside it the orbits in the plane of
-/// states `plane` at up to six parameter values along the first branch.
+/// states `plane` at up to five parameter values along the first branch.
 pub fn cycles_figure(
     title: &str,
     equilibria: &Branch,
@@ -250,13 +283,9 @@ pub fn cycles_figure(
         ..Default::default()
     };
     if let Some(br) = branches.first() {
-        let n = br.points.len();
-        let picks: Vec<usize> = if n <= 6 {
-            (0..n).collect()
-        } else {
-            (1..=6).map(|k| (k * (n - 1)) / 6).collect()
-        };
-        for (c, &i) in picks.iter().enumerate() {
+        // colours after the equilibria's (0) and the cycle branches' (1, 2, …)
+        let palette = [2usize, 3, 4, 5, 7];
+        for (c, &i) in orbit_picks(br.points.len()).iter().enumerate() {
             let (p, o) = (&br.points[i], &br.orbits[i]);
             let pts = o
                 .sample(240)
@@ -265,24 +294,30 @@ pub fn cycles_figure(
                 .collect();
             orb.series.push(Series {
                 label: Some(format!(
-                    "{} = {:.4}{}",
+                    "{} = {}{}",
                     sym_of(&br.param_name),
-                    p.param,
+                    with_unit(&br.param_name, p.param),
                     if p.stable { "" } else { ", unstable" }
                 )),
                 points: pts,
                 style: if p.stable {
-                    LineStyle::solid(c % 6)
+                    LineStyle::solid(palette[c % palette.len()])
                 } else {
-                    LineStyle::dashed(c % 6)
+                    LineStyle::dashed(palette[c % palette.len()])
                 },
             });
         }
-        let x0 = &equilibria.points.first().map(|p| p.state.clone());
-        if let Some(x0) = x0 {
-            orb.markers
-                .push(Marker::new((x0[plane.0], x0[plane.1]), "", 6).shape(MarkerShape::Open));
-        }
+    }
+    // a branch of equilibria on a line (straight running) and no cycles: a readable axis
+    let ys = amp
+        .series
+        .iter()
+        .flat_map(|s| s.points.iter().map(|p| p.1))
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), y| {
+            (a.min(y), b.max(y))
+        });
+    if ys.1 - ys.0 < 1e-9 {
+        amp.y_range = Some((ys.0 - 1.0, ys.0 + 1.0));
     }
     Figure {
         title: title.to_string(),

@@ -549,13 +549,17 @@ pub fn cycles(
         }
         let names = &b.state_names;
         let show = names.len().min(5);
-        let _ = write!(s, "{:<5} {:>14} {:>12}", "label", p, "period");
-        for n in &names[..show] {
-            let _ = write!(s, " {:>12}", format!("max {n}"));
-        }
-        let _ = writeln!(s, " {:>12} {:>8}", "max |mu|", "stable");
         let n = b.points.len();
         let step = (n / 12).max(1);
+        let _ = writeln!(
+            s,
+            "every {step}th of {n} orbits and the special ones; amplitude = (max − min)/2 of each state (units of the state; all orbits and extrema in --json or --out); Floquet = largest |multiplier| but the trivial one"
+        );
+        let _ = write!(s, "{:<5} {:>14} {:>12}", "label", p, "period [s]");
+        for n in &names[..show] {
+            let _ = write!(s, " {:>12}", format!("amp {n}"));
+        }
+        let _ = writeln!(s, " {:>12} {:>8}", "Floquet", "stable");
         for (k, pt) in b.points.iter().enumerate() {
             if pt.label.is_none() && k % step != 0 && k + 1 != n {
                 continue;
@@ -567,8 +571,8 @@ pub fn cycles(
                 pt.param,
                 pt.period
             );
-            for v in &pt.max[..show] {
-                let _ = write!(s, " {v:>12.6}");
+            for (lo, hi) in pt.min[..show].iter().zip(&pt.max[..show]) {
+                let _ = write!(s, " {:>12.6}", 0.5 * (hi - lo));
             }
             let trusted = if pt.multipliers_trusted { "" } else { "?" };
             let _ = writeln!(
@@ -622,7 +626,33 @@ pub fn cycles(
         let _ = writeln!(s, "\nno cycles from the H point at {p}: {e}");
     }
     if branches.is_empty() && failed.is_empty() {
-        let _ = writeln!(s, "\n(no Hopf point on the branch: no cycles born there)");
+        let stable = equilibria.points.iter().filter(|p| p.stable).count();
+        let all = equilibria.points.len();
+        let state = if stable == all {
+            "every equilibrium on it is stable".to_string()
+        } else if stable == 0 {
+            "every equilibrium on it is unstable".to_string()
+        } else {
+            format!("{stable} of its {all} equilibria are stable")
+        };
+        let _ = writeln!(
+            s,
+            "\n(no Hopf point on the branch, so no cycles born there; {state})"
+        );
+    }
+    let delta = equilibria.state_names.iter().position(|n| n == "delta");
+    if let Some(k) = delta {
+        let worst = branches
+            .iter()
+            .flat_map(|b| b.points.iter())
+            .map(|p| p.max[k].abs().max(p.min[k].abs()))
+            .fold(0.0, f64::max);
+        if worst > 0.0 {
+            let _ = writeln!(
+                s,
+                "largest road-wheel angle on the cycles: {worst:.4} rad (the driver's steering is not limited in this model; real cars stop near 0.6 rad)"
+            );
+        }
     }
     s
 }

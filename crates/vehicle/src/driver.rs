@@ -55,6 +55,40 @@ impl DriverParam {
         self as usize
     }
 
+    /// The values the model accepts for this parameter, `(lo, hi, lo_included)`: speed
+    /// (0, 150] m/s, μ (0, 10], gain (0, 10] rad/m, preview [0, 500] m, delay [0, 5] s, lag
+    /// (0, 5] s, curvature [−0.2, 0.2] 1/m (a radius of at least 5 m).
+    pub fn range(self) -> (f64, f64, bool) {
+        match self {
+            DriverParam::Speed => (0.0, 150.0, false),
+            DriverParam::Mu => (0.0, 10.0, false),
+            DriverParam::Gain => (0.0, 10.0, false),
+            DriverParam::Preview => (0.0, 500.0, true),
+            DriverParam::Delay => (0.0, 5.0, true),
+            DriverParam::Lag => (0.0, 5.0, false),
+            DriverParam::Curvature => (-0.2, 0.2, true),
+        }
+    }
+
+    /// Whether `v` lies in [`DriverParam::range`].
+    pub fn accepts(self, v: f64) -> bool {
+        let (lo, hi, closed) = self.range();
+        v.is_finite() && v <= hi && (v > lo || (closed && v == lo))
+    }
+
+    /// The range as words for messages.
+    pub fn range_text(self) -> &'static str {
+        match self {
+            DriverParam::Speed => "a speed in (0, 150] m/s",
+            DriverParam::Mu => "a friction scale in (0, 10]",
+            DriverParam::Gain => "a gain in (0, 10] rad/m",
+            DriverParam::Preview => "a preview distance in [0, 500] m",
+            DriverParam::Delay => "a delay in [0, 5] s",
+            DriverParam::Lag => "a lag in (0, 5] s",
+            DriverParam::Curvature => "a curvature in [-0.2, 0.2] 1/m (a radius of at least 5 m)",
+        }
+    }
+
     /// Axis label with unit.
     pub fn axis_label(self) -> &'static str {
         match self {
@@ -102,26 +136,37 @@ impl Driver {
         pade_order: 2,
     };
 
-    /// Largest Padé order accepted.
-    pub const MAX_PADE_ORDER: usize = 6;
+    /// Largest Padé order accepted: the controllable canonical form's coefficients span
+    /// `(2q)!/q!` in size, and at order 6 the Hopf speed of the paper's car moves by 3e-4 m/s
+    /// against orders 3–5, which agree to 2e-6.
+    pub const MAX_PADE_ORDER: usize = 5;
 
-    /// Checks every field, naming it (`driver.gain`, …).
+    /// Checks every field, naming it (`driver.gain`, …), against [`DriverParam::range`].
     pub fn validate(&self) -> Result<(), skidpad_core::validate::InvalidValue> {
-        use skidpad_core::validate::{finite_non_negative, finite_positive, InvalidValue};
-        finite_non_negative("driver.gain", self.gain)?;
-        finite_non_negative("driver.preview", self.preview)?;
-        finite_positive("driver.lag", self.lag)?;
+        use skidpad_core::validate::InvalidValue;
+        for (name, v, p) in [
+            ("driver.gain", self.gain, DriverParam::Gain),
+            ("driver.preview", self.preview, DriverParam::Preview),
+            ("driver.delay", self.delay, DriverParam::Delay),
+            ("driver.lag", self.lag, DriverParam::Lag),
+        ] {
+            if !p.accepts(v) {
+                return Err(InvalidValue::new(name, v, p.range_text()));
+            }
+        }
         if self.pade_order > Self::MAX_PADE_ORDER {
             return Err(InvalidValue::new(
                 "driver.pade_order",
                 self.pade_order as f64,
-                "a Padé order in 0..=6",
+                "a Padé order in 0..=5",
             ));
         }
-        if self.pade_order > 0 {
-            finite_positive("driver.delay", self.delay)?;
-        } else {
-            finite_non_negative("driver.delay", self.delay)?;
+        if self.pade_order > 0 && self.delay == 0.0 {
+            return Err(InvalidValue::new(
+                "driver.delay",
+                self.delay,
+                "a positive delay with a Padé order above 0 (or pade_order = 0 for none)",
+            ));
         }
         Ok(())
     }
@@ -257,8 +302,10 @@ impl System for DriverCar {
         f[4] = (ud - delta) / lag;
     }
     /// The car's domain (`|β| < π/2`, `V > 0`), a positive lag and delay, the path's centre
-    /// not reached (`κ e < 1`) and the car heading along the path (`|ψ| < π/2`): beyond that
-    /// a preview driver no longer describes anyone driving.
+    /// not reached (`κ e < 1`) and the car heading along the path within 45° (`|ψ| < π/4`):
+    /// the preview law's geometry (the preview point `L` ahead along the heading, the path's
+    /// departure `κL²/2`) is a small-heading one, and beyond that no longer describes anyone
+    /// driving.
     fn in_domain(&self, x: &[f64], p: &[f64]) -> bool {
         let v = p[DriverParam::Speed.index()];
         let kappa = p[DriverParam::Curvature.index()];
@@ -266,7 +313,7 @@ impl System for DriverCar {
             && p[DriverParam::Lag.index()] > 0.0
             && (self.pade_order == 0 || p[DriverParam::Delay.index()] > 0.0)
             && kappa * x[2] < 1.0
-            && x[3].abs() < 0.5 * std::f64::consts::PI
+            && x[3].abs() < 0.25 * std::f64::consts::PI
             && x.iter().all(|v| v.is_finite())
     }
 }
@@ -323,7 +370,7 @@ mod tests {
         };
         assert_eq!(bad.validate().unwrap_err().field, "driver.lag");
         let bad = Driver {
-            pade_order: 9,
+            pade_order: 6,
             ..Driver::DEFAULT
         };
         assert_eq!(bad.validate().unwrap_err().field, "driver.pade_order");

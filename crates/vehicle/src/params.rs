@@ -35,12 +35,12 @@ pub enum VehicleError {
         location: String,
     },
     /// A field is outside what it accepts.
-    #[error("{location}{source}")]
+    #[error("{location}{invalid}")]
     Invalid {
         /// `file:line: ` prefix, empty when not from a file.
         location: String,
         /// The field, its value and what is accepted.
-        source: skidpad_core::validate::InvalidValue,
+        invalid: skidpad_core::validate::InvalidValue,
     },
     /// The TOML text is malformed or has unknown or missing keys.
     #[error("{path}: {message}")]
@@ -419,7 +419,7 @@ impl Car {
         if let Some(d) = &car.driver {
             d.validate().map_err(|e| VehicleError::Invalid {
                 location: loc("driver", e.field.trim_start_matches("driver.")),
-                source: e,
+                invalid: e,
             })?;
         }
         check_positive(

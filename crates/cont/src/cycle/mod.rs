@@ -303,11 +303,11 @@ impl Orbit {
 }
 
 fn check_mesh_size(ntst: usize, ncol: usize) -> Result<(), ContError> {
-    if !(2..=2000).contains(&ntst) {
+    if !(2..=1000).contains(&ntst) {
         return Err(ContError::InvalidOption {
             name: "ntst",
             value: ntst as f64,
-            expected: "a number of mesh intervals in [2, 2000]",
+            expected: "a number of mesh intervals in [2, 1000]",
         });
     }
     if !(2..=7).contains(&ncol) {
@@ -403,6 +403,13 @@ impl CycleOptions {
                 name: "ds_min",
                 value: self.ds_min,
                 expected: "at most ds_max",
+            });
+        }
+        if self.ds > self.ds_max || self.ds < self.ds_min {
+            return Err(ContError::InvalidOption {
+                name: "ds",
+                value: self.ds,
+                expected: "a first step between ds_min and ds_max",
             });
         }
         if self.p_min.is_nan() || self.p_max.is_nan() || self.p_min >= self.p_max {
@@ -898,6 +905,39 @@ impl<'a, M: System> Engine<'a, M> {
             .fold(0.0, f64::max)
     }
 
+    /// Whether the mean-free parts of the orbits `a` and `b` point opposite ways,
+    /// `∫ (x_a − x̄_a)·(x_b − x̄_b) dt < 0`: between them the branch passed through an orbit
+    /// of zero amplitude (a Hopf point).
+    fn flipped(&self, a: &Unknowns, b: &Unknowns) -> bool {
+        let n = self.co.n;
+        let (ga, gb) = (self.co.at_gauss(&a.x), self.co.at_gauss(&b.x));
+        let m = self.co.basis.m;
+        let mut w = Vec::with_capacity(ga.len() / n);
+        for j in 0..self.co.ntst() {
+            let h = self.co.mesh[j + 1] - self.co.mesh[j];
+            for i in 0..m {
+                w.push(h * self.co.basis.w[i]);
+            }
+        }
+        let mean = |g: &[f64]| -> Vec<f64> {
+            let mut mu = vec![0.0; n];
+            for (k, wk) in w.iter().enumerate() {
+                for i in 0..n {
+                    mu[i] += wk * g[k * n + i];
+                }
+            }
+            mu
+        };
+        let (ma, mb) = (mean(&ga), mean(&gb));
+        let mut dot = 0.0;
+        for (k, wk) in w.iter().enumerate() {
+            for i in 0..n {
+                dot += wk * (ga[k * n + i] - ma[i]) * (gb[k * n + i] - mb[i]);
+            }
+        }
+        dot < 0.0
+    }
+
     fn in_domain(&mut self, u: &Unknowns) -> bool {
         let n = self.co.n;
         let mut z = vec![0.0; n + 1];
@@ -1051,7 +1091,7 @@ impl<'a, M: System> Engine<'a, M> {
         };
         let mut ds = ds0.clamp(self.opts.ds_min, self.opts.ds_max);
         let mut arclength = 0.0;
-        let spread0 = self.spread(&st.u);
+        let mut peak = self.spread(&st.u);
         let mut since_adapt = 0;
         loop {
             if points.len() >= self.opts.max_points {
@@ -1117,6 +1157,18 @@ impl<'a, M: System> Engine<'a, M> {
                     CycleStop::ParameterWindow { bound: b },
                 );
             }
+            // through zero amplitude: the orbit's deviation from its mean turns over (the branch
+            // passed a Hopf point and runs back along the same orbits, shifted by half a
+            // period) — stop at the last orbit before it; no test function is trusted there
+            if self.flipped(&st.u, &c.u) || self.spread(&c.u) < 1e-4 * peak {
+                return (
+                    points,
+                    orbits,
+                    special,
+                    CycleStop::Collapsed { param: st.u.param },
+                );
+            }
+            peak = peak.max(self.spread(&c.u));
             if !self.in_domain(&c.u) {
                 return (
                     points,
@@ -1189,14 +1241,6 @@ impl<'a, M: System> Engine<'a, M> {
                         param: c.u.param,
                         period: c.u.period,
                     },
-                );
-            }
-            if self.spread(&c.u) < 1e-6 * spread0.max(1e-300) {
-                return (
-                    points,
-                    orbits,
-                    special,
-                    CycleStop::Collapsed { param: c.u.param },
                 );
             }
             // step control by the Newton count

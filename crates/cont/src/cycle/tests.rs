@@ -336,3 +336,49 @@ fn period_doubling_is_located_where_the_flip_multiplier_reaches_minus_one() {
     assert!(br.special(CycleLabel::Ns).next().is_none());
     assert!(br.special(CycleLabel::Lpc).next().is_none());
 }
+
+/// Two Hopf points joined by one branch of cycles: `r' = r (p (1 − p) − r²)`, cycles of radius
+/// `√(p(1 − p))` for `0 < p < 1`.
+#[derive(Clone, Copy)]
+struct Bubble;
+
+impl System for Bubble {
+    fn n_states(&self) -> usize {
+        2
+    }
+    fn n_params(&self) -> usize {
+        1
+    }
+    fn rhs<S: Scalar>(&self, x: &[S], p: &[S], f: &mut [S]) {
+        let r2 = x[0] * x[0] + x[1] * x[1];
+        let g = p[0] * (-p[0] + 1.0) - r2;
+        f[0] = x[0] * g - x[1];
+        f[1] = x[1] * g + x[0];
+    }
+}
+
+#[test]
+fn a_branch_joining_two_hopf_points_stops_at_the_second() {
+    let (problem, eq) = hopf_branch(Bubble, -0.5, &[0.0, 0.0], -0.5, 1.5);
+    let hs: Vec<_> = eq.special(Label::Hopf).collect();
+    assert_eq!(hs.len(), 2);
+    for (h, other) in [(hs[0], hs[1].param), (hs[1], hs[0].param)] {
+        let opts = CycleOptions {
+            p_min: -0.5,
+            p_max: 1.5,
+            ds: 0.01,
+            ds_max: 0.2,
+            ..Default::default()
+        };
+        let br = cycles_from_hopf(&problem, &eq, h, &opts).unwrap();
+        match br.stop {
+            CycleStop::Collapsed { param } => assert!((param - other).abs() < 0.1, "{param}"),
+            ref s => panic!("stopped: {s:?}"),
+        }
+        assert!(br.special_points.is_empty(), "{:?}", br.special_points);
+        for p in &br.points {
+            let r = (p.param * (1.0 - p.param)).sqrt();
+            assert!((p.max[0] - r).abs() < 1e-6, "{} vs {r}", p.max[0]);
+        }
+    }
+}
