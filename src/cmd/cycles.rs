@@ -379,7 +379,8 @@ pub fn run_cycles(a: &CyclesArgs) -> Result<(), CliError> {
             ),
             &r.equilibria,
             &r.cycles,
-            0,
+            // β and the lateral offset e against the parameter
+            &[0, 2],
             (0, 1),
         );
         skidpad_report::render(&fig, &dir.join(&stem)).map_err(CliError::runtime)?;

@@ -507,8 +507,8 @@ pub fn driver_cycles(study: &DriverStudy) -> Result<DriverCycles, DriverStudyErr
 }
 
 /// The Hopf curves of the driver-in-the-loop car in `study.param` and `second` over
-/// `second_window`: every Hopf point of the one-parameter branch continued in two parameters
-/// (e.g. the critical speed against the driver's delay).
+/// `second_window` (and `study.window` for the first): every Hopf point of the one-parameter
+/// branch continued in two parameters (e.g. the critical speed against the driver's delay).
 pub fn driver_hopf_curves(
     study: &DriverStudy,
     equilibria: &skidpad_cont::Branch,
@@ -554,7 +554,8 @@ pub fn driver_hopf_curves(
     equilibria
         .special(skidpad_cont::Label::Hopf)
         .map(|h| {
-            skidpad_cont::hopf_curve(&sys, equilibria, h, second.index(), &par)
+            let start = skidpad_cont::HopfStart::at(equilibria, h, second.index())?;
+            skidpad_cont::hopf_curve_within(&sys, &start, study.window, &par)
                 .map_err(DriverStudyError::from)
         })
         .collect()

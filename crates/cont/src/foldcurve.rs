@@ -309,61 +309,12 @@ pub fn fold_curve_from<M: System + Clone>(
         ..par.clone()
     };
     // Stop a direction as soon as the carried parameter leaves its window, and say so.
-    struct Window {
-        index: usize,
-        window: (f64, f64),
-        /// `(param of the first point outside, bound crossed, param of the last point inside)`.
-        crossed: Vec<(f64, f64, f64)>,
-        last_inside: f64,
-        start: f64,
-    }
-    impl crate::Observer for Window {
-        fn observe(&mut self, event: crate::Event<'_>) -> crate::Flow {
-            match event {
-                crate::Event::Point(pt) => {
-                    let v = pt.state[self.index];
-                    if v < self.window.0 || v > self.window.1 {
-                        let bound = if v < self.window.0 {
-                            self.window.0
-                        } else {
-                            self.window.1
-                        };
-                        self.crossed.push((pt.param, bound, self.last_inside));
-                        return crate::Flow::Stop;
-                    }
-                    self.last_inside = pt.param;
-                }
-                // The other direction starts again from the start point.
-                crate::Event::Stopped(_) => self.last_inside = self.start,
-                _ => {}
-            }
-            crate::Flow::Continue
-        }
-    }
-    let mut obs = Window {
-        index: 2 * n,
-        window: pa_window,
-        crossed: Vec::new(),
-        last_inside: params[pb],
-        start: params[pb],
-    };
-    let mut branch = crate::continuation_with_observer(&prob, &y0, &inner, &mut obs)?;
     let name = system
         .param_names()
         .get(pa)
         .cloned()
         .unwrap_or_else(|| format!("p{}", pa + 1));
-    for stop in [&mut branch.stop_forward, &mut branch.stop_backward] {
-        if let Some(StopReason::Observer { param }) = stop {
-            if let Some(&(_, bound, inside)) = obs.crossed.iter().find(|(p, ..)| p == param) {
-                *stop = Some(StopReason::CarriedWindow {
-                    name: name.clone(),
-                    bound,
-                    param: inside,
-                });
-            }
-        }
-    }
+    let branch = continue_within(&prob, &y0, &inner, 2 * n, pa_window, &name)?;
     let mut points = Vec::with_capacity(branch.points.len());
     let mut q_prev = c.clone();
     let mut w_prev: Option<Vec<f64>> = None;
@@ -526,4 +477,69 @@ fn locate_codim2<M: System + Clone>(
         eigenvalues: eig,
         iterations: it,
     })
+}
+
+/// Continues `prob` from `y0`, stopping a direction as soon as the parameter carried as state
+/// `index` leaves `window` (stop reason [`StopReason::CarriedWindow`] naming it `name`): the
+/// two-parameter curves' carried parameter keeps its window like the free one.
+pub(crate) fn continue_within<M: System>(
+    prob: &Problem<M>,
+    y0: &[f64],
+    par: &ContinuationPar,
+    index: usize,
+    window: (f64, f64),
+    name: &str,
+) -> Result<Branch, ContError> {
+    struct Window {
+        index: usize,
+        window: (f64, f64),
+        /// `(param of the first point outside, bound crossed, param of the last point inside)`.
+        crossed: Vec<(f64, f64, f64)>,
+        last_inside: f64,
+        start: f64,
+    }
+    impl crate::Observer for Window {
+        fn observe(&mut self, event: crate::Event<'_>) -> crate::Flow {
+            match event {
+                crate::Event::Point(pt) => {
+                    let v = pt.state[self.index];
+                    if v < self.window.0 || v > self.window.1 {
+                        let bound = if v < self.window.0 {
+                            self.window.0
+                        } else {
+                            self.window.1
+                        };
+                        self.crossed.push((pt.param, bound, self.last_inside));
+                        return crate::Flow::Stop;
+                    }
+                    self.last_inside = pt.param;
+                }
+                // The other direction starts again from the start point.
+                crate::Event::Stopped(_) => self.last_inside = self.start,
+                _ => {}
+            }
+            crate::Flow::Continue
+        }
+    }
+    let p0 = prob.params[prob.free];
+    let mut obs = Window {
+        index,
+        window,
+        crossed: Vec::new(),
+        last_inside: p0,
+        start: p0,
+    };
+    let mut branch = crate::continuation_with_observer(prob, y0, par, &mut obs)?;
+    for stop in [&mut branch.stop_forward, &mut branch.stop_backward] {
+        if let Some(StopReason::Observer { param }) = stop {
+            if let Some(&(_, bound, inside)) = obs.crossed.iter().find(|(p, ..)| p == param) {
+                *stop = Some(StopReason::CarriedWindow {
+                    name: name.to_string(),
+                    bound,
+                    param: inside,
+                });
+            }
+        }
+    }
+    Ok(branch)
 }

@@ -12,7 +12,7 @@
 //! the PALC engine with exact AD Jacobians continues it unchanged.
 
 use crate::branch::{Branch, Kernel, Label, SpecialPoint};
-use crate::palc::{continuation, ContError, ContinuationPar, Problem};
+use crate::palc::{ContError, ContinuationPar, Problem};
 use num_dual::Dual;
 use serde::{Deserialize, Serialize};
 use skidpad_core::newton::solve_equilibrium;
@@ -166,6 +166,18 @@ pub fn hopf_curve_from<M: System + Clone>(
     start: &HopfStart,
     par: &ContinuationPar,
 ) -> Result<HopfCurve, ContError> {
+    hopf_curve_within(system, start, (f64::NEG_INFINITY, f64::INFINITY), par)
+}
+
+/// Continues the Hopf curve from `start` with the carried parameter `p_a` kept in
+/// `pa_window` as `p_b` is in `par`'s window: a direction stops where `p_a` leaves it
+/// ([`crate::StopReason::CarriedWindow`]), and the curve holds only the points inside.
+pub fn hopf_curve_within<M: System + Clone>(
+    system: &M,
+    start: &HopfStart,
+    pa_window: (f64, f64),
+    par: &ContinuationPar,
+) -> Result<HopfCurve, ContError> {
     let (params, pa, pb, x0, omega0) = (
         &start.params[..],
         start.pa,
@@ -206,10 +218,23 @@ pub fn hopf_curve_from<M: System + Clone>(
         detect_bp: false,
         ..par.clone()
     };
-    let branch = continuation(&Problem::new(hs, params.to_vec(), pb), &y0, &inner)?;
+    let name = system
+        .param_names()
+        .get(pa)
+        .cloned()
+        .unwrap_or_else(|| format!("p{}", pa + 1));
+    let branch = crate::foldcurve::continue_within(
+        &Problem::new(hs, params.to_vec(), pb),
+        &y0,
+        &inner,
+        3 * n + 1,
+        pa_window,
+        &name,
+    )?;
     let points = branch
         .points
         .iter()
+        .filter(|pt| (pa_window.0..=pa_window.1).contains(&pt.state[3 * n + 1]))
         .map(|pt| HopfPoint {
             params: [pt.state[3 * n + 1], pt.param],
             state: pt.state[..n].to_vec(),

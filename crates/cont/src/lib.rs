@@ -52,7 +52,9 @@ pub use foldcurve::{
     fold_curve, fold_curve_from, FoldCurve, FoldLabel, FoldPoint, FoldSpecial, FoldStart,
     MooreSpence,
 };
-pub use hopfcurve::{hopf_curve, hopf_curve_from, HopfCurve, HopfPoint, HopfStart, HopfSystem};
+pub use hopfcurve::{
+    hopf_curve, hopf_curve_from, hopf_curve_within, HopfCurve, HopfPoint, HopfStart, HopfSystem,
+};
 pub use palc::{
     continuation, continuation_from_point, continuation_with_observer, project_on_curve, ContError,
     ContinuationPar, Directions, Event, Flow, NoObserver, Observer, Palc, Problem, Step,

@@ -197,15 +197,16 @@ fn sym_of(name: &str) -> String {
     }
 }
 
-/// The bifurcation diagram with cycles: the equilibria's `state` (solid stable, dashed
-/// unstable, H marked) and each cycle branch's maximum and minimum of `state` against the
-/// parameter (the same convention, LPC/PD/NS marked); beside it the orbits in the plane of
-/// states `plane` at up to five parameter values along the first branch.
+/// The bifurcation diagram with cycles: for each of `states`, the equilibria's value (solid
+/// stable, dashed unstable, H marked) and each cycle branch's maximum and minimum against the
+/// parameter (the same convention, LPC/PD/NS marked); the cycles' period against the
+/// parameter; and the orbits in the plane of states `plane` at up to five parameter values
+/// along the first branch.
 pub fn cycles_figure(
     title: &str,
     equilibria: &Branch,
     branches: &[CycleBranch],
-    state: usize,
+    states: &[usize],
     plane: (usize, usize),
 ) -> Figure {
     let names = &equilibria.state_names;
@@ -226,56 +227,109 @@ pub fn cycles_figure(
             l.to_string()
         }
     };
-    let mut amp = Panel {
-        title: format!("{} of equilibria and cycles", sym(state)),
-        x_label: param_label,
-        y_label: label(state),
-        keys: vec![Key::line("unstable (dashed)", LineStyle::dashed(6))],
-        ..Default::default()
-    };
-    let (s, m) = branch_series(equilibria, state, 0, "equilibria");
-    amp.series.extend(s);
-    amp.markers.extend(m);
-    for (b, br) in branches.iter().enumerate() {
-        let color = 1 + b;
-        let mut named = false;
-        for (which, f) in [
-            (
-                0,
-                &(|p: &skidpad_cont::CyclePoint| p.max[state])
-                    as &dyn Fn(&skidpad_cont::CyclePoint) -> f64,
-            ),
-            (1, &|p: &skidpad_cont::CyclePoint| p.min[state]),
-        ] {
-            for (stable, points) in runs(br, f) {
-                let lab = (!named && which == 0).then(|| {
-                    if branches.len() > 1 {
-                        format!("cycles {} (max, min)", b + 1)
-                    } else {
-                        "cycles (max, min)".to_string()
-                    }
-                });
-                named |= lab.is_some();
-                amp.series.push(Series {
-                    label: lab,
-                    points,
-                    style: if stable {
-                        LineStyle::solid(color)
-                    } else {
-                        LineStyle::dashed(color)
-                    },
-                });
+    let mut panels = Vec::new();
+    for (si, &state) in states.iter().enumerate() {
+        let mut amp = Panel {
+            title: format!("{} of equilibria and cycles", sym(state)),
+            x_label: param_label.clone(),
+            y_label: label(state),
+            keys: if si == 0 {
+                vec![Key::line("unstable (dashed)", LineStyle::dashed(6))]
+            } else {
+                Vec::new()
+            },
+            ..Default::default()
+        };
+        let (s, m) = branch_series(equilibria, state, 0, "equilibria");
+        amp.series.extend(s);
+        amp.markers.extend(m);
+        for (b, br) in branches.iter().enumerate() {
+            let color = 1 + b;
+            let mut named = false;
+            for (which, f) in [
+                (
+                    0,
+                    &(|p: &skidpad_cont::CyclePoint| p.max[state])
+                        as &dyn Fn(&skidpad_cont::CyclePoint) -> f64,
+                ),
+                (1, &|p: &skidpad_cont::CyclePoint| p.min[state]),
+            ] {
+                for (stable, points) in runs(br, f) {
+                    let lab = (!named && which == 0 && si == 0).then(|| {
+                        if branches.len() > 1 {
+                            format!("cycles {} (max, min)", b + 1)
+                        } else {
+                            "cycles (max, min)".to_string()
+                        }
+                    });
+                    named |= lab.is_some();
+                    amp.series.push(Series {
+                        label: lab,
+                        points,
+                        style: if stable {
+                            LineStyle::solid(color)
+                        } else {
+                            LineStyle::dashed(color)
+                        },
+                    });
+                }
+            }
+            for sp in &br.special_points {
+                let p = &br.points[sp.index];
+                amp.markers.push(Marker::new(
+                    (p.param, p.max[state]),
+                    sp.label.as_str(),
+                    color,
+                ));
             }
         }
-        for sp in &br.special_points {
-            let p = &br.points[sp.index];
-            amp.markers.push(Marker::new(
-                (p.param, p.max[state]),
-                sp.label.as_str(),
-                color,
-            ));
+        if si > 0 {
+            // one legend for the figure: the first panel's
+            for sr in &mut amp.series {
+                sr.label = None;
+            }
+        }
+        // a branch of equilibria on a line (straight running) and no cycles: a readable axis
+        let ys = amp
+            .series
+            .iter()
+            .flat_map(|s| s.points.iter().map(|p| p.1))
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), y| {
+                (a.min(y), b.max(y))
+            });
+        if ys.0.is_finite() && ys.1 - ys.0 < 1e-9 {
+            amp.y_range = Some((ys.0 - 1.0, ys.0 + 1.0));
+        }
+        panels.push(amp);
+    }
+    let span = equilibria
+        .points
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+            (a.min(p.param), b.max(p.param))
+        });
+    let mut per = Panel {
+        title: "Period of the cycles".into(),
+        x_label: param_label.clone(),
+        y_label: "T [s]".into(),
+        // the same parameter axis as the panels above
+        x_range: (span.0 < span.1).then_some(span),
+        ..Default::default()
+    };
+    for (b, br) in branches.iter().enumerate() {
+        for (stable, points) in runs(br, |p| p.period) {
+            per.series.push(Series {
+                label: None,
+                points,
+                style: if stable {
+                    LineStyle::solid(1 + b)
+                } else {
+                    LineStyle::dashed(1 + b)
+                },
+            });
         }
     }
+    panels.push(per);
     let mut orb = Panel {
         title: format!("Orbits in the ({}, {}) plane", sym(plane.0), sym(plane.1)),
         x_label: label(plane.0),
@@ -308,22 +362,13 @@ pub fn cycles_figure(
             });
         }
     }
-    // a branch of equilibria on a line (straight running) and no cycles: a readable axis
-    let ys = amp
-        .series
-        .iter()
-        .flat_map(|s| s.points.iter().map(|p| p.1))
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), y| {
-            (a.min(y), b.max(y))
-        });
-    if ys.1 - ys.0 < 1e-9 {
-        amp.y_range = Some((ys.0 - 1.0, ys.0 + 1.0));
-    }
+    panels.push(orb);
+    let rows = panels.len().div_ceil(2) as u32;
     Figure {
         title: title.to_string(),
-        panels: vec![amp, orb],
+        panels,
         columns: 2,
-        size: (DOUBLE_COLUMN, 470),
+        size: (DOUBLE_COLUMN, 60 + 400 * rows),
         key: Vec::new(),
     }
 }
