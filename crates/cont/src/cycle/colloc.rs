@@ -209,7 +209,12 @@ impl<'a, M: System> Colloc<'a, M> {
     /// Index of node `k` of interval `j` (the node after the last is the first).
     #[inline]
     pub(crate) fn node(&self, j: usize, k: usize) -> usize {
-        (j * self.basis.m + k) % (self.ntst() * self.basis.m)
+        let i = j * self.basis.m + k;
+        if i == self.ntst() * self.basis.m {
+            0
+        } else {
+            i
+        }
     }
 
     /// Values of the orbit (`vals`, `N m n`) at every Gauss point: `N m` vectors of `n`.

@@ -150,11 +150,27 @@ impl Orbit {
         let mut tmax = vec![0.0; n];
         let mut vmin = vec![f64::INFINITY; n];
         let mut vmax = vec![f64::NEG_INFINITY; n];
+        // the Lagrange weights of the sample points, the same on every interval
+        let m = self.ncol;
+        let mut weights = vec![0.0; per * (m + 1)];
+        for q in 0..per {
+            lagrange(
+                m,
+                q as f64 / per as f64,
+                &mut weights[q * (m + 1)..(q + 1) * (m + 1)],
+            );
+        }
         for j in 0..ntst {
             let h = self.mesh[j + 1] - self.mesh[j];
             for q in 0..per {
                 let t = self.mesh[j] + h * q as f64 / per as f64;
-                self.eval(t, &mut x);
+                x.iter_mut().for_each(|v| *v = 0.0);
+                for (k, lk) in weights[q * (m + 1)..(q + 1) * (m + 1)].iter().enumerate() {
+                    let node = (j * m + k) % (ntst * m);
+                    for (xa, na) in x.iter_mut().zip(&self.nodes[node * n..(node + 1) * n]) {
+                        *xa += lk * na;
+                    }
+                }
                 for i in 0..n {
                     if x[i] < vmin[i] {
                         (vmin[i], tmin[i]) = (x[i], t);
@@ -169,7 +185,8 @@ impl Orbit {
             let j = self.mesh.partition_point(|m| *m <= t).clamp(1, ntst) - 1;
             (self.mesh[j + 1] - self.mesh[j]) / per as f64
         };
-        // 60 golden-section steps shrink the bracket by 0.618^60 ≈ 3e-13
+        // 32 golden-section steps shrink the bracket by 0.618^32 ≈ 2e-7 of a sample spacing; at
+        // an extremum the value's error is quadratic in that (≈ 1e-16 relative)
         let refine = |t0: f64, i: usize, sign: f64, x: &mut Vec<f64>| {
             let mut value = |t: f64| {
                 self.eval(t, x);
@@ -180,7 +197,7 @@ impl Orbit {
             let g = 0.5 * (5f64.sqrt() - 1.0);
             let (mut c, mut d) = (hi - g * (hi - lo), lo + g * (hi - lo));
             let (mut fc, mut fd) = (value(c), value(d));
-            for _ in 0..60 {
+            for _ in 0..32 {
                 if fc > fd {
                     hi = d;
                     (d, fd) = (c, fc);
