@@ -308,7 +308,7 @@ pub fn standard_problems(sweep_runs: u64) -> Result<BenchReport, BenchError> {
     let timing = time(cyc);
     let n = 7u64;
     problems.push(Problem {
-        name: "driver_cycles (HFR + driver, 60 orbits, NTST 30, NCOL 4)",
+        name: "driver_cycles (HFR + driver, from its Hopf point, NTST 30, NCOL 4)",
         timing,
         rhs_evals: Some(cb.stats.evals.rhs_evals + cb.stats.evals.jacobian_evals * (n + 1)),
         bare_rhs_s: None,
