@@ -48,6 +48,7 @@ __all__ = [
     "LQR",
     "continuation",
     "fold_curves",
+    "cycles",
     "stability_region",
     "portrait",
     "simulate",
@@ -348,6 +349,67 @@ def fold_curves(
         )
     )
     return [FoldCurve(d) for d in docs]
+
+
+def cycles(
+    car: Car,
+    param: str = "speed",
+    window: Optional[Tuple[float, float]] = None,
+    *,
+    gain: Optional[float] = None,
+    preview: Optional[float] = None,
+    delay: Optional[float] = None,
+    lag: Optional[float] = None,
+    pade: Optional[int] = None,
+    radius: Optional[float] = None,
+    ntst: int = 30,
+    ncol: int = 4,
+    max_points: int = 400,
+) -> dict:
+    """The limit cycles of the car with a path-following driver, as ``skidpad cycles``: the
+    equilibria in ``param`` (``"speed"``, ``"gain"``, ``"preview"``, ``"delay"``, ``"lag"``,
+    ``"mu"`` or ``"curvature"``) over ``window``, and the branch of cycles born at each Hopf
+    point. Driver values (``gain`` [rad/m], ``preview`` [m], ``delay`` [s], ``lag`` [s],
+    ``pade`` order) default to the car file's ``[driver]``, else the default driver;
+    ``radius`` [m] follows a circle instead of a straight line. Returns the document of
+    ``cycles --json``; each entry of ``cycles`` gains ``table``, a pandas DataFrame of its
+    orbits (parameter, period, L2 norm, each state's min and max, stability, largest
+    non-trivial Floquet multiplier)."""
+    import pandas as pd
+
+    d = json.loads(
+        _native(
+            _skidpad.cycles,
+            car,
+            param=param,
+            window=_pair(window, "window"),
+            gain=gain,
+            preview=preview,
+            delay=delay,
+            lag=lag,
+            pade=pade,
+            radius=radius,
+            ntst=ntst,
+            ncol=ncol,
+            max_points=max_points,
+        )
+    )
+    names = d["state_names"]
+    for c in d["cycles"]:
+        pts = c["points"]
+        cols: Dict[str, Any] = {
+            d["param_name"]: np.array([p["param"] for p in pts]),
+            "period": np.array([p["period"] for p in pts]),
+            "l2_norm": np.array([p["l2_norm"] for p in pts]),
+        }
+        for n in names:
+            cols[f"{n}_min"] = np.array([p["min"][n] for p in pts])
+            cols[f"{n}_max"] = np.array([p["max"][n] for p in pts])
+        cols["stable"] = np.array([p["stable"] for p in pts], dtype=bool)
+        cols["max_multiplier"] = np.array([p["max_multiplier"] for p in pts])
+        cols["label"] = [p["label"] or "" for p in pts]
+        c["table"] = pd.DataFrame(cols)
+    return d
 
 
 def stability_region(

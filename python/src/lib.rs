@@ -529,6 +529,94 @@ fn fold_curves(
     json_text(py, &doc)
 }
 
+/// The limit cycles of the car with a path-following driver (the command line's `cycles`):
+/// equilibria in `param` over `window`, the cycles born at their Hopf points; the JSON of
+/// `cycles --json`. Driver values default to the car file's `[driver]`, else the default driver.
+#[pyfunction]
+#[pyo3(signature = (car, param="speed", window=None, gain=None, preview=None, delay=None, lag=None, pade=None, radius=None, ntst=30, ncol=4, max_points=400))]
+#[allow(clippy::too_many_arguments)]
+fn cycles(
+    py: Python<'_>,
+    car: &PyCar,
+    param: &str,
+    window: Option<(f64, f64)>,
+    gain: Option<f64>,
+    preview: Option<f64>,
+    delay: Option<f64>,
+    lag: Option<f64>,
+    pade: Option<usize>,
+    radius: Option<f64>,
+    ntst: usize,
+    ncol: usize,
+    max_points: usize,
+) -> PyResult<String> {
+    use skidpad_vehicle::DriverParam;
+    let param: DriverParam = parse(py, "param", param)?;
+    let mut driver = car.car.driver.unwrap_or_default();
+    for (v, f) in [
+        (gain, &mut driver.gain),
+        (preview, &mut driver.preview),
+        (delay, &mut driver.delay),
+        (lag, &mut driver.lag),
+    ] {
+        if let Some(v) = v {
+            *f = v;
+        }
+    }
+    if let Some(q) = pade {
+        driver.pade_order = q;
+    }
+    let window = window.unwrap_or(param.default_window(car.car.vehicle.speed));
+    if !(2..=200).contains(&ntst) {
+        return Err(invalid(
+            py,
+            format!("ntst = {ntst}: expected 2..=200 mesh intervals"),
+        ));
+    }
+    if !(1..=2000).contains(&max_points) {
+        return Err(invalid(
+            py,
+            format!("max_points = {max_points}: expected 1..=2000 orbits"),
+        ));
+    }
+    let curvature = match radius {
+        None => 0.0,
+        Some(r) if r.is_finite() && r.abs() >= 5.0 => 1.0 / r,
+        Some(r) => {
+            return Err(invalid(
+                py,
+                format!("radius = {r}: expected a circle radius of at least 5 m (negative: a right-hand circle)"),
+            ))
+        }
+    };
+    let mut study = skidpad_analysis::DriverStudy::new(car.car, param, window);
+    study.driver = driver;
+    study.curvature = curvature;
+    study.cycles.ntst = ntst;
+    study.cycles.ncol = ncol;
+    study.cycles.max_points = max_points;
+    let r = py
+        .detach(|| skidpad_analysis::driver_cycles(&study))
+        .map_err(|e| {
+            if e.is_invalid_input() {
+                invalid(py, e.to_string())
+            } else {
+                failure(py, e.to_string())
+            }
+        })?;
+    let (sys, _) = study.system();
+    let mut doc = skidpad_output::json::cycles(
+        &r.equilibria,
+        &r.cycles,
+        &r.failed,
+        &car.name,
+        &skidpad_core::System::param_names(&sys),
+    );
+    doc["driver"] = serde_json::to_value(study.driver).map_err(|e| failure(py, e.to_string()))?;
+    doc["curvature"] = serde_json::json!(curvature);
+    json_text(py, &doc)
+}
+
 /// The stability region on a grid of `second` (the command line's `map` region): per grid
 /// value, whether straight-ahead driving is stable and the edges (delta and kind: LP, H, BP, BT,
 /// bracketed, window_end) of the stable branch from it; the JSON of `map --json`'s `region`.
@@ -944,6 +1032,7 @@ fn _skidpad(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(continuation, m)?)?;
     m.add_function(wrap_pyfunction!(continuation_json, m)?)?;
     m.add_function(wrap_pyfunction!(fold_curves, m)?)?;
+    m.add_function(wrap_pyfunction!(cycles, m)?)?;
     m.add_function(wrap_pyfunction!(portrait, m)?)?;
     m.add_function(wrap_pyfunction!(stability_region, m)?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;

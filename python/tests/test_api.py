@@ -254,3 +254,24 @@ def test_controller_objects():
     assert skidpad.simulate(car, "step:0.01", controller=None).controller == "none"
     with pytest.raises(InvalidInputError, match="kp"):
         skidpad.simulate(car, "step:0.03", controller=skidpad.PI(kp=0.2), kp=0.1)
+
+
+def test_cycles_match_the_command_line(cli):
+    car = skidpad.Car.paper("hfr")
+    d = skidpad.cycles(car, window=(5.0, 40.0), max_points=20)
+    cli = cli("cycles", "--road", "hfr", "--max", "40", "--max-points", "20", "--json")
+    hopf = [s for s in d["equilibria"]["special_points"] if s["label"] == "H"]
+    assert len(hopf) == 1
+    assert hopf[0]["param"] == [s for s in cli["equilibria"]["special_points"] if s["label"] == "H"][0]["param"]
+    (c,) = d["cycles"]
+    assert c["hopf"]["l1"] > 0
+    t = c["table"]
+    assert len(t) == 20 and not t["stable"].any()
+    assert np.array_equal(t["period"].to_numpy(), [p["period"] for p in cli["cycles"][0]["points"]])
+    assert (t["speed"] < hopf[0]["param"] + 1e-9).all()
+    with pytest.raises(InvalidInputError, match="gain"):
+        skidpad.cycles(car, gain=-1.0)
+    with pytest.raises(InvalidInputError, match="radius"):
+        skidpad.cycles(car, radius=1.0)
+    with pytest.raises(NumericalError, match="limit"):
+        skidpad.cycles(car, radius=50.0)

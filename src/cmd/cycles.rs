@@ -94,28 +94,11 @@ pub struct CyclesArgs {
     pub out: Option<PathBuf>,
 }
 
-/// The default window of a driver-model parameter for a car driving at `speed`.
-fn default_window(p: DriverParam, speed: f64) -> (f64, f64) {
-    match p {
-        DriverParam::Speed => (5.0, (2.0 * speed).clamp(60.0, 150.0)),
-        DriverParam::Gain => (1e-4, 0.5),
-        DriverParam::Preview => (0.5, 100.0),
-        DriverParam::Delay => (0.005, 1.0),
-        DriverParam::Lag => (0.01, 1.0),
-        DriverParam::Mu => (0.2, 1.5),
-        DriverParam::Curvature => (-0.02, 0.02),
-    }
-}
-
 fn study_error(e: DriverStudyError) -> CliError {
-    match e {
-        DriverStudyError::Invalid(_) | DriverStudyError::Car(_) => CliError::usage(e),
-        DriverStudyError::Continuation(ref c) => match c {
-            skidpad_cont::ContError::InvalidOption { .. }
-            | skidpad_cont::ContError::StartOutsideWindow { .. } => CliError::usage(e),
-            _ => CliError::runtime(e),
-        },
-        DriverStudyError::NoEquilibrium { .. } => CliError::runtime(e),
+    if e.is_invalid_input() {
+        CliError::usage(e)
+    } else {
+        CliError::runtime(e)
     }
 }
 
@@ -218,7 +201,7 @@ pub fn run_cycles(a: &CyclesArgs) -> Result<(), CliError> {
             "--radius fixes the path when the curvature is free; with --param curvature use --min/--max [1/m]"
         ));
     }
-    let (dmin, dmax) = default_window(a.param, car.vehicle.speed);
+    let (dmin, dmax) = a.param.default_window(car.vehicle.speed);
     let window = (a.min.unwrap_or(dmin), a.max.unwrap_or(dmax));
     for (flag, v) in [("--min", window.0), ("--max", window.1)] {
         if !a.param.accepts(v) {
@@ -276,7 +259,7 @@ pub fn run_cycles(a: &CyclesArgs) -> Result<(), CliError> {
             ))
         }
         Some(m) => {
-            let (lo, hi) = default_window(m, car.vehicle.speed);
+            let (lo, hi) = m.default_window(car.vehicle.speed);
             let w = (a.map_min.unwrap_or(lo), a.map_max.unwrap_or(hi));
             for (flag, v) in [("--map-min", w.0), ("--map-max", w.1)] {
                 if !m.accepts(v) {

@@ -348,6 +348,24 @@ pub enum DriverStudyError {
     },
 }
 
+impl DriverStudyError {
+    /// Whether the error is the caller's input (a field out of range, an invalid car or
+    /// option) rather than a numerical outcome (no steady state, a failed start).
+    pub fn is_invalid_input(&self) -> bool {
+        match self {
+            DriverStudyError::Invalid(_) | DriverStudyError::Car(_) => true,
+            DriverStudyError::Continuation(c) => matches!(
+                c,
+                skidpad_cont::ContError::InvalidOption { .. }
+                    | skidpad_cont::ContError::StartOutsideWindow { .. }
+                    | skidpad_cont::ContError::Dimension { .. }
+                    | skidpad_cont::ContError::NonFinite { .. }
+            ),
+            DriverStudyError::NoEquilibrium { .. } => false,
+        }
+    }
+}
+
 /// The equilibrium of the driver-in-the-loop car at the start: straight running (all zero) on
 /// a straight line; on a circle the steady turn, followed from straight running by
 /// continuation in the curvature (a Newton guess from the kinematic turn fails for cars that

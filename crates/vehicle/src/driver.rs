@@ -76,6 +76,21 @@ impl DriverParam {
         v.is_finite() && v <= hi && (v > lo || (closed && v == lo))
     }
 
+    /// The default window of a continuation in this parameter for a car driving at `speed`:
+    /// speed 5 to twice the car's speed (at least 60, at most 150) m/s, gain 1e-4–0.5 rad/m,
+    /// preview 0.5–100 m, delay 0.005–1 s, lag 0.01–1 s, μ 0.2–1.5, curvature ±0.02 1/m.
+    pub fn default_window(self, speed: f64) -> (f64, f64) {
+        match self {
+            DriverParam::Speed => (5.0, (2.0 * speed).clamp(60.0, 150.0)),
+            DriverParam::Gain => (1e-4, 0.5),
+            DriverParam::Preview => (0.5, 100.0),
+            DriverParam::Delay => (0.005, 1.0),
+            DriverParam::Lag => (0.01, 1.0),
+            DriverParam::Mu => (0.2, 1.5),
+            DriverParam::Curvature => (-0.02, 0.02),
+        }
+    }
+
     /// The range as words for messages.
     pub fn range_text(self) -> &'static str {
         match self {
