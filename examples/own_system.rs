@@ -1,11 +1,15 @@
 //! A model of your own: the Brusselator `x' = a − (b + 1) x + x² y`, `y' = b x − x² y`, written
 //! once generic over the scalar. Its equilibrium `(a, b/a)` loses stability at the Hopf point
-//! `b = 1 + a²`; the example finds it on a branch in `b` and continues it in `(b, a)` from the
-//! branch and the point, in one call.
+//! `b = 1 + a²`; the example finds it on a branch in `b`, continues it in `(b, a)` from the
+//! branch and the point, in one call, and follows the limit cycles born there (period,
+//! amplitude, Floquet multipliers) from the same `(branch, point)`.
 //!
 //! `cargo run --example own_system`
 
-use skidpad::cont::{continuation, hopf_curve, ContinuationPar, Label, Problem, Scalar, System};
+use skidpad::cont::{
+    continuation, cycles_from_hopf, hopf_curve, ContinuationPar, CycleOptions, Label, Problem,
+    Scalar, System,
+};
 
 #[derive(Clone)]
 struct Brusselator;
@@ -74,5 +78,52 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         curve.branch.stop_summary()
     );
     assert!(worst < 1e-9);
+    // The cycles born at the Hopf point, up to b = 3 (40 mesh intervals of degree 4).
+    let opts = CycleOptions {
+        ntst: 40,
+        ncol: 4,
+        ds: 0.02,
+        ds_max: 0.1,
+        p_min: 0.5,
+        p_max: 3.0,
+        ..Default::default()
+    };
+    let cycles = cycles_from_hopf(
+        &Problem::new(Brusselator, vec![1.0, 1.0], 1),
+        &branch,
+        h,
+        &opts,
+    )?;
+    println!(
+        "{:>10} {:>12} {:>10} {:>10} {:>12} {:>6}",
+        "b", "period", "max x", "max y", "mu_2", "stable"
+    );
+    let n = cycles.points.len();
+    for (i, p) in cycles.points.iter().enumerate() {
+        if i % 6 != 0 && i + 1 != n {
+            continue;
+        }
+        // the non-trivial multiplier of a planar cycle is the smaller one
+        let mu2 = p
+            .multipliers
+            .iter()
+            .map(|m| m.re.hypot(m.im))
+            .fold(f64::INFINITY, f64::min);
+        println!(
+            "{:>10.6} {:>12.9} {:>10.6} {:>10.6} {:>12.5e} {:>6}",
+            p.param, p.period, p.max[0], p.max[1], mu2, p.stable
+        );
+    }
+    println!(
+        "{} orbits, {} Newton iterations, {:.1} ms; stopped: {}",
+        cycles.stats.points,
+        cycles.stats.newton_iterations,
+        cycles.stats.wall_time_s * 1e3,
+        cycles.stop.describe("b")
+    );
+    // supercritical (l1 < 0): stable cycles on the side where the equilibrium is unstable, and
+    // the first one's period 2π/ω
+    assert!(cycles.points.iter().all(|p| p.stable && p.param > h.param));
+    assert!((cycles.points[0].period - 2.0 * std::f64::consts::PI).abs() < 1e-3);
     Ok(())
 }

@@ -399,15 +399,7 @@ impl CycleOptions {
     /// Checks every option, naming the offending one.
     pub fn validate(&self) -> Result<(), ContError> {
         check_mesh_size(self.ntst, self.ncol)?;
-        let pos = |name: &'static str, v: f64| {
-            finite_positive(name, v)
-                .map(|_| ())
-                .map_err(|e| ContError::InvalidOption {
-                    name,
-                    value: v,
-                    expected: e.expected,
-                })
-        };
+        let pos = crate::palc::positive_option;
         pos("ds", self.ds)?;
         pos("ds_min", self.ds_min)?;
         pos("ds_max", self.ds_max)?;

@@ -8,6 +8,7 @@ mod corrector;
 mod driver;
 mod locate;
 mod options;
+pub(crate) use options::positive_option;
 mod problem;
 
 pub use corrector::project_on_curve;

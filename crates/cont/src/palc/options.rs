@@ -186,18 +186,22 @@ impl From<NewtonError> for ContError {
     }
 }
 
+/// `v` must be finite and positive: the option error naming `name` otherwise (shared by the
+/// equilibrium and the cycle options).
+pub(crate) fn positive_option(name: &'static str, v: f64) -> Result<(), ContError> {
+    finite_positive(name, v)
+        .map(|_| ())
+        .map_err(|e| ContError::InvalidOption {
+            name,
+            value: v,
+            expected: e.expected,
+        })
+}
+
 impl ContinuationPar {
     /// Checks every option, naming the offending one.
     pub fn validate(&self) -> Result<(), ContError> {
-        let pos = |name: &'static str, v: f64| {
-            finite_positive(name, v)
-                .map(|_| ())
-                .map_err(|e| ContError::InvalidOption {
-                    name,
-                    value: v,
-                    expected: e.expected,
-                })
-        };
+        let pos = positive_option;
         pos("ds", self.ds)?;
         pos("ds_min", self.ds_min)?;
         pos("ds_max", self.ds_max)?;
