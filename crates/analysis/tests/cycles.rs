@@ -144,6 +144,13 @@ fn brusselator_cycles_from_its_hopf_point_agree_with_simulation() {
     };
     let br = cycles_from_hopf(&problem, &eq, h, &opts).unwrap();
     assert!(br.points.iter().all(|p| p.param > h.param && p.stable));
+    // Re λ = (B − 1 − A²)/2 on the branch (the equilibrium (A, B/A) moves with B): 1/2
+    let o = br.hopf.as_ref().unwrap();
+    assert!(
+        (o.transversality.unwrap() - 0.5).abs() < 1e-10,
+        "{:?}",
+        o.transversality
+    );
     for target in [2.2, 3.0] {
         let pt = br
             .points

@@ -151,10 +151,12 @@ impl Driver {
         pade_order: 2,
     };
 
-    /// Largest Padé order accepted: the controllable canonical form's coefficients span
-    /// `(2q)!/q!` in size, and at order 6 the Hopf speed of the paper's car moves by 3e-4 m/s
-    /// against orders 3–5, which agree to 2e-6.
-    pub const MAX_PADE_ORDER: usize = 5;
+    /// Largest Padé order accepted. The HFR car's Hopf speed with the default driver is
+    /// 25.75427, 25.33961, 25.338237, 25.338235 m/s at orders 1–4 (`skidpad cycles --road hfr
+    /// --pade q`); the controllable canonical form's coefficients span `(2q)!/q!`, and above
+    /// order 4 its rounding errors outgrow the approximation's gain. A cascade of first- and
+    /// second-order all-pass sections would be better conditioned; not built.
+    pub const MAX_PADE_ORDER: usize = 4;
 
     /// Checks every field, naming it (`driver.gain`, …), against [`DriverParam::range`].
     pub fn validate(&self) -> Result<(), skidpad_core::validate::InvalidValue> {
@@ -173,7 +175,7 @@ impl Driver {
             return Err(InvalidValue::new(
                 "driver.pade_order",
                 self.pade_order as f64,
-                "a Padé order in 0..=5",
+                "a Padé order in 0..=4",
             ));
         }
         if self.pade_order > 0 && self.delay == 0.0 {
@@ -338,19 +340,22 @@ mod tests {
     use super::*;
     use crate::Road;
 
-    /// `C (iω − A)⁻¹ b + D` of the Padé states, from the linearisation of the model: the
-    /// transfer function from the command `u` (driven through the gain with `e`) to the delayed
-    /// command — compared with `N(iωτ)/D(iωτ)` and with `e^{−iωτ}` at low frequency.
+    /// The Padé coefficients against `e^{−σ}`'s Taylor series (the leading error term, where
+    /// it is above rounding), and the realisation's steady state (DC gain 1).
     #[test]
     fn pade_realisation_is_the_approximant() {
         for q in 1..=Driver::MAX_PADE_ORDER {
             let a = pade_coefficients(q);
             // the approximant matches e^{−σ} to order 2q at small σ
-            let s = 0.05_f64;
+            // the [q/q] error is q!²/((2q)!(2q+1)!) σ^{2q+1} to leading order: checked to
+            // within 20 % at σ = 0.2, where it is above rounding for every q ≤ 4
+            let s = 0.2_f64;
             let num: f64 = (0..=q).map(|k| a[k] * (-s).powi(k as i32)).sum();
             let den: f64 = (0..=q).map(|k| a[k] * s.powi(k as i32)).sum();
             let err = (num / den - (-s).exp()).abs();
-            assert!(err < 10.0 * s.powi(2 * q as i32 + 1), "q {q}: {err}");
+            let fact = |n: usize| (1..=n).fold(1.0, |x, k| x * k as f64);
+            let lead = fact(q).powi(2) / (fact(2 * q) * fact(2 * q + 1)) * s.powi(2 * q as i32 + 1);
+            assert!((err / lead - 1.0).abs() < 0.2, "q {q}: {err:e} vs {lead:e}");
             // the realisation: steady state of the Padé states for a constant command is the
             // command itself (DC gain 1), so a steady turn is unchanged by the delay
             let car = DriverCar::new(Car::paper(Road::High), q);

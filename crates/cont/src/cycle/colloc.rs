@@ -656,15 +656,7 @@ impl<'a, M: System> Colloc<'a, M> {
                 }
             }
         }
-        // with a single interval Y_1 = Y_0: fold the Y_j slot into Y_0
-        if ntst == 1 {
-            for row in acc.chunks_mut(w).chain(bw.chunks_mut(w)) {
-                for c in 0..n {
-                    row[o0 + c] += row[oj + c];
-                    row[oj + c] = 0.0;
-                }
-            }
-        }
+        // (at least two intervals: `check_mesh_size`)
         // n + 2 equations in (Y_0, T, p)
         let k = n + 2;
         let mut a = vec![0.0; k * k];

@@ -89,7 +89,7 @@ pub struct Orbit {
 impl Orbit {
     /// Number of mesh intervals.
     pub fn ntst(&self) -> usize {
-        self.mesh.len() - 1
+        self.mesh.len().saturating_sub(1)
     }
 
     /// The state at scaled time `t` (taken modulo 1).
@@ -286,6 +286,13 @@ impl Orbit {
             });
         }
         let t0 = times[0];
+        if times[times.len() - 1] - t0 < 0.5 * period {
+            return Err(ContError::InvalidOption {
+                name: "times",
+                value: times[times.len() - 1] - t0,
+                expected: "samples spanning at least half the period (one period is best)",
+            });
+        }
         // samples over one period, closed by the first one at t0 + T
         let mut ts: Vec<f64> = Vec::new();
         let mut xs: Vec<&[f64]> = Vec::new();
@@ -681,6 +688,14 @@ struct Engine<'a, M: System> {
     co: Colloc<'a, M>,
     opts: CycleOptions,
     stats: CycleStats,
+}
+
+/// Whether multipliers are accurate enough for the test functions (the trivial one within
+/// [`TRIVIAL_TOL`] of 1): a product of many blocks loses the small multipliers' accuracy when
+/// some of them are huge (near a homoclinic orbit).
+fn trusted(mu: &[Eigenvalue]) -> bool {
+    mu.get(trivial_index(mu))
+        .is_some_and(|m0| (m0.re - 1.0).hypot(m0.im) < TRIVIAL_TOL)
 }
 
 /// Largest distance of the trivial multiplier from 1 for which the multipliers are trusted
@@ -1080,6 +1095,94 @@ impl<'a, M: System> Engine<'a, M> {
         Some((c, v, root))
     }
 
+    /// Detects and locates the bifurcations of cycles between `st` and `c` (the orbit at
+    /// pseudo-arclength `ds` from it) and appends them to the branch, in order.
+    #[allow(clippy::too_many_arguments)]
+    fn detect(
+        &mut self,
+        st: &State,
+        ds: f64,
+        c: &Corrected,
+        arclength: f64,
+        points: &mut Vec<CyclePoint>,
+        orbits: &mut Vec<Orbit>,
+        special: &mut Vec<CycleSpecial>,
+    ) {
+        let tests = tests_of(c.tau.param, &c.multipliers);
+        if !(self.opts.detect && trusted(&c.multipliers) && st.trusted) {
+            return;
+        }
+        let mut found: Vec<(CycleLabel, f64, f64)> = Vec::new();
+        let pairs = [
+            (CycleLabel::Lpc, st.tests.lpc, tests.lpc),
+            (CycleLabel::Pd, st.tests.pd, tests.pd),
+            (CycleLabel::Ns, st.tests.ns, tests.ns),
+        ];
+        for (label, a, b) in pairs {
+            if a * b < 0.0 {
+                found.push((label, a, b));
+            }
+        }
+        let mut located = Vec::new();
+        for (label, a, b) in found {
+            let Some((lc, v, root)) = self.locate(st, ds, a, b, label) else {
+                continue;
+            };
+            if label == CycleLabel::Ns && !has_unit_complex_pair(&lc.multipliers) {
+                // a neutral saddle (two real multipliers with product 1), not NS
+                continue;
+            }
+            located.push((root.x(), label, lc, v, root));
+        }
+        located.sort_by(|a, b| a.0.partial_cmp(&b.0).unwrap_or(std::cmp::Ordering::Equal));
+        for (s, label, lc, v, root) in located {
+            points.push(self.point(&lc, arclength + s, Some(label)));
+            orbits.push(self.orbit(&lc.u));
+            special.push(CycleSpecial {
+                label,
+                index: points.len() - 1,
+                param: lc.u.param,
+                period: lc.u.period,
+                multipliers: lc.multipliers.clone(),
+                test_value: v,
+                status: if root.is_located() {
+                    Location::Located
+                } else {
+                    Location::Bracketed
+                },
+                iterations: root.iterations(),
+                orbit: self.orbit(&lc.u),
+            });
+        }
+    }
+
+    /// The L2 norm of an orbit's deviation from its mean: its size.
+    fn amplitude(&self, u: &Unknowns) -> f64 {
+        let n = self.co.n;
+        let g = self.co.at_gauss(&u.x);
+        let m = self.co.basis.m;
+        let mut w = Vec::with_capacity(g.len() / n);
+        for j in 0..self.co.ntst() {
+            let h = self.co.mesh[j + 1] - self.co.mesh[j];
+            for i in 0..m {
+                w.push(h * self.co.basis.w[i]);
+            }
+        }
+        let mut mean = vec![0.0; n];
+        for (k, wk) in w.iter().enumerate() {
+            for i in 0..n {
+                mean[i] += wk * g[k * n + i];
+            }
+        }
+        let mut s = 0.0;
+        for (k, wk) in w.iter().enumerate() {
+            for i in 0..n {
+                s += wk * (g[k * n + i] - mean[i]).powi(2);
+            }
+        }
+        s.sqrt()
+    }
+
     /// Follows the branch from the corrected first orbit `first`.
     fn run(
         &mut self,
@@ -1090,10 +1193,7 @@ impl<'a, M: System> Engine<'a, M> {
         let mut orbits = vec![self.orbit(&first.u)];
         let mut special = Vec::new();
         let mut st = State {
-            trusted: {
-                let m0 = first.multipliers[trivial_index(&first.multipliers)];
-                (m0.re - 1.0).hypot(m0.im) < TRIVIAL_TOL
-            },
+            trusted: trusted(&first.multipliers),
             tests: tests_of(first.tau.param, &first.multipliers),
             u: first.u,
             tau: first.tau,
@@ -1102,6 +1202,7 @@ impl<'a, M: System> Engine<'a, M> {
         let mut arclength = 0.0;
         let mut peak = self.spread(&st.u);
         let mut since_adapt = 0;
+        let mut stalled = 0;
         loop {
             if points.len() >= self.opts.max_points {
                 return (
@@ -1155,7 +1256,20 @@ impl<'a, M: System> Engine<'a, M> {
             };
             if let Some(b) = bound {
                 if let Ok(cb) = self.at_bound(&st, ds, b) {
-                    arclength += self.co.inner(&cb.u.axpy(-1.0, &st.u), &st.tau);
+                    // a bifurcation between the last orbit and the bound is still located
+                    let sb = self.co.inner(&cb.u.axpy(-1.0, &st.u), &st.tau);
+                    if sb > 0.0 {
+                        self.detect(
+                            &st,
+                            sb,
+                            &cb,
+                            arclength,
+                            &mut points,
+                            &mut orbits,
+                            &mut special,
+                        );
+                    }
+                    arclength += sb;
                     points.push(self.point(&cb, arclength, None));
                     orbits.push(self.orbit(&cb.u));
                 }
@@ -1169,7 +1283,34 @@ impl<'a, M: System> Engine<'a, M> {
             // through zero amplitude: the orbit's deviation from its mean turns over (the branch
             // passed a Hopf point and runs back along the same orbits, shifted by half a
             // period) — stop at the last orbit before it; no test function is trusted there
-            if self.flipped(&st.u, &c.u) || self.spread(&c.u) < 1e-4 * peak {
+            if self.flipped(&st.u, &c.u) {
+                // through zero amplitude both orbits are small (within a step of it); a large
+                // orbit that turns over is a phase jump of the corrector: a smaller step
+                let small = 2.0 * ds;
+                if self.amplitude(&st.u) <= small && self.amplitude(&c.u) <= small {
+                    return (
+                        points,
+                        orbits,
+                        special,
+                        CycleStop::Collapsed { param: st.u.param },
+                    );
+                }
+                self.stats.rejected_steps += 1;
+                ds *= 0.5;
+                if ds < self.opts.ds_min {
+                    return (
+                        points,
+                        orbits,
+                        special,
+                        CycleStop::StepSizeTooSmall {
+                            param: st.u.param,
+                            ds,
+                        },
+                    );
+                }
+                continue;
+            }
+            if self.spread(&c.u) < 1e-4 * peak {
                 return (
                     points,
                     orbits,
@@ -1177,8 +1318,13 @@ impl<'a, M: System> Engine<'a, M> {
                     CycleStop::Collapsed { param: st.u.param },
                 );
             }
-            peak = peak.max(self.spread(&c.u));
             if !self.in_domain(&c.u) {
+                // close in on the domain's edge: the last orbit within a few minimum steps of it
+                if ds > 16.0 * self.opts.ds_min {
+                    self.stats.rejected_steps += 1;
+                    ds *= 0.5;
+                    continue;
+                }
                 return (
                     points,
                     orbits,
@@ -1186,62 +1332,30 @@ impl<'a, M: System> Engine<'a, M> {
                     CycleStop::LeftDomain { param: st.u.param },
                 );
             }
+            peak = peak.max(self.spread(&c.u));
             let tests = tests_of(c.tau.param, &c.multipliers);
-            // multipliers from a product of many blocks lose their accuracy when some of them
-            // are huge (near a homoclinic orbit); their test functions are not trusted then
-            let trusted = |mu: &[Eigenvalue]| {
-                let m0 = mu[trivial_index(mu)];
-                (m0.re - 1.0).hypot(m0.im) < TRIVIAL_TOL
-            };
-            if self.opts.detect && trusted(&c.multipliers) && st.trusted {
-                let mut found: Vec<(CycleLabel, f64, f64)> = Vec::new();
-                let pairs = [
-                    (CycleLabel::Lpc, st.tests.lpc, tests.lpc),
-                    (CycleLabel::Pd, st.tests.pd, tests.pd),
-                    (CycleLabel::Ns, st.tests.ns, tests.ns),
-                ];
-                for (label, a, b) in pairs {
-                    if a * b < 0.0 {
-                        found.push((label, a, b));
-                    }
-                }
-                let mut located = Vec::new();
-                for (label, a, b) in found {
-                    let Some((lc, v, root)) = self.locate(&st, ds, a, b, label) else {
-                        continue;
-                    };
-                    if label == CycleLabel::Ns && !has_unit_complex_pair(&lc.multipliers) {
-                        // a neutral saddle (two real multipliers with product 1), not NS
-                        continue;
-                    }
-                    located.push((root.x(), label, lc, v, root));
-                }
-                located.sort_by(|a, b| a.0.partial_cmp(&b.0).unwrap_or(std::cmp::Ordering::Equal));
-                for (s, label, lc, v, root) in located {
-                    let arc = arclength + s;
-                    points.push(self.point(&lc, arc, Some(label)));
-                    orbits.push(self.orbit(&lc.u));
-                    special.push(CycleSpecial {
-                        label,
-                        index: points.len() - 1,
-                        param: lc.u.param,
-                        period: lc.u.period,
-                        multipliers: lc.multipliers.clone(),
-                        test_value: v,
-                        status: if root.is_located() {
-                            Location::Located
-                        } else {
-                            Location::Bracketed
-                        },
-                        iterations: root.iterations(),
-                        orbit: self.orbit(&lc.u),
-                    });
-                }
-            }
+            self.detect(
+                &st,
+                ds,
+                &c,
+                arclength,
+                &mut points,
+                &mut orbits,
+                &mut special,
+            );
             arclength += ds;
             points.push(self.point(&c, arclength, None));
             orbits.push(self.orbit(&c.u));
-            if c.u.period > self.opts.period_max {
+            // the parameter stalls while the period grows: an orbit running into a homoclinic
+            // one (each step only lengthens its time near the saddle)
+            if (c.u.param - st.u.param).abs() <= 1e-9 * (1.0 + c.u.param.abs())
+                && c.u.period > st.u.period
+            {
+                stalled += 1;
+            } else {
+                stalled = 0;
+            }
+            if c.u.period > self.opts.period_max || stalled >= 8 {
                 return (
                     points,
                     orbits,
@@ -1268,8 +1382,17 @@ impl<'a, M: System> Engine<'a, M> {
             if self.opts.adapt_every > 0 && since_adapt >= self.opts.adapt_every {
                 since_adapt = 0;
                 let (u, tau) = self.adapt(&st.u, &st.tau);
+                let nrm = self.co.inner(&tau, &tau).sqrt();
                 st.u = u;
-                st.tau = tau;
+                st.tau = if nrm.is_finite() && nrm > 0.0 {
+                    Unknowns {
+                        x: tau.x.iter().map(|v| v / nrm).collect(),
+                        period: tau.period / nrm,
+                        param: tau.param / nrm,
+                    }
+                } else {
+                    tau
+                };
             }
         }
     }
@@ -1436,7 +1559,9 @@ pub fn cycles_from_hopf<M: System>(
     let ds = opts.ds;
     let rho = ds / std::f64::consts::SQRT_2;
     let mut pred = u0.axpy(ds, &phi);
-    if let Some(c) = coefficient {
+    // the prediction is unbounded where d Re λ/dp vanishes (a Hopf curve turning): only a
+    // shift of at most the step is used
+    if let Some(c) = coefficient.filter(|c| (c * rho * rho).abs() <= ds) {
         pred.param += c * rho * rho;
     }
     let arc = engine.co.inner_border(&phi);
@@ -1463,7 +1588,11 @@ pub fn cycles_from_orbit<M: System>(
     opts.validate()?;
     check_problem(problem)?;
     let n = problem.system.n_states();
-    if orbit.n != n || orbit.nodes.len() != orbit.ntst() * orbit.ncol * n || orbit.mesh.len() < 3 {
+    if orbit.n != n
+        || n == 0
+        || orbit.nodes.len() != orbit.ntst() * orbit.ncol * n
+        || orbit.mesh.len() < 3
+    {
         return Err(ContError::Dimension {
             what: "orbit",
             got: orbit.n,
@@ -1472,6 +1601,17 @@ pub fn cycles_from_orbit<M: System>(
     }
     if !orbit.nodes.iter().all(|v| v.is_finite()) || !orbit.period.is_finite() {
         return Err(ContError::NonFinite { what: "orbit" });
+    }
+    if orbit.mesh.first() != Some(&0.0)
+        || orbit.mesh.last() != Some(&1.0)
+        || orbit.mesh.windows(2).any(|w| w[1] <= w[0])
+        || orbit.period <= 0.0
+    {
+        return Err(ContError::InvalidOption {
+            name: "orbit.mesh",
+            value: orbit.period,
+            expected: "a mesh increasing from 0 to 1 and a positive period",
+        });
     }
     check_mesh_size(orbit.ntst(), orbit.ncol)?;
     let mut params = problem.params.clone();
