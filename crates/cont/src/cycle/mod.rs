@@ -929,36 +929,45 @@ impl<'a, M: System> Engine<'a, M> {
             .fold(0.0, f64::max)
     }
 
-    /// Whether the mean-free parts of the orbits `a` and `b` point opposite ways,
-    /// `∫ (x_a − x̄_a)·(x_b − x̄_b) dt < 0`: between them the branch passed through an orbit
-    /// of zero amplitude (a Hopf point).
-    fn flipped(&self, a: &Unknowns, b: &Unknowns) -> bool {
+    /// The orbit's deviation from its mean at every Gauss point (`N m` vectors of `n`) and the
+    /// quadrature weights of those points: what the size of an orbit and the comparison of two
+    /// are computed from.
+    fn deviation(&self, u: &Unknowns) -> (Vec<f64>, Vec<f64>) {
         let n = self.co.n;
-        let (ga, gb) = (self.co.at_gauss(&a.x), self.co.at_gauss(&b.x));
+        let mut g = self.co.at_gauss(&u.x);
         let m = self.co.basis.m;
-        let mut w = Vec::with_capacity(ga.len() / n);
+        let mut w = Vec::with_capacity(g.len() / n);
         for j in 0..self.co.ntst() {
             let h = self.co.mesh[j + 1] - self.co.mesh[j];
             for i in 0..m {
                 w.push(h * self.co.basis.w[i]);
             }
         }
-        let mean = |g: &[f64]| -> Vec<f64> {
-            let mut mu = vec![0.0; n];
-            for (k, wk) in w.iter().enumerate() {
-                for i in 0..n {
-                    mu[i] += wk * g[k * n + i];
-                }
-            }
-            mu
-        };
-        let (ma, mb) = (mean(&ga), mean(&gb));
-        let mut dot = 0.0;
+        let mut mean = vec![0.0; n];
         for (k, wk) in w.iter().enumerate() {
             for i in 0..n {
-                dot += wk * (ga[k * n + i] - ma[i]) * (gb[k * n + i] - mb[i]);
+                mean[i] += wk * g[k * n + i];
             }
         }
+        for x in g.chunks_mut(n) {
+            for (xi, mi) in x.iter_mut().zip(&mean) {
+                *xi -= mi;
+            }
+        }
+        (g, w)
+    }
+
+    /// Whether the mean-free parts of the orbits `a` and `b` point opposite ways,
+    /// `∫ (x_a − x̄_a)·(x_b − x̄_b) dt < 0`: between them the branch passed through an orbit
+    /// of zero amplitude (a Hopf point).
+    fn flipped(&self, a: &Unknowns, b: &Unknowns) -> bool {
+        let n = self.co.n;
+        let ((da, w), (db, _)) = (self.deviation(a), self.deviation(b));
+        let dot: f64 = w
+            .iter()
+            .enumerate()
+            .map(|(k, wk)| wk * (0..n).map(|i| da[k * n + i] * db[k * n + i]).sum::<f64>())
+            .sum();
         dot < 0.0
     }
 
@@ -1159,28 +1168,12 @@ impl<'a, M: System> Engine<'a, M> {
     /// The L2 norm of an orbit's deviation from its mean: its size.
     fn amplitude(&self, u: &Unknowns) -> f64 {
         let n = self.co.n;
-        let g = self.co.at_gauss(&u.x);
-        let m = self.co.basis.m;
-        let mut w = Vec::with_capacity(g.len() / n);
-        for j in 0..self.co.ntst() {
-            let h = self.co.mesh[j + 1] - self.co.mesh[j];
-            for i in 0..m {
-                w.push(h * self.co.basis.w[i]);
-            }
-        }
-        let mut mean = vec![0.0; n];
-        for (k, wk) in w.iter().enumerate() {
-            for i in 0..n {
-                mean[i] += wk * g[k * n + i];
-            }
-        }
-        let mut s = 0.0;
-        for (k, wk) in w.iter().enumerate() {
-            for i in 0..n {
-                s += wk * (g[k * n + i] - mean[i]).powi(2);
-            }
-        }
-        s.sqrt()
+        let (d, w) = self.deviation(u);
+        w.iter()
+            .enumerate()
+            .map(|(k, wk)| wk * d[k * n..(k + 1) * n].iter().map(|v| v * v).sum::<f64>())
+            .sum::<f64>()
+            .sqrt()
     }
 
     /// Follows the branch from the corrected first orbit `first`.
