@@ -5,6 +5,8 @@
 //! - [`System`]: a parametrised vector field `x' = F(x, p)`, written once generic over
 //!   [`Scalar`] so that `f64`, dual and hyper-dual numbers all evaluate it; [`Evaluator`] gives
 //!   exact Jacobians and second derivatives of it (no finite differences anywhere);
+//! - [`fmath`]: `atan`, `sin`, `cos` within 1 ulp of libm, inlined into right-hand sides,
+//!   generic over [`Scalar`] with exact derivatives;
 //! - [`linalg`]: the small dense LU and the eigenvalues the engines need;
 //! - [`newton`]: Newton's method for an equilibrium at fixed parameters;
 //! - [`root`]: one bracketing root finder (Illinois), returning located-or-bracketed;
@@ -27,6 +29,7 @@
 //! assert_eq!(Fold.state_names(), ["x1"]);
 //! ```
 
+pub mod fmath;
 pub mod interp;
 pub mod linalg;
 mod named;

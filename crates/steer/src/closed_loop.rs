@@ -38,7 +38,7 @@
 
 use crate::baseline::BaselineDesign;
 use crate::{AntiWindup, Controller, Plant, Reference};
-use skidpad_core::{Scalar, System};
+use skidpad_core::{fmath, Scalar, System};
 use skidpad_mcs::{McsDesign, ReferenceModel};
 use skidpad_vehicle::{Actuator, Canonical, Car, ModelKind, Saturation, SingleTrack};
 
@@ -525,7 +525,7 @@ impl System for CarSystem {
                 None => u,
             };
             self.plant_rhs(x, delta_f, v, mu, f);
-            let (s, c) = (x[layout::PSI] + x[0]).sin_cos();
+            let (s, c) = fmath::sin_cos(x[layout::PSI] + x[0]);
             f[layout::PSI] = x[1];
             f[layout::X] = v * c;
             f[layout::Y] = v * s;
@@ -555,7 +555,7 @@ impl System for CarSystem {
         };
         self.plant_rhs(x, delta_f, v, mu, f);
         let (beta, r) = self.beta_r(&x[..2], v, mu);
-        let (s, c) = (x[layout::PSI] + beta).sin_cos();
+        let (s, c) = fmath::sin_cos(x[layout::PSI] + beta);
         f[layout::PSI] = r;
         f[layout::X] = v * c;
         f[layout::Y] = v * s;

@@ -30,6 +30,7 @@ pub use tir::{TirError, TirFile};
 
 use num_dual::DualNum;
 use serde::{Deserialize, Serialize};
+use skidpad_core::fmath;
 
 /// Error raised when a coefficient set is not physically meaningful.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -79,8 +80,8 @@ impl MagicFormula {
     #[inline]
     pub fn force<S: DualNum<Primitive = f64> + Copy>(&self, alpha: S, mu: S) -> S {
         let ba = alpha * self.b;
-        let inner = ba * (1.0 - self.e) + ba.atan() * self.e;
-        (inner.atan() * self.c).sin() * mu * self.d
+        let inner = ba * (1.0 - self.e) + fmath::atan(ba) * self.e;
+        fmath::sin(fmath::atan(inner) * self.c) * mu * self.d
     }
 
     /// Cornering stiffness `B·C·D` [N/rad]: the slope of the force at `α = 0` for `μ = 1`.

@@ -19,6 +19,7 @@
 
 use crate::tir::{TirError, TirFile};
 use num_dual::DualNum;
+use skidpad_core::fmath;
 
 /// Which Magic Formula the file holds.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -292,7 +293,7 @@ impl MfLateral {
         let sgn_dy = if dy.re() >= 0.0 { 1.0 } else { -1.0 };
         let by = (dy * cy + EPSILON_Y * sgn_dy).recip() * kya;
         let bay = by * ay;
-        dy * ((bay - (bay - bay.atan()) * ey).atan() * cy).sin() + svy
+        dy * fmath::sin(fmath::atan(bay - (bay - fmath::atan(bay)) * ey) * cy) + svy
     }
 
     /// `Kyα` of the formula at load `fz`: the slope at `αy = 0` (`α = −SHy`), not at `α = 0`.
@@ -302,7 +303,7 @@ impl MfLateral {
         c.pky1
             * fz0
             * (1.0 + c.ppy1 * dpi)
-            * (c.pky4 * (fz / (c.pky2 * (1.0 + c.ppy2 * dpi) * fz0)).atan()).sin()
+            * fmath::sin_f64(c.pky4 * fmath::atan_f64(fz / (c.pky2 * (1.0 + c.ppy2 * dpi) * fz0)))
             * c.lky
     }
 

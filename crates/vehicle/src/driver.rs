@@ -24,7 +24,7 @@
 use crate::models::SingleTrack;
 use crate::params::Car;
 use serde::{Deserialize, Serialize};
-use skidpad_core::{Scalar, System};
+use skidpad_core::{fmath, Scalar, System};
 
 skidpad_core::named_enum! {
     /// A parameter of the driver-in-the-loop car; the declaration order is the order of its
@@ -287,11 +287,11 @@ impl System for DriverCar {
         f[0] = fc[0];
         f[1] = fc[1];
         // the path
-        let (sc, cc) = (psi + beta).sin_cos();
+        let (sc, cc) = fmath::sin_cos(psi + beta);
         f[2] = v * sc;
         f[3] = r - kappa * v * cc / (-(kappa * e) + 1.0);
         // the driver: preview error, delay, lag
-        let ep = e + l * psi.sin() - kappa * l * l * 0.5;
+        let ep = e + l * fmath::sin(psi) - kappa * l * l * 0.5;
         let u = -(k * ep);
         let q = self.pade_order;
         let ud = if q == 0 {

@@ -13,7 +13,7 @@
 use crate::params::Car;
 use num_dual::Dual;
 use serde::{Deserialize, Serialize};
-use skidpad_core::{Scalar, System};
+use skidpad_core::{fmath, Scalar, System};
 
 skidpad_core::named_enum! {
     /// A parameter of the car models; the declaration order is the order of the parameter
@@ -154,18 +154,18 @@ impl SingleTrack {
         let veh = &self.car.vehicle;
         match self.slip {
             Slip::Exact => {
-                let (sb, cb) = beta.sin_cos();
+                let (sb, cb) = fmath::sin_cos(beta);
                 let tb = sb / cb;
                 let rv = r / (v * cb);
                 (
-                    delta - (tb + rv * veh.a_f).atan(),
-                    -(tb - rv * veh.a_r).atan(),
+                    delta - fmath::atan(tb + rv * veh.a_f),
+                    -fmath::atan(tb - rv * veh.a_r),
                     cb,
                 )
             }
             Slip::Linear => {
                 let cb = if self.yaw_cos_beta {
-                    beta.cos()
+                    fmath::cos(beta)
                 } else {
                     S::one()
                 };

@@ -1,0 +1,441 @@
+//! Elementary functions for right-hand sides: `atan`, `sin`, `cos`, `sin_cos`, within one unit
+//! in the last place of the system libm, inlined, and generic over [`Scalar`] with exact
+//! derivatives.
+//!
+//! The single-track car's right-hand side is a chain of six `atan` and three `sin`/`cos`
+//! (slip angle → Magic Formula's inner and outer `atan` → `sin`), so its cost is the latency
+//! of those calls. The system libm's functions are opaque calls with branches for every range
+//! and (glibc) accuracy checks; the [`libm`](https://crates.io/crates/libm) crate is a port of
+//! the same fdlibm algorithms, not inlined across crates, and measured no faster on this
+//! machine. These are written here so that they inline into the model: one short polynomial
+//! on the reduced argument, evaluated in Estrin's scheme (independent products for the
+//! out-of-order core), a fast path without division or reduction for the small arguments a
+//! car mostly sees, and the system libm for what lies outside the reduced range (huge, infinite
+//! or NaN arguments of `sin`/`cos`).
+//!
+//! - `atan`: `atan(x) = atan(c) + atan((x − c)/(1 + c x))` with `c ∈ {0, ½, 1, 3/2, ∞}` by the
+//!   size of `|x|` (the numerator is exact there by Sterbenz's lemma), `atan(c)` as a sum of two
+//!   doubles, then `u + u³ Q(u²)` with `Q` of degree 10 on `|u| ≤ 7/16`.
+//! - `sin`/`cos`: `x = k π/2 + r` with `|r| ≤ π/4`, `r` carried as two doubles (π/2 in three
+//!   parts, the first two of 42 bits so that `k·P₁` and `k·P₂` are exact for `|x| ≤ 1024`);
+//!   `sin r = r + r³ S(r²)` (`S` of degree 6), `cos r = 1 − r²/2 + r⁴ C(r²)` (`C` of degree 5).
+//!
+//! The coefficients are fitted by `tools/fmath_coeffs.py` (Chebyshev interpolation in
+//! 60-digit arithmetic; it prints the fits' own errors, below 0.2 ulp). The functions' error
+//! against the system libm is measured over 10⁸ arguments (uniform, log-uniform over 2^±60,
+//! random bit patterns, and the hard cases: doubles next to multiples of π/2 and next to the
+//! reduction's break points) by `cargo run --release -p skidpad-core --example fmath_ulps`,
+//! which fails above 2 ulp; the unit tests check 10⁶ of them and the special values.
+//!
+//! For a dual number `x = x₀ + d` the functions return the truncated Taylor series
+//! `f(x₀) + f′(x₀) d + f″(x₀) d²/2 + f‴(x₀) d³/6` (as many terms as the type carries
+//! derivatives, [`num_dual::DualNum::NDERIV`]): the derivatives are the exact derivatives of `atan`,
+//! `sin`, `cos` at `x₀`, so Jacobians, Hessians and the third derivatives of the normal forms
+//! are as exact as with num-dual's own functions. Types with more than three derivatives use
+//! num-dual's functions.
+
+use crate::Scalar;
+
+/// `Q` of `atan(u) = u + u³ Q(u²)` on `|u| ≤ 7/16` (`tools/fmath_coeffs.py`).
+const ATAN_Q: [f64; 11] = [
+    -0.33333333333333326,
+    0.1999999999998777,
+    -0.1428571428314864,
+    0.11111110900560475,
+    -0.09090900195560148,
+    0.07692087348767168,
+    -0.06663239299107136,
+    0.05847724720645106,
+    -0.05033942776485848,
+    0.03782521866106712,
+    -0.017547235157290005,
+];
+/// `S` of `sin r = r + r³ S(r²)` on `|r| ≤ π/4`.
+const SIN_S: [f64; 7] = [
+    -0.16666666666666666,
+    0.008333333333333331,
+    -0.00019841269841265065,
+    2.7557319219339167e-06,
+    -2.5052106232447578e-08,
+    1.6058531618986147e-10,
+    -7.586697117706918e-13,
+];
+/// `C` of `cos r = 1 − r²/2 + r⁴ C(r²)` on `|r| ≤ π/4`.
+const COS_C: [f64; 6] = [
+    0.041666666666666664,
+    -0.0013888888888887398,
+    2.480158729876569e-05,
+    -2.7557317271729793e-07,
+    2.08761462684032e-09,
+    -1.1382632425521717e-11,
+];
+
+/// Break points of `atan`'s reduction: `|x|` below the first needs none.
+const ATAN_BREAK: [f64; 4] = [0.4375, 0.6875, 1.1875, 2.4375];
+/// The centre `c` of each interval (`∞` for the last, handled as `−1/x`).
+const ATAN_CENTRE: [f64; 5] = [0.0, 0.5, 1.0, 1.5, 0.0];
+/// `atan(c)` rounded to a double, and the rest (60-digit values).
+const ATAN_HI: [f64; 5] = [
+    0.0,
+    0.4636476090008061,
+    std::f64::consts::FRAC_PI_4,
+    0.982793723247329,
+    std::f64::consts::FRAC_PI_2,
+];
+const ATAN_LO: [f64; 5] = [
+    0.0,
+    2.2698777452961687e-17,
+    3.061616997868383e-17,
+    1.3903311031230998e-17,
+    6.123233995736766e-17,
+];
+/// Above this `1/x` is below half an ulp of π/2: `atan` is π/2 to rounding.
+const ATAN_HUGE: f64 = 1.152921504606847e18; // 2^60
+
+/// π/2 = P₁ + P₂ + P₃; P₁ and P₂ have 42 significant bits.
+const P1: f64 = 1.570796326794607;
+const P2: f64 = 2.8960739716218175e-13;
+const P3: f64 = 1.6446256936324258e-26;
+/// The reduction is exact up to here (`|k| < 2¹¹`); beyond it the system libm is called.
+const REDUCE_MAX: f64 = 1024.0;
+/// Below this `sin x = x` and `cos x = 1` to rounding.
+const TINY: f64 = 1.4901161193847656e-8; // 2^-26
+
+#[inline(always)]
+fn atan_poly(u: f64) -> f64 {
+    let z = u * u;
+    let z2 = z * z;
+    let z4 = z2 * z2;
+    let z8 = z4 * z4;
+    let c = &ATAN_Q;
+    let q0 = (c[0] + c[1] * z) + (c[2] + c[3] * z) * z2;
+    let q1 = (c[4] + c[5] * z) + (c[6] + c[7] * z) * z2;
+    let q2 = (c[8] + c[9] * z) + c[10] * z2;
+    let q = (q0 + q1 * z4) + q2 * z8;
+    u * z * q
+}
+
+/// `atan(x)` for `f64`, within 1 ulp of the system libm (see the module docs).
+#[inline]
+pub fn atan_f64(x: f64) -> f64 {
+    let a = x.abs();
+    let r = if a < ATAN_BREAK[0] {
+        a + atan_poly(a)
+    } else {
+        // NaN fails every comparison above and below, so it takes the fast path and stays NaN.
+        let i = 1
+            + usize::from(a >= ATAN_BREAK[1])
+            + usize::from(a >= ATAN_BREAK[2])
+            + usize::from(a >= ATAN_BREAK[3]);
+        let ac = if a > ATAN_HUGE { ATAN_HUGE } else { a };
+        let (num, den) = if i == 4 {
+            (-1.0, ac)
+        } else {
+            (ac - ATAN_CENTRE[i], ac * ATAN_CENTRE[i] + 1.0)
+        };
+        let u = num / den;
+        ATAN_HI[i] + (u + (ATAN_LO[i] + atan_poly(u)))
+    };
+    r.copysign(x)
+}
+
+#[inline(always)]
+fn sin_kernel(rh: f64, rl: f64) -> f64 {
+    let z = rh * rh;
+    let z2 = z * z;
+    let s = &SIN_S;
+    let p =
+        ((s[0] + s[1] * z) + (s[2] + s[3] * z) * z2) + ((s[4] + s[5] * z) + s[6] * z2) * (z2 * z2);
+    rh + (rl * (1.0 - 0.5 * z) + rh * z * p)
+}
+
+#[inline(always)]
+fn cos_kernel(rh: f64, rl: f64) -> f64 {
+    let z = rh * rh;
+    let z2 = z * z;
+    let c = &COS_C;
+    let p = ((c[0] + c[1] * z) + (c[2] + c[3] * z) * z2) + (c[4] + c[5] * z) * (z2 * z2);
+    let hz = 0.5 * z;
+    let w = 1.0 - hz;
+    // 1 − w is exact and (1 − w) − hz is the rounding error of w, also exact.
+    w + (((1.0 - w) - hz) + (z2 * p - rh * rl))
+}
+
+/// `x = k π/2 + rh + rl` for `π/4 < |x| ≤ REDUCE_MAX`.
+#[inline(always)]
+fn reduce(x: f64) -> (i64, f64, f64) {
+    let a = x.abs();
+    if a <= 3.0 * std::f64::consts::FRAC_PI_4 {
+        // k = ±1: a − P₁ is exact (Sterbenz) and so is the rounding error of t − P₂.
+        let t = a - P1;
+        let rh = t - P2;
+        let rl = ((t - rh) - P2) - P3;
+        if x < 0.0 {
+            (-1, -rh, -rl)
+        } else {
+            (1, rh, rl)
+        }
+    } else {
+        // Round x·2/π to the nearest integer by the 1.5·2⁵² shift.
+        const SHIFT: f64 = 6755399441055744.0;
+        let kf = (x * std::f64::consts::FRAC_2_PI + SHIFT) - SHIFT;
+        let t = x - kf * P1;
+        let w = kf * P2;
+        // Two-sum of t − w (either may be the larger), then the third part.
+        let y = t - w;
+        let bb = y - t;
+        let e = (t - (y - bb)) + (-w - bb);
+        let f = e - kf * P3;
+        let rh = y + f;
+        let rl = (y - rh) + f;
+        (kf as i64, rh, rl)
+    }
+}
+
+/// Flips the sign of `v` when bit 1 of `k` is set.
+#[inline(always)]
+fn flip(v: f64, k: i64) -> f64 {
+    f64::from_bits(v.to_bits() ^ (((k as u64) & 2) << 62))
+}
+
+/// `sin(x)` for `f64`, within 1 ulp of the system libm.
+#[inline]
+pub fn sin_f64(x: f64) -> f64 {
+    let a = x.abs();
+    if a <= std::f64::consts::FRAC_PI_4 {
+        if a < TINY {
+            return x;
+        }
+        return sin_kernel(x, 0.0);
+    }
+    if a.is_nan() || a > REDUCE_MAX {
+        return x.sin();
+    }
+    let (k, rh, rl) = reduce(x);
+    let v = if k & 1 == 0 {
+        sin_kernel(rh, rl)
+    } else {
+        cos_kernel(rh, rl)
+    };
+    flip(v, k)
+}
+
+/// `cos(x)` for `f64`, within 1 ulp of the system libm.
+#[inline]
+pub fn cos_f64(x: f64) -> f64 {
+    let a = x.abs();
+    if a <= std::f64::consts::FRAC_PI_4 {
+        return cos_kernel(x, 0.0);
+    }
+    if a.is_nan() || a > REDUCE_MAX {
+        return x.cos();
+    }
+    let (k, rh, rl) = reduce(x);
+    let v = if k & 1 == 0 {
+        cos_kernel(rh, rl)
+    } else {
+        sin_kernel(rh, rl)
+    };
+    flip(v, k + 1)
+}
+
+/// `(sin x, cos x)` for `f64`, each within 1 ulp of the system libm.
+#[inline]
+pub fn sin_cos_f64(x: f64) -> (f64, f64) {
+    let a = x.abs();
+    if a <= std::f64::consts::FRAC_PI_4 {
+        if a < TINY {
+            return (x, 1.0);
+        }
+        return (sin_kernel(x, 0.0), cos_kernel(x, 0.0));
+    }
+    if a.is_nan() || a > REDUCE_MAX {
+        return x.sin_cos();
+    }
+    let (k, rh, rl) = reduce(x);
+    let (s, c) = (sin_kernel(rh, rl), cos_kernel(rh, rl));
+    let (s, c) = if k & 1 == 0 { (s, c) } else { (c, s) };
+    (flip(s, k), flip(c, k + 1))
+}
+
+/// `f(x₀ + d)` as the Taylor polynomial from `derivs = [f(x₀), f′(x₀), f″(x₀), f‴(x₀)]`, the
+/// derivatives computed only as far as `S` carries them.
+#[inline(always)]
+fn taylor<S: Scalar>(x: S, value: f64, derivs: impl FnOnce(u32) -> [f64; 3]) -> S {
+    if S::NDERIV == 0 {
+        return S::from(value);
+    }
+    let d = x - x.re();
+    let [d1, d2, d3] = derivs(S::NDERIV as u32);
+    let mut out = d * d1 + value;
+    if S::NDERIV >= 2 {
+        let d_2 = d * d;
+        out += d_2 * (0.5 * d2);
+        if S::NDERIV >= 3 {
+            out += d_2 * d * (d3 / 6.0);
+        }
+    }
+    out
+}
+
+/// `atan(x)` for any [`Scalar`]: [`atan_f64`] with exact derivatives.
+#[inline]
+pub fn atan<S: Scalar>(x: S) -> S {
+    if S::NDERIV > 3 {
+        return x.atan();
+    }
+    let x0 = x.re();
+    taylor(x, atan_f64(x0), |order| {
+        let w = 1.0 / (1.0 + x0 * x0);
+        if order == 1 {
+            return [w, 0.0, 0.0];
+        }
+        let w2 = w * w;
+        [w, -2.0 * x0 * w2, (6.0 * x0 * x0 - 2.0) * w2 * w]
+    })
+}
+
+/// `sin(x)` for any [`Scalar`]: [`sin_f64`] with exact derivatives.
+#[inline]
+pub fn sin<S: Scalar>(x: S) -> S {
+    if S::NDERIV > 3 {
+        return x.sin();
+    }
+    let x0 = x.re();
+    if S::NDERIV == 0 {
+        return S::from(sin_f64(x0));
+    }
+    let (s, c) = sin_cos_f64(x0);
+    taylor(x, s, |_| [c, -s, -c])
+}
+
+/// `cos(x)` for any [`Scalar`]: [`cos_f64`] with exact derivatives.
+#[inline]
+pub fn cos<S: Scalar>(x: S) -> S {
+    if S::NDERIV > 3 {
+        return x.cos();
+    }
+    let x0 = x.re();
+    if S::NDERIV == 0 {
+        return S::from(cos_f64(x0));
+    }
+    let (s, c) = sin_cos_f64(x0);
+    taylor(x, c, |_| [-s, -c, s])
+}
+
+/// `(sin x, cos x)` for any [`Scalar`]: [`sin_cos_f64`] with exact derivatives.
+#[inline]
+pub fn sin_cos<S: Scalar>(x: S) -> (S, S) {
+    if S::NDERIV > 3 {
+        return x.sin_cos();
+    }
+    let x0 = x.re();
+    let (s, c) = sin_cos_f64(x0);
+    (taylor(x, s, |_| [c, -s, -c]), taylor(x, c, |_| [-s, -c, s]))
+}
+
+/// Distance of `a` from `reference` in units of the last place of `reference` (the spacing of
+/// doubles at `|reference|`); 0 when both are equal or both NaN, infinite when only one is NaN.
+pub fn ulps(a: f64, reference: f64) -> f64 {
+    if a == reference || (a.is_nan() && reference.is_nan()) {
+        return 0.0;
+    }
+    if a.is_nan() || reference.is_nan() || reference.is_infinite() || a.is_infinite() {
+        return f64::INFINITY;
+    }
+    let r = reference.abs();
+    let ulp = f64::from_bits(r.to_bits() + 1) - r;
+    (a - reference).abs() / ulp
+}
+
+/// The largest error of one function found by [`accuracy`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WorstCase {
+    /// Its name (`atan`, `sin`, `cos`, `sin_cos`).
+    pub function: &'static str,
+    /// The largest distance from the system libm, in ulps of libm's value.
+    pub max_ulps: f64,
+    /// Where it occurred.
+    pub at: f64,
+}
+
+/// How far these functions are from the system libm: the largest distance in ulps
+/// ([`ulps`]) of `atan`, `sin`, `cos` and both halves of `sin_cos`, over `n` arguments drawn
+/// from `seed` (a third uniform on `[−8, 8]`, a third log-uniform in magnitude over
+/// `2^−60 … 2^60`, a third random bit patterns: subnormals, infinities, NaNs, huge values), then
+/// the hard cases: the doubles next to `k π/2` for `|k| ≤ 652` (the reduction's cancellation)
+/// and next to every break point (`7/16, 11/16, 19/16, 39/16, π/4, 3π/4, 1024`), each with
+/// 64 neighbours on either side.
+pub fn accuracy(n: u64, seed: u64) -> [WorstCase; 4] {
+    let mut worst = [
+        ("atan", 0.0, 0.0),
+        ("sin", 0.0, 0.0),
+        ("cos", 0.0, 0.0),
+        ("sin_cos", 0.0, 0.0),
+    ];
+    let mut check = |x: f64| {
+        let (s, c) = sin_cos_f64(x);
+        let errs = [
+            ulps(atan_f64(x), x.atan()),
+            ulps(sin_f64(x), x.sin()),
+            ulps(cos_f64(x), x.cos()),
+            ulps(s, x.sin()).max(ulps(c, x.cos())),
+        ];
+        for (w, e) in worst.iter_mut().zip(errs) {
+            // A NaN distance is recorded too (`ulps` never returns one).
+            if e.is_nan() || e > w.1 {
+                *w = (w.0, e, x);
+            }
+        }
+    };
+    let mut state = seed | 1;
+    for j in 0..n {
+        // xorshift64*: cheap and full-period; the arguments need spread, not cryptography.
+        state ^= state >> 12;
+        state ^= state << 25;
+        state ^= state >> 27;
+        let r = state.wrapping_mul(0x2545_f491_4f6c_dd1d);
+        let unit = (r >> 11) as f64 / (1u64 << 53) as f64;
+        let x = match j % 3 {
+            0 => (unit - 0.5) * 16.0,
+            1 => {
+                let e = (r & 0x7ff) as f64 / 2047.0 * 120.0 - 60.0;
+                let sign = if r & 0x800 == 0 { 1.0 } else { -1.0 };
+                sign * (1.0 + unit) * e.exp2()
+            }
+            _ => f64::from_bits(r),
+        };
+        check(x);
+    }
+    let mut around = |centre: f64| {
+        let mut up = centre;
+        let mut down = centre;
+        for _ in 0..64 {
+            check(up);
+            check(-up);
+            check(down);
+            check(-down);
+            up = f64::from_bits(up.to_bits() + 1);
+            down = f64::from_bits(down.to_bits() - 1);
+        }
+    };
+    for k in 1..=652 {
+        around(k as f64 * std::f64::consts::FRAC_PI_2);
+    }
+    for b in ATAN_BREAK {
+        around(b);
+    }
+    around(std::f64::consts::FRAC_PI_4);
+    around(3.0 * std::f64::consts::FRAC_PI_4);
+    around(REDUCE_MAX);
+    around(ATAN_HUGE);
+    around(TINY);
+    worst.map(|(function, max_ulps, at)| WorstCase {
+        function,
+        max_ulps,
+        at,
+    })
+}
+
+#[cfg(test)]
+mod tests;

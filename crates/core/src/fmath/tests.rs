@@ -1,0 +1,91 @@
+use super::*;
+use num_dual::{Dual3_64, Dual64, DualNum, HyperDual64};
+use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
+
+#[test]
+fn within_two_ulps_of_libm_on_a_million_arguments_and_the_hard_cases() {
+    for w in accuracy(1_000_000, 7) {
+        assert!(
+            w.max_ulps <= 2.0,
+            "{}: {} ulp at {:e}",
+            w.function,
+            w.max_ulps,
+            w.at
+        );
+    }
+}
+
+#[test]
+fn special_values() {
+    assert_eq!(atan_f64(0.0).to_bits(), 0.0f64.to_bits());
+    assert_eq!(atan_f64(-0.0).to_bits(), (-0.0f64).to_bits());
+    assert_eq!(atan_f64(f64::INFINITY), FRAC_PI_2);
+    assert_eq!(atan_f64(f64::NEG_INFINITY), -FRAC_PI_2);
+    assert_eq!(atan_f64(1.0), FRAC_PI_4);
+    assert_eq!(atan_f64(1e300), FRAC_PI_2);
+    assert!(atan_f64(f64::NAN).is_nan());
+    assert_eq!(sin_f64(-0.0).to_bits(), (-0.0f64).to_bits());
+    assert_eq!(sin_cos_f64(-0.0).0.to_bits(), (-0.0f64).to_bits());
+    assert_eq!(cos_f64(0.0), 1.0);
+    for x in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+        assert!(sin_f64(x).is_nan() && cos_f64(x).is_nan());
+        let (s, c) = sin_cos_f64(x);
+        assert!(s.is_nan() && c.is_nan());
+    }
+    // Closed forms (rounded values of exact results).
+    assert!(ulps(sin_f64(PI / 6.0), 0.5) <= 1.0);
+    assert!(ulps(cos_f64(PI / 3.0), 0.5) <= 1.0);
+    assert!(ulps(atan_f64(3f64.sqrt()), PI / 3.0) <= 1.0);
+    // Machin-like: atan(1/2) + atan(1/3) = π/4 (1/3 rounded moves the sum by 0.1 ulp).
+    assert!(ulps(atan_f64(0.5) + atan_f64(1.0 / 3.0), FRAC_PI_4) <= 1.0);
+    // Outside the reduced range: the system libm itself.
+    assert_eq!(sin_f64(1e6), 1e6f64.sin());
+    assert_eq!(cos_f64(-3e9), (-3e9f64).cos());
+}
+
+/// The derivatives are those of num-dual's own functions (both exact formulas; they may differ
+/// by the rounding of the value they start from).
+#[test]
+fn dual_numbers_carry_exact_derivatives() {
+    let close = |a: f64, b: f64| (a - b).abs() <= 4e-16 * b.abs().max(1.0);
+    for x0 in [
+        -30.0, -2.0, -0.9, -0.3, 0.0, 0.2, 0.5, 0.7, 1.3, 2.0, 5.0, 800.0,
+    ] {
+        let x = Dual64::from_re(x0).derivative();
+        for (ours, theirs) in [
+            (atan(x), x.atan()),
+            (sin(x), x.sin()),
+            (cos(x), x.cos()),
+            (sin_cos(x).0, x.sin()),
+            (sin_cos(x).1, x.cos()),
+        ] {
+            assert!(
+                close(ours.re, theirs.re) && close(ours.eps, theirs.eps),
+                "{x0}"
+            );
+        }
+        let h = HyperDual64::from_re(x0).derivative1().derivative2();
+        for (ours, theirs) in [(atan(h), h.atan()), (sin(h), h.sin()), (cos(h), h.cos())] {
+            assert!(
+                close(ours.eps1, theirs.eps1) && close(ours.eps1eps2, theirs.eps1eps2),
+                "{x0}"
+            );
+        }
+        let t = Dual3_64::from_re(x0).derivative();
+        for (ours, theirs) in [(atan(t), t.atan()), (sin(t), t.sin()), (cos(t), t.cos())] {
+            assert!(
+                close(ours.v1, theirs.v1) && close(ours.v2, theirs.v2) && close(ours.v3, theirs.v3),
+                "{x0}: {ours:?} {theirs:?}"
+            );
+        }
+    }
+    // A composition: d/dx sin(2 atan x) = 2 cos(2 atan x)/(1 + x²), by the closed form
+    // sin(2 atan x) = 2x/(1 + x²).
+    for x0 in [-1.7, 0.3, 0.9, 4.0] {
+        let x = Dual64::from_re(x0).derivative();
+        let y = sin(atan(x) * 2.0);
+        let exact = (2.0 - 2.0 * x0 * x0) / ((1.0 + x0 * x0) * (1.0 + x0 * x0));
+        assert!((y.eps - exact).abs() <= 1e-15, "{x0}");
+        assert!((y.re - 2.0 * x0 / (1.0 + x0 * x0)).abs() <= 1e-15);
+    }
+}
