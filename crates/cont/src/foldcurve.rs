@@ -27,6 +27,7 @@ use num_dual::Dual;
 use serde::{Deserialize, Serialize};
 use skidpad_core::linalg::{dot, eigenvalues, norm, state_block, transpose, Eigenvalue, Lu};
 use skidpad_core::newton::solve_equilibrium;
+use skidpad_core::system::with_scratch;
 use skidpad_core::{Evaluator, Scalar, System};
 
 /// The Moore–Spence extended system of `M` for parameters `a` (a state here) and `b` (free).
@@ -58,18 +59,27 @@ impl<M: System> System for MooreSpence<M> {
     }
     fn rhs<S: Scalar>(&self, y: &[S], p: &[S], f: &mut [S]) {
         let n = self.system.n_states();
-        let mut pp: Vec<Dual<S>> = p.iter().map(|&v| Dual::from_re(v)).collect();
-        pp[self.pa] = Dual::from_re(y[2 * n]);
-        let xd: Vec<Dual<S>> = (0..n).map(|i| Dual::new(y[i], y[n + i])).collect();
-        let mut fd = vec![Dual::from_re(S::from(0.0)); n];
-        self.system.rhs(&xd, &pp, &mut fd);
-        let mut cv = S::from(-1.0);
-        for i in 0..n {
-            f[i] = fd[i].re;
-            f[n + i] = fd[i].eps;
-            cv += y[n + i] * self.c[i];
-        }
-        f[2 * n] = cv;
+        let zero = Dual::from_re(S::from(0.0));
+        // Three buffers (parameters, the state along `v`, its image) from one scratch slice.
+        with_scratch(p.len() + 2 * n, zero, |buf| {
+            let (pp, rest) = buf.split_at_mut(p.len());
+            let (xd, fd) = rest.split_at_mut(n);
+            for (d, &v) in pp.iter_mut().zip(p) {
+                *d = Dual::from_re(v);
+            }
+            pp[self.pa] = Dual::from_re(y[2 * n]);
+            for (i, d) in xd.iter_mut().enumerate() {
+                *d = Dual::new(y[i], y[n + i]);
+            }
+            self.system.rhs(xd, pp, fd);
+            let mut cv = S::from(-1.0);
+            for i in 0..n {
+                f[i] = fd[i].re;
+                f[n + i] = fd[i].eps;
+                cv += y[n + i] * self.c[i];
+            }
+            f[2 * n] = cv;
+        });
     }
     fn in_domain(&self, y: &[f64], p: &[f64]) -> bool {
         let n = self.system.n_states();
@@ -305,6 +315,7 @@ pub fn fold_curve_from<M: System + Clone>(
     let (y0, _) = solve_equilibrium(&ms, params, &y0, 1e-12, 50)?;
     let inner = ContinuationPar {
         detect_hopf: false,
+        eigenvalues: false,
         detect_bp: false,
         ..par.clone()
     };

@@ -16,6 +16,7 @@ use crate::palc::{ContError, ContinuationPar, Problem};
 use num_dual::Dual;
 use serde::{Deserialize, Serialize};
 use skidpad_core::newton::solve_equilibrium;
+use skidpad_core::system::with_scratch;
 use skidpad_core::{Scalar, System};
 
 /// The Hopf extended system of `M` for parameters `pa` (a state here) and `pb` (free).
@@ -51,24 +52,35 @@ impl<M: System> System for HopfSystem<M> {
     fn rhs<S: Scalar>(&self, y: &[S], p: &[S], f: &mut [S]) {
         let n = self.system.n_states();
         let omega = y[3 * n];
-        let mut pp: Vec<Dual<S>> = p.iter().map(|&v| Dual::from_re(v)).collect();
-        pp[self.pa] = Dual::from_re(y[3 * n + 1]);
-        let mut fr = vec![Dual::from_re(S::from(0.0)); n];
-        let mut fi = vec![Dual::from_re(S::from(0.0)); n];
-        let xr: Vec<Dual<S>> = (0..n).map(|i| Dual::new(y[i], y[n + i])).collect();
-        let xi: Vec<Dual<S>> = (0..n).map(|i| Dual::new(y[i], y[2 * n + i])).collect();
-        self.system.rhs(&xr, &pp, &mut fr);
-        self.system.rhs(&xi, &pp, &mut fi);
-        let (mut cr, mut ci) = (S::from(-1.0), S::from(0.0));
-        for i in 0..n {
-            f[i] = fr[i].re;
-            f[n + i] = fr[i].eps + omega * y[2 * n + i];
-            f[2 * n + i] = fi[i].eps - omega * y[n + i];
-            cr += y[n + i] * self.c[i];
-            ci += y[2 * n + i] * self.c[i];
-        }
-        f[3 * n] = cr;
-        f[3 * n + 1] = ci;
+        let zero = Dual::from_re(S::from(0.0));
+        // Five buffers (parameters, the state along Re v and Im v, their images) from one
+        // scratch slice.
+        with_scratch(p.len() + 4 * n, zero, |buf| {
+            let (pp, rest) = buf.split_at_mut(p.len());
+            let (xr, rest) = rest.split_at_mut(n);
+            let (xi, rest) = rest.split_at_mut(n);
+            let (fr, fi) = rest.split_at_mut(n);
+            for (d, &v) in pp.iter_mut().zip(p) {
+                *d = Dual::from_re(v);
+            }
+            pp[self.pa] = Dual::from_re(y[3 * n + 1]);
+            for i in 0..n {
+                xr[i] = Dual::new(y[i], y[n + i]);
+                xi[i] = Dual::new(y[i], y[2 * n + i]);
+            }
+            self.system.rhs(xr, pp, fr);
+            self.system.rhs(xi, pp, fi);
+            let (mut cr, mut ci) = (S::from(-1.0), S::from(0.0));
+            for i in 0..n {
+                f[i] = fr[i].re;
+                f[n + i] = fr[i].eps + omega * y[2 * n + i];
+                f[2 * n + i] = fi[i].eps - omega * y[n + i];
+                cr += y[n + i] * self.c[i];
+                ci += y[2 * n + i] * self.c[i];
+            }
+            f[3 * n] = cr;
+            f[3 * n + 1] = ci;
+        });
     }
     fn in_domain(&self, y: &[f64], p: &[f64]) -> bool {
         let n = self.system.n_states();
@@ -215,6 +227,7 @@ pub fn hopf_curve_within<M: System + Clone>(
     let (y0, _) = solve_equilibrium(&hs, params, &y0, 1e-12, 50)?;
     let inner = ContinuationPar {
         detect_hopf: false,
+        eigenvalues: false,
         detect_bp: false,
         ..par.clone()
     };

@@ -205,3 +205,18 @@ impl<'a, M: System> Evaluator<'a, M> {
         }
     }
 }
+
+/// Runs `f` on a scratch slice of `len` copies of `fill`: on the stack up to 32 entries, on
+/// the heap beyond. For wrappers of a [`System`] (extended systems, closed loops) that need
+/// per-evaluation buffers of dual numbers in `rhs`, where a heap allocation per call would
+/// cost more than a small model's evaluation.
+#[inline]
+pub fn with_scratch<T: Copy, R>(len: usize, fill: T, f: impl FnOnce(&mut [T]) -> R) -> R {
+    const STACK: usize = 32;
+    if len <= STACK {
+        let mut buf = [fill; STACK];
+        f(&mut buf[..len])
+    } else {
+        f(&mut vec![fill; len])
+    }
+}

@@ -160,8 +160,11 @@ impl<'a, M: System> Palc<'a, M> {
     /// `bp` is `det [F_z; τᵀ]`, the branch-point test, as returned by [`Palc::tangent`].
     fn analyse(&self, z: &[f64], tau: &[f64], bp: f64) -> Option<(Point, Tests)> {
         let n = self.n;
-        let a = state_block(&self.jac, n);
-        let eig = eigenvalues(&a, n)?;
+        let eig = if self.par.eigenvalues || self.par.detect_hopf {
+            eigenvalues(&state_block(&self.jac, n), n)?
+        } else {
+            Vec::new()
+        };
         let tests = Tests {
             lp: tau[n],
             hopf: hopf_test(&eig),
@@ -170,7 +173,7 @@ impl<'a, M: System> Palc<'a, M> {
         let pt = Point {
             param: z[n],
             state: z[..n].to_vec(),
-            stable: stable(&eig),
+            stable: !eig.is_empty() && stable(&eig),
             eigenvalues: eig,
             arclength: self.sign * self.arclength,
             label: None,

@@ -47,6 +47,16 @@ pub struct ContinuationPar {
     pub detect_hopf: bool,
     /// Detect and locate branch points.
     pub detect_bp: bool,
+    /// Compute every point's eigenvalues and stability (Hopf detection needs them and turns
+    /// them on). Off, points carry no eigenvalues and `stable` is `false`: for extended systems
+    /// (fold and Hopf curves) whose own spectrum means nothing and would cost a dense QR
+    /// iteration per point.
+    #[serde(default = "yes")]
+    pub eigenvalues: bool,
+}
+
+fn yes() -> bool {
+    true
 }
 
 impl Default for ContinuationPar {
@@ -66,6 +76,7 @@ impl Default for ContinuationPar {
             detect_lp: true,
             detect_hopf: true,
             detect_bp: true,
+            eigenvalues: true,
         }
     }
 }
