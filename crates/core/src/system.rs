@@ -1,7 +1,7 @@
 //! The problem interface: a parametrised vector field `x' = F(x, p)`, and exact derivatives of it
 //! by forward-mode automatic differentiation.
 
-use num_dual::{Dual64, DualNum, HyperDual64};
+use num_dual::{Dual64, DualNum, DualSVec64, HyperDual64};
 
 /// The scalar types a [`System`] is evaluated with: `f64`, and the dual numbers of `num-dual`
 /// that carry exact first and second derivatives.
@@ -146,9 +146,53 @@ impl<'a, M: System> Evaluator<'a, M> {
     }
 
     /// `F(z)` and the row-major `n × (n + 1)` Jacobian `∂F/∂(x, p)`, exact by dual numbers.
+    ///
+    /// Up to 16 columns in one sweep of vector dual numbers (every elementary function of the
+    /// model evaluated once, its derivative carried along all directions), beyond that one
+    /// sweep of [`Dual64`] per column.
     pub fn f_jac(&mut self, z: &[f64], f: &mut [f64], jac: &mut [f64]) {
-        let n = self.n;
         self.counts.jacobian_evals += 1;
+        // Three widths only (unused directions stay zero): each width is a monomorphised copy
+        // of the model's `rhs`.
+        match self.n + 1 {
+            0..=4 => self.f_jac_vector::<4>(z, f, jac),
+            5..=8 => self.f_jac_vector::<8>(z, f, jac),
+            9..=16 => self.f_jac_vector::<16>(z, f, jac),
+            _ => self.f_jac_sweeps(z, f, jac),
+        }
+    }
+
+    fn f_jac_vector<const N: usize>(&mut self, z: &[f64], f: &mut [f64], jac: &mut [f64]) {
+        let n = self.n;
+        let np = self.params.len();
+        let zero = DualSVec64::<N>::from_re(0.0);
+        with_scratch(2 * n + np, zero, |buf| {
+            let (x, rest) = buf.split_at_mut(n);
+            let (p, out) = rest.split_at_mut(np);
+            for (i, xi) in x.iter_mut().enumerate() {
+                *xi = DualSVec64::<N>::from_re(z[i]).derivative(i);
+            }
+            for (k, pk) in p.iter_mut().enumerate() {
+                *pk = if k == self.free {
+                    DualSVec64::<N>::from_re(z[n]).derivative(n)
+                } else {
+                    DualSVec64::<N>::from_re(self.params[k])
+                };
+            }
+            self.sys.rhs(x, p, out);
+            for (i, o) in out.iter().enumerate() {
+                f[i] = o.re;
+                let row = &mut jac[i * (n + 1)..(i + 1) * (n + 1)];
+                match &o.eps.0 {
+                    Some(d) => row.copy_from_slice(&d.as_slice()[..=n]),
+                    None => row.fill(0.0),
+                }
+            }
+        });
+    }
+
+    fn f_jac_sweeps(&mut self, z: &[f64], f: &mut [f64], jac: &mut [f64]) {
+        let n = self.n;
         for (k, pdk) in self.pd.iter_mut().enumerate() {
             *pdk = Dual64::from(if k == self.free { z[n] } else { self.params[k] });
         }
