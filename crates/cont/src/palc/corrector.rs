@@ -3,7 +3,7 @@
 
 use super::{Palc, Tests};
 use crate::branch::Point;
-use skidpad_core::linalg::{dot, norm, Lu};
+use skidpad_core::linalg::{norm, Lu};
 use skidpad_core::{Evaluator, System};
 
 impl<'a, M: System> Palc<'a, M> {
@@ -130,6 +130,10 @@ fn newton_on_hyperplane<M: System>(
     let m = n + 1;
     let mut y = guess.to_vec();
     let mut last_step = f64::INFINITY;
+    // One matrix, right-hand side and factorisation for all iterations.
+    let mut big = vec![0.0; m * m];
+    let mut rhs = vec![0.0; m];
+    let mut lu: Option<Lu> = None;
     for it in 0..=max_iter {
         ev.f_jac(&y, f, jac);
         let res = norm(f);
@@ -143,19 +147,30 @@ fn newton_on_hyperplane<M: System>(
         if it == max_iter {
             return None;
         }
-        let mut big = vec![0.0; m * m];
         big[..n * m].copy_from_slice(jac);
         big[n * m..].copy_from_slice(normal);
-        let mut rhs = f.to_vec();
-        let diff: Vec<f64> = y.iter().zip(anchor).map(|(a, b)| a - b).collect();
-        rhs.push(dot(normal, &diff) - s);
-        let Some(delta) = Lu::new(big, m).solve(&rhs) else {
-            return (res <= tol && rhs[n].abs() <= tol * scale).then_some((y, it));
+        let lu = match &mut lu {
+            Some(lu) => {
+                lu.refactor(&big, m);
+                lu
+            }
+            None => lu.insert(Lu::new(big.clone(), m)),
         };
-        for (yi, di) in y.iter_mut().zip(&delta) {
+        rhs[..n].copy_from_slice(f);
+        rhs[n] = normal
+            .iter()
+            .zip(y.iter().zip(anchor))
+            .map(|(t, (a, b))| t * (a - b))
+            .sum::<f64>()
+            - s;
+        let hyperplane = rhs[n];
+        if !lu.solve_in_place(&mut rhs) {
+            return (res <= tol && hyperplane.abs() <= tol * scale).then_some((y, it));
+        }
+        for (yi, di) in y.iter_mut().zip(&rhs) {
             *yi -= di;
         }
-        last_step = norm(&delta);
+        last_step = norm(&rhs);
     }
     None
 }
