@@ -116,7 +116,7 @@ fn atan_poly(u: f64) -> f64 {
 }
 
 /// `atan(x)` for `f64`, within 1 ulp of the system libm (see the module docs).
-#[inline]
+#[inline(always)]
 pub fn atan_f64(x: f64) -> f64 {
     let a = x.abs();
     let r = if a < ATAN_BREAK[0] {
@@ -199,7 +199,7 @@ fn flip(v: f64, k: i64) -> f64 {
 }
 
 /// `sin(x)` for `f64`, within 1 ulp of the system libm.
-#[inline]
+#[inline(always)]
 pub fn sin_f64(x: f64) -> f64 {
     let a = x.abs();
     if a <= std::f64::consts::FRAC_PI_4 {
@@ -221,7 +221,7 @@ pub fn sin_f64(x: f64) -> f64 {
 }
 
 /// `cos(x)` for `f64`, within 1 ulp of the system libm.
-#[inline]
+#[inline(always)]
 pub fn cos_f64(x: f64) -> f64 {
     let a = x.abs();
     if a <= std::f64::consts::FRAC_PI_4 {
@@ -240,7 +240,7 @@ pub fn cos_f64(x: f64) -> f64 {
 }
 
 /// `(sin x, cos x)` for `f64`, each within 1 ulp of the system libm.
-#[inline]
+#[inline(always)]
 pub fn sin_cos_f64(x: f64) -> (f64, f64) {
     let a = x.abs();
     if a <= std::f64::consts::FRAC_PI_4 {

@@ -77,7 +77,7 @@ impl MagicFormula {
     }
 
     /// Lateral force at slip angle `alpha` \[rad\] with friction scale `mu` (multiplies `D`).
-    #[inline]
+    #[inline(always)]
     pub fn force<S: DualNum<Primitive = f64> + Copy>(&self, alpha: S, mu: S) -> S {
         let ba = alpha * self.b;
         let inner = ba * (1.0 - self.e) + fmath::atan(ba) * self.e;
@@ -175,7 +175,7 @@ impl AxleTyre {
 
     /// Lateral axle force at slip angle `alpha` \[rad\], friction scale `mu` and static axle
     /// load `axle_load` \[N\] (unused by [`AxleTyre::Formula`]).
-    #[inline]
+    #[inline(always)]
     pub fn force<S: DualNum<Primitive = f64> + Copy>(&self, alpha: S, mu: S, axle_load: f64) -> S {
         match self {
             AxleTyre::Formula(mf) => mf.force(alpha, mu),
