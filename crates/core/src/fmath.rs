@@ -279,7 +279,7 @@ fn taylor<S: Scalar>(x: S, value: f64, derivs: impl FnOnce(u32) -> [f64; 3]) -> 
 }
 
 /// `atan(x)` for any [`Scalar`]: [`atan_f64`] with exact derivatives.
-#[inline]
+#[inline(always)]
 pub fn atan<S: Scalar>(x: S) -> S {
     if S::NDERIV > 3 {
         return x.atan();
@@ -296,7 +296,7 @@ pub fn atan<S: Scalar>(x: S) -> S {
 }
 
 /// `sin(x)` for any [`Scalar`]: [`sin_f64`] with exact derivatives.
-#[inline]
+#[inline(always)]
 pub fn sin<S: Scalar>(x: S) -> S {
     if S::NDERIV > 3 {
         return x.sin();
@@ -310,7 +310,7 @@ pub fn sin<S: Scalar>(x: S) -> S {
 }
 
 /// `cos(x)` for any [`Scalar`]: [`cos_f64`] with exact derivatives.
-#[inline]
+#[inline(always)]
 pub fn cos<S: Scalar>(x: S) -> S {
     if S::NDERIV > 3 {
         return x.cos();
@@ -324,7 +324,7 @@ pub fn cos<S: Scalar>(x: S) -> S {
 }
 
 /// `(sin x, cos x)` for any [`Scalar`]: [`sin_cos_f64`] with exact derivatives.
-#[inline]
+#[inline(always)]
 pub fn sin_cos<S: Scalar>(x: S) -> (S, S) {
     if S::NDERIV > 3 {
         return x.sin_cos();
