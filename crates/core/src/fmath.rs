@@ -15,7 +15,9 @@
 //!
 //! - `atan`: `atan(x) = atan(c) + atan((x − c)/(1 + c x))` with `c ∈ {0, ½, 1, 3/2, ∞}` by the
 //!   size of `|x|` (the numerator is exact there by Sterbenz's lemma), `atan(c)` as a sum of two
-//!   doubles, then `u + u³ Q(u²)` with `Q` of degree 10 on `|u| ≤ 7/16`.
+//!   doubles, then `u + u³ Q(u²)` with `Q` of degree 10 on `|u| ≤ 7/16`. `atan_ratio(y, x)`
+//!   is `atan(y/x)` for `x > 0` with the same reduction applied to the pair, so that its one
+//!   division is the only one (`(y − c x)/(x + c y)`).
 //! - `sin`/`cos`: `x = k π/2 + r` with `|r| ≤ π/4`, `r` carried as two doubles (π/2 in three
 //!   parts, the first two of 42 bits so that `k·P₁` and `k·P₂` are exact for `|x| ≤ 1024`);
 //!   `sin r = r + r³ S(r²)` (`S` of degree 6), `cos r = 1 − r²/2 + r⁴ C(r²)` (`C` of degree 5).
@@ -278,6 +280,17 @@ fn taylor<S: Scalar>(x: S, value: f64, derivs: impl FnOnce(u32) -> [f64; 3]) -> 
     out
 }
 
+/// `atan′`, `atan″`, `atan‴` at `x0` (the first only for `order` 1).
+#[inline(always)]
+fn atan_derivatives(x0: f64, order: u32) -> [f64; 3] {
+    let w = 1.0 / (1.0 + x0 * x0);
+    if order == 1 {
+        return [w, 0.0, 0.0];
+    }
+    let w2 = w * w;
+    [w, -2.0 * x0 * w2, (6.0 * x0 * x0 - 2.0) * w2 * w]
+}
+
 /// `atan(x)` for any [`Scalar`]: [`atan_f64`] with exact derivatives.
 #[inline(always)]
 pub fn atan<S: Scalar>(x: S) -> S {
@@ -285,13 +298,55 @@ pub fn atan<S: Scalar>(x: S) -> S {
         return x.atan();
     }
     let x0 = x.re();
-    taylor(x, atan_f64(x0), |order| {
-        let w = 1.0 / (1.0 + x0 * x0);
-        if order == 1 {
-            return [w, 0.0, 0.0];
-        }
-        let w2 = w * w;
-        [w, -2.0 * x0 * w2, (6.0 * x0 * x0 - 2.0) * w2 * w]
+    taylor(x, atan_f64(x0), |order| atan_derivatives(x0, order))
+}
+
+/// `atan(y/x)` for `x > 0` (where it equals `atan2(y, x)`), for `f64`: the quotient is never
+/// formed, so the reduction's one division is the only one (a slip angle's `atan(tan β + …)`
+/// written as a ratio saves two divisions on its critical path). For `x ≤ 0`, non-finite or
+/// huge (> 2¹⁰⁰⁰) arguments, [`atan_f64`] of the quotient.
+#[inline(always)]
+pub fn atan_ratio_f64(y: f64, x: f64) -> f64 {
+    // Beyond 2^1000 the products c·x, c·a below could overflow.
+    const BIG: f64 = 1.0715086071862673e301;
+    if !(x > 0.0 && x < BIG && y.abs() < BIG) {
+        return atan_f64(y / x);
+    }
+    let a = y.abs();
+    let r = if a < ATAN_BREAK[0] * x {
+        let u = a / x;
+        u + atan_poly(u)
+    } else {
+        let i = 1
+            + usize::from(a >= ATAN_BREAK[1] * x)
+            + usize::from(a >= ATAN_BREAK[2] * x)
+            + usize::from(a >= ATAN_BREAK[3] * x);
+        // a − c·x is exact for c = ½ and 1 (Sterbenz: a within [c x/2, 2 c x] there).
+        let (num, den) = if i == 4 {
+            (-x, a)
+        } else {
+            (a - ATAN_CENTRE[i] * x, x + ATAN_CENTRE[i] * a)
+        };
+        let u = num / den;
+        ATAN_HI[i] + (u + (ATAN_LO[i] + atan_poly(u)))
+    };
+    r.copysign(y)
+}
+
+/// `atan(y/x)` for `x > 0`, for any [`Scalar`]: [`atan_ratio_f64`] with the exact derivatives
+/// of `atan(y/x)`.
+#[inline(always)]
+pub fn atan_ratio<S: Scalar>(y: S, x: S) -> S {
+    if S::NDERIV == 0 {
+        return S::from(atan_ratio_f64(y.re(), x.re()));
+    }
+    if S::NDERIV > 3 {
+        return (y / x).atan();
+    }
+    let q = y / x;
+    let q0 = q.re();
+    taylor(q, atan_ratio_f64(y.re(), x.re()), |order| {
+        atan_derivatives(q0, order)
     })
 }
 
@@ -351,7 +406,7 @@ pub fn ulps(a: f64, reference: f64) -> f64 {
 /// The largest error of one function found by [`accuracy`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct WorstCase {
-    /// Its name (`atan`, `sin`, `cos`, `sin_cos`).
+    /// Its name (`atan`, `sin`, `cos`, `sin_cos`, `atan_ratio`).
     pub function: &'static str,
     /// The largest distance from the system libm, in ulps of libm's value.
     pub max_ulps: f64,
@@ -360,26 +415,31 @@ pub struct WorstCase {
 }
 
 /// How far these functions are from the system libm: the largest distance in ulps
-/// ([`ulps`]) of `atan`, `sin`, `cos` and both halves of `sin_cos`, over `n` arguments drawn
+/// ([`ulps`]) of `atan`, `sin`, `cos`, both halves of `sin_cos` and `atan_ratio` (against
+/// `atan2`, with a denominator log-uniform over `2^−32 … 2^32`, 1 in the hard cases), over `n`
+/// arguments drawn
 /// from `seed` (a third uniform on `[−8, 8]`, a third log-uniform in magnitude over
 /// `2^−60 … 2^60`, a third random bit patterns: subnormals, infinities, NaNs, huge values), then
 /// the hard cases: the doubles next to `k π/2` for `|k| ≤ 652` (the reduction's cancellation)
 /// and next to every break point (`7/16, 11/16, 19/16, 39/16, π/4, 3π/4, 1024`), each with
 /// 64 neighbours on either side.
-pub fn accuracy(n: u64, seed: u64) -> [WorstCase; 4] {
+pub fn accuracy(n: u64, seed: u64) -> [WorstCase; 5] {
     let mut worst = [
         ("atan", 0.0, 0.0),
         ("sin", 0.0, 0.0),
         ("cos", 0.0, 0.0),
         ("sin_cos", 0.0, 0.0),
+        ("atan_ratio", 0.0, 0.0),
     ];
-    let mut check = |x: f64| {
+    // `w > 0` is the denominator of `atan_ratio(x, w)`, checked against libm's `atan2`.
+    let mut check = |x: f64, w: f64| {
         let (s, c) = sin_cos_f64(x);
         let errs = [
             ulps(atan_f64(x), x.atan()),
             ulps(sin_f64(x), x.sin()),
             ulps(cos_f64(x), x.cos()),
             ulps(s, x.sin()).max(ulps(c, x.cos())),
+            ulps(atan_ratio_f64(x, w), x.atan2(w)),
         ];
         for (w, e) in worst.iter_mut().zip(errs) {
             // A NaN distance is recorded too (`ulps` never returns one).
@@ -405,16 +465,20 @@ pub fn accuracy(n: u64, seed: u64) -> [WorstCase; 4] {
             }
             _ => f64::from_bits(r),
         };
-        check(x);
+        // The denominator: log-uniform over 2^−32 … 2^32 from the other bits.
+        let r2 = r.rotate_left(29);
+        let w =
+            (1.0 + (r2 >> 12) as f64 / (1u64 << 52) as f64) * ((r2 & 0x3f) as f64 - 32.0).exp2();
+        check(x, w);
     }
     let mut around = |centre: f64| {
         let mut up = centre;
         let mut down = centre;
         for _ in 0..64 {
-            check(up);
-            check(-up);
-            check(down);
-            check(-down);
+            check(up, 1.0);
+            check(-up, 1.0);
+            check(down, 1.0);
+            check(-down, 1.0);
             up = f64::from_bits(up.to_bits() + 1);
             down = f64::from_bits(down.to_bits() - 1);
         }

@@ -154,12 +154,13 @@ impl SingleTrack {
         let veh = &self.car.vehicle;
         match self.slip {
             Slip::Exact => {
+                // atan(tan β ± a r/(V cos β)) = atan((sin β ± a r/V)/cos β): one division per
+                // slip angle (inside the ratio's reduction) instead of three on the chain.
                 let (sb, cb) = fmath::sin_cos(beta);
-                let tb = sb / cb;
-                let rv = r / (v * cb);
+                let rv = r / v;
                 (
-                    delta - fmath::atan(tb + rv * veh.a_f),
-                    -fmath::atan(tb - rv * veh.a_r),
+                    delta - fmath::atan_ratio(sb + rv * veh.a_f, cb),
+                    -fmath::atan_ratio(sb - rv * veh.a_r, cb),
                     cb,
                 )
             }

@@ -79,6 +79,38 @@ fn dual_numbers_carry_exact_derivatives() {
             );
         }
     }
+    // atan_ratio: the derivatives of atan(y/x) in both arguments, against num-dual's
+    // composition, and the value against the quotient's.
+    for (y0, x0) in [
+        (0.3, 1.0),
+        (-2.5, 0.4),
+        (7.0, 0.99),
+        (0.01, 0.2),
+        (-0.7, 1e-3),
+    ] {
+        let (y, x) = (Dual64::from_re(y0).derivative(), Dual64::from_re(x0));
+        let (ours, theirs) = (atan_ratio(y, x), (y / x).atan());
+        assert!(
+            close(ours.re, theirs.re) && close(ours.eps, theirs.eps),
+            "{y0} {x0}"
+        );
+        let (y, x) = (Dual64::from_re(y0), Dual64::from_re(x0).derivative());
+        let (ours, theirs) = (atan_ratio(y, x), (y / x).atan());
+        assert!(
+            close(ours.re, theirs.re) && close(ours.eps, theirs.eps),
+            "{y0} {x0}"
+        );
+        let h = HyperDual64::from_re(y0).derivative1().derivative2();
+        let hx = HyperDual64::from_re(x0);
+        let (ours, theirs) = (atan_ratio(h, hx), (h / hx).atan());
+        assert!(close(ours.eps1eps2, theirs.eps1eps2), "{y0} {x0}");
+        assert!(ulps(atan_ratio_f64(y0, x0), y0.atan2(x0)) <= 1.0);
+    }
+    // x ≤ 0, infinities and NaN take the quotient.
+    assert_eq!(atan_ratio_f64(1.0, -2.0), atan_f64(-0.5));
+    assert_eq!(atan_ratio_f64(f64::INFINITY, 1.0), FRAC_PI_2);
+    assert!(atan_ratio_f64(f64::NAN, 1.0).is_nan() && atan_ratio_f64(1.0, f64::NAN).is_nan());
+    assert_eq!(atan_ratio_f64(1e305, 1e305), FRAC_PI_4);
     // A composition: d/dx sin(2 atan x) = 2 cos(2 atan x)/(1 + x²), by the closed form
     // sin(2 atan x) = 2x/(1 + x²).
     for x0 in [-1.7, 0.3, 0.9, 4.0] {
