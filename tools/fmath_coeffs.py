@@ -78,7 +78,7 @@ def cos_whole(u, c):
 
 if __name__ == "__main__":
     import sys
-    degs = [int(a) for a in sys.argv[1:4]] if len(sys.argv) > 3 else [10, 6, 6]
+    degs = [int(a) for a in sys.argv[1:4]] if len(sys.argv) > 3 else [10, 6, 5]
     report("atan", q_atan, mp.mpf(7) / 16, degs[0], atan_whole)
     report("sin", s_sin, mp.pi / 4, degs[1], sin_whole)
     report("cos", c_cos, mp.pi / 4, degs[2], cos_whole)

@@ -1,6 +1,6 @@
-//! Elementary functions for right-hand sides: `atan`, `sin`, `cos`, `sin_cos`, within one unit
-//! in the last place of the system libm, inlined, and generic over [`Scalar`] with exact
-//! derivatives.
+//! Elementary functions for right-hand sides: `atan`, `sin`, `cos`, `sin_cos`, `atan_ratio`,
+//! within one unit in the last place of the system libm on every argument measured, inlined, and
+//! generic over [`Scalar`] with exact derivatives.
 //!
 //! The single-track car's right-hand side is a chain of six `atan` and three `sin`/`cos`
 //! (slip angle → Magic Formula's inner and outer `atan` → `sin`), so its cost is the latency
@@ -26,8 +26,10 @@
 //! 60-digit arithmetic; it prints the fits' own errors, below 0.2 ulp). The functions' error
 //! against the system libm is measured over 10⁸ arguments (uniform, log-uniform over 2^±60,
 //! random bit patterns, and the hard cases: doubles next to multiples of π/2 and next to the
-//! reduction's break points) by `cargo run --release -p skidpad-core --example fmath_ulps`,
-//! which fails above 2 ulp; the unit tests check 10⁶ of them and the special values.
+//! reduction's break points, tiny and subnormal denominators of `atan_ratio`) by `cargo run
+//! --release -p skidpad-core --example fmath_ulps`: at most 1.000 ulp. It fails above 2 ulp (the
+//! bound promised; `ulps` measures in the spacing above the reference, so one unit may be two
+//! just below a power of two); the unit tests check 10⁶ of them and the special values.
 //!
 //! For a dual number `x = x₀ + d` the functions return the truncated Taylor series
 //! `f(x₀) + f′(x₀) d + f″(x₀) d²/2 + f‴(x₀) d³/6` (as many terms as the type carries
@@ -100,7 +102,8 @@ const P2: f64 = 2.8960739716218175e-13;
 const P3: f64 = 1.6446256936324258e-26;
 /// The reduction is exact up to here (`|k| < 2¹¹`); beyond it the system libm is called.
 const REDUCE_MAX: f64 = 1024.0;
-/// Below this `sin x = x` and `cos x = 1` to rounding.
+/// Below this `sin x = x` to rounding (`x²/6` under half an ulp; `cos x` is not 1 yet above
+/// 2^−26.5).
 const TINY: f64 = 1.4901161193847656e-8; // 2^-26
 
 #[inline(always)]
@@ -124,7 +127,7 @@ pub fn atan_f64(x: f64) -> f64 {
     let r = if a < ATAN_BREAK[0] {
         a + atan_poly(a)
     } else {
-        // NaN fails every comparison above and below, so it takes the fast path and stays NaN.
+        // NaN fails every comparison, so it lands here with i = 1 and stays NaN.
         let i = 1
             + usize::from(a >= ATAN_BREAK[1])
             + usize::from(a >= ATAN_BREAK[2])
@@ -247,7 +250,7 @@ pub fn sin_cos_f64(x: f64) -> (f64, f64) {
     let a = x.abs();
     if a <= std::f64::consts::FRAC_PI_4 {
         if a < TINY {
-            return (x, 1.0);
+            return (x, cos_kernel(x, 0.0));
         }
         return (sin_kernel(x, 0.0), cos_kernel(x, 0.0));
     }
@@ -303,13 +306,15 @@ pub fn atan<S: Scalar>(x: S) -> S {
 
 /// `atan(y/x)` for `x > 0` (where it equals `atan2(y, x)`), for `f64`: the quotient is never
 /// formed, so the reduction's one division is the only one (a slip angle's `atan(tan β + …)`
-/// written as a ratio saves two divisions on its critical path). For `x ≤ 0`, non-finite or
-/// huge (> 2¹⁰⁰⁰) arguments, [`atan_f64`] of the quotient.
+/// written as a ratio saves two divisions on its critical path). For `x ≤ 2⁻¹⁰⁰⁰` (`x ≤ 0`
+/// included), non-finite or huge (≥ 2¹⁰⁰⁰) arguments, [`atan_f64`] of the quotient.
 #[inline(always)]
 pub fn atan_ratio_f64(y: f64, x: f64) -> f64 {
-    // Beyond 2^1000 the products c·x, c·a below could overflow.
+    // Beyond 2^1000 the products c·x, c·a below could overflow; below 2^−1000 they are
+    // rounded (subnormal), which would break the interval choice and the exact numerators.
     const BIG: f64 = 1.0715086071862673e301;
-    if !(x > 0.0 && x < BIG && y.abs() < BIG) {
+    const SMALL: f64 = 9.332636185032189e-302;
+    if !(x > SMALL && x < BIG && y.abs() < BIG) {
         return atan_f64(y / x);
     }
     let a = y.abs();
@@ -419,10 +424,11 @@ pub struct WorstCase {
 /// `atan2`, with a denominator log-uniform over `2^−32 … 2^32`, 1 in the hard cases), over `n`
 /// arguments drawn
 /// from `seed` (a third uniform on `[−8, 8]`, a third log-uniform in magnitude over
-/// `2^−60 … 2^60`, a third random bit patterns: subnormals, infinities, NaNs, huge values), then
-/// the hard cases: the doubles next to `k π/2` for `|k| ≤ 652` (the reduction's cancellation)
+/// `2^−60 … 2^60`, a third random bit patterns: subnormals, NaNs, huge values — infinities only
+/// by chance, the unit tests check them), then
+/// the hard cases: the doubles next to `k π/2` for `|k| ≤ 651` (the reduction's cancellation)
 /// and next to every break point (`7/16, 11/16, 19/16, 39/16, π/4, 3π/4, 1024`), each with
-/// 64 neighbours on either side.
+/// 64 neighbours on either side, and `atan_ratio` with tiny and subnormal denominators.
 pub fn accuracy(n: u64, seed: u64) -> [WorstCase; 5] {
     let mut worst = [
         ("atan", 0.0, 0.0),
@@ -483,7 +489,7 @@ pub fn accuracy(n: u64, seed: u64) -> [WorstCase; 5] {
             down = f64::from_bits(down.to_bits() - 1);
         }
     };
-    for k in 1..=652 {
+    for k in 1..=651 {
         around(k as f64 * std::f64::consts::FRAC_PI_2);
     }
     for b in ATAN_BREAK {
@@ -494,6 +500,20 @@ pub fn accuracy(n: u64, seed: u64) -> [WorstCase; 5] {
     around(REDUCE_MAX);
     around(ATAN_HUGE);
     around(TINY);
+    for w in [
+        5e-324,
+        1.5e-323,
+        1e-310,
+        2.3176402507502367e-308,
+        9.5e-302,
+        1e-300,
+        3e-200,
+    ] {
+        for m in [0.0, 0.3, 0.5, 0.7, 1.0, 1.3, 1.6, 2.0, 3.0, 100.0, 1e10] {
+            check(m * w, w);
+            check(-m * w, w);
+        }
+    }
     worst.map(|(function, max_ulps, at)| WorstCase {
         function,
         max_ulps,

@@ -111,6 +111,22 @@ fn dual_numbers_carry_exact_derivatives() {
     assert_eq!(atan_ratio_f64(f64::INFINITY, 1.0), FRAC_PI_2);
     assert!(atan_ratio_f64(f64::NAN, 1.0).is_nan() && atan_ratio_f64(1.0, f64::NAN).is_nan());
     assert_eq!(atan_ratio_f64(1e305, 1e305), FRAC_PI_4);
+    // Subnormal and tiny denominators (found by review: products c·x are rounded there).
+    for (y, x) in [
+        (0.0, 5e-324),
+        (5e-324, 5e-324),
+        (5e-324, 1.5e-323),
+        (1.163378232725171e-308, 2.3176402507502367e-308),
+    ] {
+        assert!(
+            ulps(atan_ratio_f64(y, x), f64::atan2(y, x)) <= 1.0,
+            "{y} {x}"
+        );
+    }
+    // cos just below the sin shortcut's threshold is not 1 (1 − x²/2 rounds below it).
+    let x = 1.2e-8;
+    assert_eq!(sin_cos_f64(x).1, x.cos());
+    assert_eq!(sin_cos_f64(x).1, cos_f64(x));
     // A composition: d/dx sin(2 atan x) = 2 cos(2 atan x)/(1 + x²), by the closed form
     // sin(2 atan x) = 2x/(1 + x²).
     for x0 in [-1.7, 0.3, 0.9, 4.0] {
