@@ -1165,6 +1165,13 @@ impl<'a, M: System> Engine<'a, M> {
         }
     }
 
+    /// A rejected step: counted and halved; the stop once the step falls below `ds_min`.
+    fn reject(&mut self, ds: &mut f64, param: f64) -> Option<CycleStop> {
+        self.stats.rejected_steps += 1;
+        *ds *= 0.5;
+        (*ds < self.opts.ds_min).then_some(CycleStop::StepSizeTooSmall { param, ds: *ds })
+    }
+
     /// The L2 norm of an orbit's deviation from its mean: its size.
     fn amplitude(&self, u: &Unknowns) -> f64 {
         let n = self.co.n;
@@ -1210,18 +1217,8 @@ impl<'a, M: System> Engine<'a, M> {
             let c = match self.step(&st, ds) {
                 Ok(c) if self.co.inner(&c.tau, &st.tau) >= self.opts.max_angle.cos() => c,
                 Ok(_) | Err(Failure::NotConverged) => {
-                    self.stats.rejected_steps += 1;
-                    ds *= 0.5;
-                    if ds < self.opts.ds_min {
-                        return (
-                            points,
-                            orbits,
-                            special,
-                            CycleStop::StepSizeTooSmall {
-                                param: st.u.param,
-                                ds,
-                            },
-                        );
+                    if let Some(stop) = self.reject(&mut ds, st.u.param) {
+                        return (points, orbits, special, stop);
                     }
                     continue;
                 }
@@ -1288,18 +1285,8 @@ impl<'a, M: System> Engine<'a, M> {
                         CycleStop::Collapsed { param: st.u.param },
                     );
                 }
-                self.stats.rejected_steps += 1;
-                ds *= 0.5;
-                if ds < self.opts.ds_min {
-                    return (
-                        points,
-                        orbits,
-                        special,
-                        CycleStop::StepSizeTooSmall {
-                            param: st.u.param,
-                            ds,
-                        },
-                    );
+                if let Some(stop) = self.reject(&mut ds, st.u.param) {
+                    return (points, orbits, special, stop);
                 }
                 continue;
             }
