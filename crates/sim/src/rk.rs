@@ -104,25 +104,37 @@ impl Stepper {
             (dny / dnf).sqrt() * 0.01
         };
         h = h.min(h_max);
-        for i in 0..n {
-            self.ynew[i] = self.y[i] + dir * h * self.k[i];
-        }
         let mut f1 = vec![0.0; n];
-        f(self.t + dir * h, &self.ynew, &mut f1);
-        self.rhs_evals += 1;
-        let mut der2 = 0.0;
-        for i in 0..n {
-            let sk = self.atol + self.rtol * self.y[i].abs();
-            der2 += ((f1[i] - self.k[i]) / sk).powi(2);
+        // Hairer's guess caps the step at 100 times its explicit-Euler probe. From a state at
+        // rest (y = 0, the usual start of a manoeuvre) the probe is 1e-6 and the cap binds:
+        // the first steps then crawl up from 1e-4 by the growth limit (three steps, 36
+        // evaluations of DOP853, to reach 0.04 s). While the cap binds, probe again at the
+        // capped step (one evaluation each, at most three more).
+        for probe in 0..4 {
+            for i in 0..n {
+                self.ynew[i] = self.y[i] + dir * h * self.k[i];
+            }
+            f(self.t + dir * h, &self.ynew, &mut f1);
+            self.rhs_evals += 1;
+            let mut der2 = 0.0;
+            for i in 0..n {
+                let sk = self.atol + self.rtol * self.y[i].abs();
+                der2 += ((f1[i] - self.k[i]) / sk).powi(2);
+            }
+            let der2 = der2.sqrt() / h;
+            let der12 = der2.max(dnf.sqrt());
+            let h1 = if der12 <= 1e-15 {
+                (1e-6_f64).max(h * 1e-3)
+            } else {
+                (0.01 / der12).powf(1.0 / order)
+            };
+            let next = (100.0 * h).min(h1).min(h_max);
+            if probe == 3 || next < 100.0 * h || !next.is_finite() {
+                return next;
+            }
+            h = next;
         }
-        let der2 = der2.sqrt() / h;
-        let der12 = der2.max(dnf.sqrt());
-        let h1 = if der12 <= 1e-15 {
-            (1e-6_f64).max(h * 1e-3)
-        } else {
-            (0.01 / der12).powf(1.0 / order)
-        };
-        (100.0 * h).min(h1).min(h_max)
+        h
     }
 
     /// Attempts one step of size `self.h` (signed). On acceptance, advances `t`, `y` and

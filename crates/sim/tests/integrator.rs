@@ -289,3 +289,51 @@ fn the_public_stepper_lands_on_stop_times_and_interpolates_the_exact_solution() 
     assert_eq!(tr.final_state(), s.y());
     assert_eq!(tr.stats.rhs_evals, s.stats().rhs_evals);
 }
+
+/// x' = v, v' = 1 − x from rest: x = 1 − cos t, v = sin t.
+struct Forced;
+impl System for Forced {
+    fn n_states(&self) -> usize {
+        2
+    }
+    fn n_params(&self) -> usize {
+        0
+    }
+    fn state_names(&self) -> Vec<String> {
+        vec!["x".into(), "v".into()]
+    }
+    fn param_names(&self) -> Vec<String> {
+        Vec::new()
+    }
+    fn rhs<S: Scalar>(&self, x: &[S], _p: &[S], f: &mut [S]) {
+        f[0] = x[1];
+        f[1] = S::one() - x[0];
+    }
+}
+
+/// From a state at rest (y = 0, as every manoeuvre starts) Hairer's initial guess is capped
+/// at 100 times a 1e-6 probe; the probe is repeated while the cap binds, so the first step is
+/// not 1e-4 followed by steps growing tenfold. The first step (t of the first output sample
+/// after 0 with `Output::Steps`) and the accuracy against the closed form are both checked.
+#[test]
+fn a_start_from_rest_takes_a_full_first_step() {
+    for method in [Method::Dopri5, Method::Dop853] {
+        let tr = simulate(
+            &Forced,
+            &Constant(Vec::new()),
+            &[0.0, 0.0],
+            0.0,
+            2.0 * std::f64::consts::PI,
+            &opts(method, 1e-8, Output::Steps),
+            &[],
+        )
+        .unwrap();
+        assert_eq!(tr.status, Status::Completed);
+        let first = tr.t[1];
+        assert!(first > 1e-3, "{method:?}: first step {first:e}");
+        for (t, y) in tr.t.iter().zip(&tr.y) {
+            let e = (y[0] - (1.0 - t.cos())).abs().max((y[1] - t.sin()).abs());
+            assert!(e < 1e-7, "{method:?}: error {e:e} at t = {t}");
+        }
+    }
+}
