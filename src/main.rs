@@ -107,6 +107,10 @@ fn start_pool() -> Result<(), cli::CliError> {
 
 fn main() -> ExitCode {
     install_panic_hook();
+    if let Some(why) = skidpad_core::fmath::unsupported_processor() {
+        cli::note(&format!("error: {why}"));
+        return ExitCode::from(1);
+    }
     let cli = match Cli::try_parse() {
         Ok(c) => c,
         Err(e) => {

@@ -1028,6 +1028,9 @@ fn version() -> &'static str {
 
 #[pymodule]
 fn _skidpad(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    if let Some(why) = skidpad_core::fmath::unsupported_processor() {
+        return Err(pyo3::exceptions::PyImportError::new_err(why));
+    }
     m.add_class::<PyCar>()?;
     m.add_function(wrap_pyfunction!(continuation, m)?)?;
     m.add_function(wrap_pyfunction!(continuation_json, m)?)?;

@@ -107,17 +107,34 @@ const REDUCE_MAX: f64 = 1024.0;
 const TINY: f64 = 1.4901161193847656e-8; // 2^-26
 
 #[inline(always)]
-fn atan_poly(u: f64) -> f64 {
+fn atan_poly(u: f64) -> (f64, f64) {
     let z = u * u;
     let z2 = z * z;
     let z4 = z2 * z2;
     let z8 = z4 * z4;
     let c = &ATAN_Q;
-    let q0 = (c[0] + c[1] * z) + (c[2] + c[3] * z) * z2;
-    let q1 = (c[4] + c[5] * z) + (c[6] + c[7] * z) * z2;
-    let q2 = (c[8] + c[9] * z) + c[10] * z2;
-    let q = (q0 + q1 * z4) + q2 * z8;
-    u * z * q
+    let q0 = fma(fma(c[3], z, c[2]), z2, fma(c[1], z, c[0]));
+    let q1 = fma(fma(c[7], z, c[6]), z2, fma(c[5], z, c[4]));
+    let q2 = fma(c[10], z2, fma(c[9], z, c[8]));
+    let q = fma(q2, z8, fma(q1, z4, q0));
+    (u * z, q)
+}
+
+/// `a·b + c`: fused, with one rounding, where the build targets FMA (every AArch64; x86-64
+/// with `-C target-feature=+fma`, which the workspace's `.cargo/config.toml` sets), else a
+/// product and a sum. Never a call to the C library's `fma`, which would cost more than the
+/// polynomial. The two forms differ in the last digit: results of a build with FMA differ
+/// from one without by rounding (both within the accuracy measured by `fmath_ulps`).
+#[inline(always)]
+fn fma(a: f64, b: f64, c: f64) -> f64 {
+    #[cfg(any(target_feature = "fma", target_arch = "aarch64"))]
+    {
+        a.mul_add(b, c)
+    }
+    #[cfg(not(any(target_feature = "fma", target_arch = "aarch64")))]
+    {
+        a * b + c
+    }
 }
 
 /// `atan(x)` for `f64`, within 1 ulp of the system libm (see the module docs).
@@ -125,7 +142,8 @@ fn atan_poly(u: f64) -> f64 {
 pub fn atan_f64(x: f64) -> f64 {
     let a = x.abs();
     let r = if a < ATAN_BREAK[0] {
-        a + atan_poly(a)
+        let (uz, q) = atan_poly(a);
+        fma(uz, q, a)
     } else {
         // NaN fails every comparison, so it lands here with i = 1 and stays NaN.
         let i = 1
@@ -136,10 +154,11 @@ pub fn atan_f64(x: f64) -> f64 {
         let (num, den) = if i == 4 {
             (-1.0, ac)
         } else {
-            (ac - ATAN_CENTRE[i], ac * ATAN_CENTRE[i] + 1.0)
+            (ac - ATAN_CENTRE[i], fma(ac, ATAN_CENTRE[i], 1.0))
         };
         let u = num / den;
-        ATAN_HI[i] + (u + (ATAN_LO[i] + atan_poly(u)))
+        let (uz, q) = atan_poly(u);
+        ATAN_HI[i] + (u + fma(uz, q, ATAN_LO[i]))
     };
     r.copysign(x)
 }
@@ -149,9 +168,12 @@ fn sin_kernel(rh: f64, rl: f64) -> f64 {
     let z = rh * rh;
     let z2 = z * z;
     let s = &SIN_S;
-    let p =
-        ((s[0] + s[1] * z) + (s[2] + s[3] * z) * z2) + ((s[4] + s[5] * z) + s[6] * z2) * (z2 * z2);
-    rh + (rl * (1.0 - 0.5 * z) + rh * z * p)
+    let p = fma(
+        fma(s[6], z2, fma(s[5], z, s[4])),
+        z2 * z2,
+        fma(fma(s[3], z, s[2]), z2, fma(s[1], z, s[0])),
+    );
+    rh + fma(rh * z, p, rl * fma(-0.5, z, 1.0))
 }
 
 #[inline(always)]
@@ -159,11 +181,15 @@ fn cos_kernel(rh: f64, rl: f64) -> f64 {
     let z = rh * rh;
     let z2 = z * z;
     let c = &COS_C;
-    let p = ((c[0] + c[1] * z) + (c[2] + c[3] * z) * z2) + (c[4] + c[5] * z) * (z2 * z2);
+    let p = fma(
+        fma(c[5], z, c[4]),
+        z2 * z2,
+        fma(fma(c[3], z, c[2]), z2, fma(c[1], z, c[0])),
+    );
     let hz = 0.5 * z;
     let w = 1.0 - hz;
     // 1 − w is exact and (1 − w) − hz is the rounding error of w, also exact.
-    w + (((1.0 - w) - hz) + (z2 * p - rh * rl))
+    w + (((1.0 - w) - hz) + fma(z2, p, -(rh * rl)))
 }
 
 /// `x = k π/2 + rh + rl` for `π/4 < |x| ≤ REDUCE_MAX`.
@@ -320,7 +346,8 @@ pub fn atan_ratio_f64(y: f64, x: f64) -> f64 {
     let a = y.abs();
     let r = if a < ATAN_BREAK[0] * x {
         let u = a / x;
-        u + atan_poly(u)
+        let (uz, q) = atan_poly(u);
+        fma(uz, q, u)
     } else {
         let i = 1
             + usize::from(a >= ATAN_BREAK[1] * x)
@@ -330,10 +357,11 @@ pub fn atan_ratio_f64(y: f64, x: f64) -> f64 {
         let (num, den) = if i == 4 {
             (-x, a)
         } else {
-            (a - ATAN_CENTRE[i] * x, x + ATAN_CENTRE[i] * a)
+            (a - ATAN_CENTRE[i] * x, fma(ATAN_CENTRE[i], a, x))
         };
         let u = num / den;
-        ATAN_HI[i] + (u + (ATAN_LO[i] + atan_poly(u)))
+        let (uz, q) = atan_poly(u);
+        ATAN_HI[i] + (u + fma(uz, q, ATAN_LO[i]))
     };
     r.copysign(y)
 }
@@ -392,6 +420,20 @@ pub fn sin_cos<S: Scalar>(x: S) -> (S, S) {
     let x0 = x.re();
     let (s, c) = sin_cos_f64(x0);
     (taylor(x, s, |_| [c, -s, -c]), taylor(x, c, |_| [-s, -c, s]))
+}
+
+/// The processor's lack of an instruction this build uses: `Some(message)` when the build
+/// targets FMA (x86-64 with `-C target-feature=+fma`) and the processor has none, so that a
+/// program can refuse to start with a message instead of dying of an illegal instruction.
+pub fn unsupported_processor() -> Option<&'static str> {
+    #[cfg(all(target_arch = "x86_64", target_feature = "fma"))]
+    if !std::is_x86_feature_detected!("fma") {
+        return Some(
+            "this build uses fused multiply-add (FMA) instructions, which this processor lacks; \
+             rebuild without `-C target-feature=+fma` (delete the lines in .cargo/config.toml)",
+        );
+    }
+    None
 }
 
 /// Distance of `a` from `reference` in units of the last place of `reference` (the spacing of
