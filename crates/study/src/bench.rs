@@ -48,34 +48,21 @@ pub fn time<T>(mut f: impl FnMut() -> T) -> Timing {
 /// Cost \[s\] of one `f64` RHS evaluation of `m` over the given states: the median over 201
 /// short batches (each one pass over the states, at least 500 evaluations), so a pre-emption
 /// spoils one batch, not the figure.
-///
-/// Each evaluation's state depends on the previous one's output (`y + 0·Σf`, the same state
-/// to the bit), as an integrator's stages do: a stage's state is formed from the stages
-/// before it, so its evaluations cannot overlap. Independent evaluations would let the
-/// processor run two right-hand sides at once and report their throughput (on this car
-/// 10–30 % below the latency), not the cost a solver pays; `C` is timed the same way.
 pub fn rhs_cost<M: System>(m: &M, states: &[Vec<f64>], p: &[f64]) -> f64 {
-    let n = m.n_states();
-    let mut f = vec![0.0; n];
-    let mut y = vec![0.0; n];
+    let mut f = vec![0.0; m.n_states()];
     let per = states.len().max(1);
     let passes = 500usize.div_ceil(per);
     let mut ts = Vec::with_capacity(201);
     for _ in 0..201 {
         let t = Instant::now();
         for _ in 0..passes {
-            for s in states {
-                // 0·Σf is 0 for every finite f (the states come from a finite trajectory).
-                let d = f.iter().sum::<f64>() * 0.0;
-                for (yi, si) in y.iter_mut().zip(s) {
-                    *yi = si + d;
-                }
-                m.rhs(&y, black_box(p), &mut f);
+            for y in states {
+                m.rhs(black_box(y), black_box(p), &mut f);
+                black_box(&f);
             }
         }
         ts.push(t.elapsed().as_secs_f64() / (passes * per) as f64);
     }
-    black_box(&f);
     ts.sort_by(f64::total_cmp);
     ts[ts.len() / 2]
 }
