@@ -353,11 +353,12 @@ pub fn atan_ratio_f64(y: f64, x: f64) -> f64 {
             + usize::from(a >= ATAN_BREAK[1] * x)
             + usize::from(a >= ATAN_BREAK[2] * x)
             + usize::from(a >= ATAN_BREAK[3] * x);
-        // a − c·x is exact for c = ½ and 1 (Sterbenz: a within [c x/2, 2 c x] there).
+        // a − c·x is exact for c = ½ and 1 (Sterbenz: a within [c x/2, 2 c x] there); for
+        // c = 3/2 the product is not a double, and the fused form rounds only once.
         let (num, den) = if i == 4 {
             (-x, a)
         } else {
-            (a - ATAN_CENTRE[i] * x, fma(ATAN_CENTRE[i], a, x))
+            (fma(-ATAN_CENTRE[i], x, a), fma(ATAN_CENTRE[i], a, x))
         };
         let u = num / den;
         let (uz, q) = atan_poly(u);
@@ -423,17 +424,44 @@ pub fn sin_cos<S: Scalar>(x: S) -> (S, S) {
 }
 
 /// The processor's lack of an instruction this build uses: `Some(message)` when the build
-/// targets FMA (x86-64 with `-C target-feature=+fma`) and the processor has none, so that a
-/// program can refuse to start with a message instead of dying of an illegal instruction.
+/// targets FMA (x86-64 with `-C target-feature=+fma`, which in LLVM implies AVX) and the
+/// processor or the operating system does not provide both, so that a program can refuse to
+/// start with a message instead of dying of an illegal instruction. Read from CPUID and
+/// XGETBV directly: `is_x86_feature_detected!` answers from the build's own target features,
+/// so it would say yes here whatever the processor. (A processor without AVX may still fault
+/// before this runs, in code of the program's start compiled with VEX encoding.)
 pub fn unsupported_processor() -> Option<&'static str> {
     #[cfg(all(target_arch = "x86_64", target_feature = "fma"))]
-    if !std::is_x86_feature_detected!("fma") {
+    if !fma_and_avx_usable() {
         return Some(
-            "this build uses fused multiply-add (FMA) instructions, which this processor lacks; \
-             rebuild without `-C target-feature=+fma` (delete the lines in .cargo/config.toml)",
+            "this build uses AVX and fused multiply-add (FMA) instructions, which this processor \
+             or system lacks; rebuild without `-C target-feature=+fma` (delete the lines in \
+             .cargo/config.toml)",
         );
     }
     None
+}
+
+/// CPUID leaf 1: FMA (ECX bit 12), AVX (bit 28), OSXSAVE (bit 27); then XGETBV: the operating
+/// system saves the SSE and AVX registers (XCR0 bits 1 and 2).
+#[cfg(all(target_arch = "x86_64", target_feature = "fma"))]
+fn fma_and_avx_usable() -> bool {
+    let ecx = std::arch::x86_64::__cpuid(1).ecx;
+    let (fma, osxsave, avx) = (
+        ecx & (1 << 12) != 0,
+        ecx & (1 << 27) != 0,
+        ecx & (1 << 28) != 0,
+    );
+    if !(fma && osxsave && avx) {
+        return false;
+    }
+    let (lo, _hi): (u32, u32);
+    // SAFETY: XGETBV with ECX = 0 is defined when OSXSAVE is set, checked above.
+    unsafe {
+        std::arch::asm!("xgetbv", in("ecx") 0u32, out("eax") lo, out("edx") _hi,
+            options(nomem, nostack, preserves_flags));
+    }
+    lo & 0b110 == 0b110
 }
 
 /// Distance of `a` from `reference` in units of the last place of `reference` (the spacing of

@@ -109,7 +109,11 @@ impl Stepper {
         // rest (y = 0, the usual start of a manoeuvre) the probe is 1e-6 and the cap binds:
         // the first steps then crawl up from 1e-4 by the growth limit (three steps, 36
         // evaluations of DOP853, to reach 0.04 s). While the cap binds, probe again at the
-        // capped step (one evaluation each, at most three more).
+        // capped step (one evaluation each, at most three more). A probe whose derivative is
+        // not finite (the model blows up out there) ends the search with the step of the last
+        // finite probe (the first probe's own step if it is the one); a failed step is then
+        // quartered by the driver.
+        let mut good = h;
         for probe in 0..4 {
             for i in 0..n {
                 self.ynew[i] = self.y[i] + dir * h * self.k[i];
@@ -122,6 +126,10 @@ impl Stepper {
                 der2 += ((f1[i] - self.k[i]) / sk).powi(2);
             }
             let der2 = der2.sqrt() / h;
+            if !der2.is_finite() {
+                return good;
+            }
+            good = h;
             let der12 = der2.max(dnf.sqrt());
             let h1 = if der12 <= 1e-15 {
                 (1e-6_f64).max(h * 1e-3)
@@ -129,7 +137,10 @@ impl Stepper {
                 (0.01 / der12).powf(1.0 / order)
             };
             let next = (100.0 * h).min(h1).min(h_max);
-            if probe == 3 || next < 100.0 * h || !next.is_finite() {
+            if next.is_nan() || next <= 0.0 {
+                return good;
+            }
+            if probe == 3 || next < 100.0 * h {
                 return next;
             }
             h = next;

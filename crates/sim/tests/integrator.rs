@@ -337,3 +337,48 @@ fn a_start_from_rest_takes_a_full_first_step() {
         }
     }
 }
+
+/// x' = 1 while x < 10⁻³, infinite beyond (a model that blows up away from its start).
+struct BlowsUp;
+impl System for BlowsUp {
+    fn n_states(&self) -> usize {
+        1
+    }
+    fn n_params(&self) -> usize {
+        0
+    }
+    fn state_names(&self) -> Vec<String> {
+        vec!["x".into()]
+    }
+    fn param_names(&self) -> Vec<String> {
+        Vec::new()
+    }
+    fn rhs<S: Scalar>(&self, x: &[S], _p: &[S], f: &mut [S]) {
+        f[0] = if x[0].re() < 1e-3 {
+            S::one()
+        } else {
+            S::from(f64::INFINITY)
+        };
+    }
+}
+
+/// A probe of the initial step that lands where the derivative is infinite does not make the
+/// step 0 (which would never advance): the step of the last finite probe is taken.
+#[test]
+fn an_infinite_probe_does_not_stop_the_start() {
+    for method in [Method::Dopri5, Method::Dop853] {
+        let tr = simulate(
+            &BlowsUp,
+            &Constant(Vec::new()),
+            &[0.0],
+            0.0,
+            5e-4,
+            &opts(method, 1e-8, Output::End),
+            &[],
+        )
+        .unwrap();
+        assert_eq!(tr.status, Status::Completed, "{method:?}");
+        let x = tr.y.last().unwrap()[0];
+        assert!((x - 5e-4).abs() < 1e-15, "{method:?}: x = {x}");
+    }
+}

@@ -137,3 +137,21 @@ fn dual_numbers_carry_exact_derivatives() {
         assert!((y.re - 2.0 * x0 / (1.0 + x0 * x0)).abs() <= 1e-15);
     }
 }
+
+/// The processor check against the kernel's own reading of CPUID (`/proc/cpuinfo`'s flags),
+/// an independent reference: both say whether FMA and AVX are there.
+#[cfg(all(target_os = "linux", target_arch = "x86_64", target_feature = "fma"))]
+#[test]
+fn the_processor_check_agrees_with_proc_cpuinfo() {
+    let info = std::fs::read_to_string("/proc/cpuinfo").expect("/proc/cpuinfo");
+    let flags = info
+        .lines()
+        .find(|l| l.starts_with("flags"))
+        .expect("a flags line");
+    let has = |f: &str| flags.split_whitespace().any(|w| w == f);
+    assert_eq!(super::fma_and_avx_usable(), has("fma") && has("avx"));
+    assert_eq!(
+        super::unsupported_processor().is_none(),
+        has("fma") && has("avx")
+    );
+}
