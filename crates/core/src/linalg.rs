@@ -30,6 +30,7 @@ impl Eigenvalue {
 pub struct Lu {
     n: usize,
     a: Vec<f64>,
+    /// LAPACK-style interchanges: at step `k` rows `k` and `piv[k]` were swapped.
     piv: Vec<usize>,
     sign: f64,
     singular: bool,
@@ -62,7 +63,7 @@ impl Lu {
         let a = &mut self.a;
         debug_assert_eq!(a.len(), n * n);
         self.piv.clear();
-        self.piv.extend(0..n);
+        self.piv.resize(n, 0);
         let mut sign = 1.0;
         let mut singular = false;
         let scale = a
@@ -70,6 +71,7 @@ impl Lu {
             .fold(0.0_f64, |m, v| m.max(v.abs()))
             .max(f64::MIN_POSITIVE);
         for k in 0..n {
+            self.piv[k] = k;
             let mut p = k;
             let mut best = a[k * n + k].abs();
             for i in k + 1..n {
@@ -87,7 +89,7 @@ impl Lu {
                 for j in 0..n {
                     a.swap(k * n + j, p * n + j);
                 }
-                self.piv.swap(k, p);
+                self.piv[k] = p;
                 sign = -sign;
             }
             let d = a[k * n + k];
@@ -125,23 +127,18 @@ impl Lu {
         self.solve_in_place(&mut x).then_some(x)
     }
 
-    /// Solves `A x = b` in place (`b` becomes `x`; no allocation up to 16 unknowns); false
-    /// when the matrix is singular or the result is not finite.
+    /// Solves `A x = b` in place (`b` becomes `x`; no allocation, no scratch: the row
+    /// interchanges are applied to `b` in the order they were made); false when the matrix is
+    /// singular or the result is not finite.
     pub fn solve_in_place(&self, b: &mut [f64]) -> bool {
         if self.singular {
             return false;
         }
         let n = self.n;
-        let mut stack = [0.0; 16];
-        let mut heap = Vec::new();
-        let x: &mut [f64] = if n <= 16 {
-            &mut stack[..n]
-        } else {
-            heap.resize(n, 0.0);
-            &mut heap
-        };
-        for (xi, &pi) in x.iter_mut().zip(&self.piv) {
-            *xi = b[pi];
+        debug_assert_eq!(b.len(), n);
+        let x = &mut b[..n];
+        for (k, &p) in self.piv.iter().enumerate() {
+            x.swap(k, p);
         }
         for i in 0..n {
             let mut s = x[i];
@@ -157,8 +154,7 @@ impl Lu {
             }
             x[i] = s / self.a[i * n + i];
         }
-        b.copy_from_slice(x);
-        b.iter().all(|v| v.is_finite())
+        x.iter().all(|v| v.is_finite())
     }
 }
 

@@ -53,42 +53,62 @@ impl<'a, M: System> Palc<'a, M> {
         self.big[n * m..].copy_from_slice(tau);
         self.lu.refactor(&self.big, m);
         let mut y = guess.to_vec();
-        let mut last_step = f64::INFINITY;
         let mut f = std::mem::take(&mut self.f);
-        let mut rhs = vec![0.0; m];
+        let mut rhs = std::mem::take(&mut self.scratch[3]);
+        rhs.clear();
+        rhs.resize(m, 0.0);
+        let out = self.chord_iterations(&mut y, &mut f, &mut rhs, anchor, tau, s, tol, max_iter);
+        self.f = f;
+        self.scratch[3] = rhs;
+        out.map(|it| (y, it))
+    }
+
+    /// The iterations of [`Palc::correct_chord`] on `y`, with `f` and `rhs` as scratch.
+    #[allow(clippy::too_many_arguments)]
+    fn chord_iterations(
+        &mut self,
+        y: &mut [f64],
+        f: &mut [f64],
+        rhs: &mut [f64],
+        anchor: &[f64],
+        tau: &[f64],
+        s: f64,
+        tol: f64,
+        max_iter: usize,
+    ) -> Option<usize> {
+        let n = self.n;
+        let mut last_step = f64::INFINITY;
         for it in 0..=max_iter {
-            self.ev.f(&y, &mut f);
-            let res = norm(&f);
+            self.ev.f(y, f);
+            let res = norm(f);
             if !res.is_finite() {
                 return None;
             }
-            if res <= tol && last_step <= tol * (1.0 + norm(&y)) {
-                self.ev.f_jac(&y, &mut f, &mut self.jac);
-                self.f = f;
-                return Some((y, it));
+            if res <= tol && last_step <= tol * (1.0 + norm(y)) {
+                self.ev.f_jac(y, f, &mut self.jac);
+                return Some(it);
             }
             // Divergence or slow contraction: leave it to full Newton.
             if it == max_iter || (it > 1 && last_step > 1e-1 * s.abs().max(1e-12)) {
                 break;
             }
-            rhs[..n].copy_from_slice(&f);
+            rhs[..n].copy_from_slice(f);
             rhs[n] = tau
                 .iter()
-                .zip(&y)
+                .zip(y.iter())
                 .zip(anchor)
                 .map(|((t, a), b)| t * (a - b))
                 .sum::<f64>()
                 - s;
-            if !self.lu.solve_in_place(&mut rhs) {
+            if !self.lu.solve_in_place(rhs) {
                 break;
             }
-            for (yi, di) in y.iter_mut().zip(&rhs) {
+            for (yi, di) in y.iter_mut().zip(rhs.iter()) {
                 *yi -= di;
             }
-            last_step = norm(&rhs);
+            last_step = norm(rhs);
             self.newton_iterations += 1;
         }
-        self.f = f;
         None
     }
 

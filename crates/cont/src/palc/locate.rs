@@ -289,13 +289,7 @@ impl<'a, M: System> Palc<'a, M> {
         let mut f = vec![0.0; n];
         self.ev.f(yz, &mut f);
         pt.label = Some(label);
-        let key = dot(
-            &self.tau,
-            &yz.iter()
-                .zip(&self.z)
-                .map(|(a, b)| a - b)
-                .collect::<Vec<_>>(),
-        );
+        let key = super::dot_diff(&self.tau, yz, &self.z);
         let sp = SpecialPoint {
             label,
             param: yz[n],

@@ -70,6 +70,27 @@ pub struct Palc<'a, M: System> {
     // scratch
     f: Vec<f64>,
     jac: Vec<f64>,
+    /// Reused buffers of [`Palc::next_point`] (the previous point, its tangent, the
+    /// predictor) and of the chord corrector's right-hand side: no allocation per step for
+    /// them. A buffer not handed back is only re-allocated on the next step.
+    scratch: [Vec<f64>; 4],
+}
+
+/// `‖a − b‖` without a vector for the difference (the same sums as `norm` of it).
+fn distance(a: &[f64], b: &[f64]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y) * (x - y))
+        .sum::<f64>()
+        .sqrt()
+}
+
+/// `t · (a − b)` without a vector for the difference (the same sums as `dot` with it).
+fn dot_diff(t: &[f64], a: &[f64], b: &[f64]) -> f64 {
+    t.iter()
+        .zip(a.iter().zip(b))
+        .map(|(t, (x, y))| t * (x - y))
+        .sum()
 }
 
 /// Eigenvalue-based Hopf test function `∏_{i<j} (λᵢ + λⱼ)`, real for real matrices; `None`
@@ -136,6 +157,7 @@ impl<'a, M: System> Palc<'a, M> {
             lu: Lu::new(vec![1.0], 1),
             f: vec![0.0; n],
             jac: vec![0.0; n * (n + 1)],
+            scratch: Default::default(),
         };
         let z = s.z.clone();
         s.ev.f_jac(&z, &mut s.f, &mut s.jac);
@@ -206,21 +228,32 @@ impl<'a, M: System> Palc<'a, M> {
 
     /// Advances one step. New points are appended to [`Palc::points`].
     pub fn next_point(&mut self, obs: &mut dyn Observer) -> Step {
+        let [mut z, mut tau, mut pred, rhs] = std::mem::take(&mut self.scratch);
+        z.clone_from(&self.z);
+        tau.clone_from(&self.tau);
+        pred.clear();
+        pred.extend(z.iter().zip(&tau).map(|(a, b)| a + self.ds * b));
+        self.scratch[3] = rhs;
+        let step = self.step_from(&z, &tau, &pred, obs);
+        self.scratch[..3].swap_with_slice(&mut [z, tau, pred]);
+        step
+    }
+
+    /// [`Palc::next_point`] from the current point `z` (a copy of `self.z`), its tangent `tau`
+    /// and the predictor `pred`.
+    fn step_from(&mut self, z: &[f64], tau: &[f64], pred: &[f64], obs: &mut dyn Observer) -> Step {
         let n = self.n;
         if self.points.len() >= self.par.max_points {
             return Step::Stopped(StopReason::PointBudget {
                 max_points: self.par.max_points,
             });
         }
-        let z = self.z.clone();
-        let tau = self.tau.clone();
-        let pred: Vec<f64> = z.iter().zip(&tau).map(|(a, b)| a + self.ds * b).collect();
         let (tol, maxit) = (self.par.newton_tol, self.par.newton_max_iter);
         // Chord Newton first (the factorised Jacobian of the current point, only f64 residuals),
         // full Newton when it does not converge quickly.
         let corrected = self
-            .correct_chord(&pred, &z, &tau, self.ds, tol, 2 * maxit)
-            .or_else(|| self.correct(&pred, &z, &tau, self.ds, tol, maxit));
+            .correct_chord(pred, z, tau, self.ds, tol, 2 * maxit)
+            .or_else(|| self.correct(pred, z, tau, self.ds, tol, maxit));
         let reject = |s: &mut Self, obs: &mut dyn Observer| {
             s.ds *= 0.5;
             s.rejected += 1;
@@ -238,10 +271,10 @@ impl<'a, M: System> Palc<'a, M> {
         let Some((mut y, iters)) = corrected else {
             return reject(self, obs);
         };
-        let Some((mut t, mut bp)) = self.tangent(&tau) else {
+        let Some((mut t, mut bp)) = self.tangent(tau) else {
             return Step::Stopped(StopReason::SingularJacobian { param: z[n] });
         };
-        let cosang = dot(&t, &tau).clamp(-1.0, 1.0);
+        let cosang = dot(&t, tau).clamp(-1.0, 1.0);
         let angle = cosang.acos();
         if angle > self.par.max_angle && self.ds > 2.0 * self.par.ds_min {
             return reject(self, obs);
@@ -265,19 +298,18 @@ impl<'a, M: System> Palc<'a, M> {
             ep[n] = 1.0;
             let frac = (bound - z[n]) / (p_new - z[n]);
             let guess: Vec<f64> = z.iter().zip(&y).map(|(a, b)| a + frac * (b - a)).collect();
-            match self.correct(&guess, &z, &ep, bound - z[n], tol, 20) {
+            match self.correct(&guess, z, &ep, bound - z[n], tol, 20) {
                 Some((yb, _)) => {
                     y = yb;
                     y[n] = bound;
-                    match self.tangent(&tau) {
+                    match self.tangent(tau) {
                         Some((tb, bpb)) => {
                             t = tb;
                             bp = bpb;
                         }
                         None => return Step::Stopped(StopReason::SingularJacobian { param: z[n] }),
                     }
-                    let diff: Vec<f64> = y.iter().zip(&z).map(|(a, b)| a - b).collect();
-                    s_new = dot(&tau, &diff);
+                    s_new = dot_diff(tau, &y, z);
                 }
                 None if !stayed_in => {
                     return Step::Stopped(StopReason::LeftDomain { param: z[n] });
@@ -302,21 +334,21 @@ impl<'a, M: System> Palc<'a, M> {
         };
         self.jz.copy_from_slice(&self.jac);
         let arclength_prev = self.arclength;
-        self.arclength += norm(&y.iter().zip(&z).map(|(a, b)| a - b).collect::<Vec<_>>());
+        self.arclength += distance(&y, z);
         pt.arclength = self.sign * self.arclength;
 
         // Detection of sign changes between the previous point and this one.
         let prev_tests = self.tests;
         let mut found: Vec<(f64, SpecialPoint, Point)> = Vec::new();
         if self.par.detect_lp && prev_tests.lp * tests.lp < 0.0 {
-            if let Some(sp) = self.locate_lp(&z, &tau, &y, s_new, prev_tests.lp, tests.lp) {
+            if let Some(sp) = self.locate_lp(z, tau, &y, s_new, prev_tests.lp, tests.lp) {
                 found.push(sp);
             }
         }
         if self.par.detect_hopf {
             if let (Some(ha), Some(hb)) = (prev_tests.hopf, tests.hopf) {
                 if ha * hb < 0.0 {
-                    if let Some(sp) = self.locate_hopf(&z, &tau, &y, s_new, ha, hb) {
+                    if let Some(sp) = self.locate_hopf(z, tau, &y, s_new, ha, hb) {
                         found.push(sp);
                     }
                 }
@@ -324,7 +356,7 @@ impl<'a, M: System> Palc<'a, M> {
         }
         if self.par.detect_bp && prev_tests.bp * tests.bp < 0.0 {
             if let Some(sp) =
-                self.locate_generic(&z, &tau, &y, s_new, prev_tests.bp, tests.bp, Label::Bp)
+                self.locate_generic(z, tau, &y, s_new, prev_tests.bp, tests.bp, Label::Bp)
             {
                 found.push(sp);
             }
@@ -333,7 +365,7 @@ impl<'a, M: System> Palc<'a, M> {
         // An H point at a BT (the pair of eigenvalues meets at zero) or an LP at a BP (the
         // turning of a pitchfork's second branch) is the same point reached by another test
         // function: merged into the BP/BT, in this step or the previous one.
-        let merge_tol = 1e-6 * (1.0 + norm(&z));
+        let merge_tol = 1e-6 * (1.0 + norm(z));
         let crossing = |l: Label| matches!(l, Label::Bp | Label::Bt);
         let absorbed = |l: Label| matches!(l, Label::Hopf | Label::Lp);
         let near = |a: &SpecialPoint, b: &SpecialPoint| {
@@ -366,7 +398,7 @@ impl<'a, M: System> Palc<'a, M> {
                 .state
                 .iter()
                 .chain(std::iter::once(&spt.param))
-                .zip(&z)
+                .zip(z)
                 .map(|(a, b)| a - b)
                 .collect();
             spt.arclength = self.sign * (arclength_prev + norm(&dz));
@@ -402,17 +434,23 @@ impl<'a, M: System> Palc<'a, M> {
         // Closed branch: the last chord passes (close to) the start point, in the start
         // direction, after a real excursion.
         if self.points.len() > 3 && self.arclength > 4.0 * self.ds {
-            let chord: Vec<f64> = self.z.iter().zip(&z).map(|(a, b)| a - b).collect();
-            let to_start: Vec<f64> = self.start.iter().zip(&z).map(|(a, b)| a - b).collect();
-            let len2 = dot(&chord, &chord);
+            // chord = self.z − z, to_start = self.start − z, without vectors of their own.
+            let chord = self.z.iter().zip(z).map(|(a, b)| a - b);
+            let to_start = self.start.iter().zip(z).map(|(a, b)| a - b);
+            let len2: f64 = chord.clone().map(|c| c * c).sum();
             let s = if len2 > 0.0 {
-                (dot(&to_start, &chord) / len2).clamp(0.0, 1.0)
+                (to_start
+                    .clone()
+                    .zip(chord.clone())
+                    .map(|(a, c)| a * c)
+                    .sum::<f64>()
+                    / len2)
+                    .clamp(0.0, 1.0)
             } else {
                 0.0
             };
             let dist: f64 = to_start
-                .iter()
-                .zip(&chord)
+                .zip(chord)
                 .map(|(a, c)| (a - s * c).powi(2))
                 .sum::<f64>()
                 .sqrt();
