@@ -7,6 +7,50 @@
 
 use crate::tableau::{Method, Tableau};
 
+/// States combined at a time in [`combine`] and the error sums (one AVX register of `f64`).
+const LANES: usize = 4;
+
+/// `out[m] = base[m] + Σ (c h) k_j[m]` over the `(j, c)` of `terms`, in their order, with
+/// `k_j = k[j n .. (j + 1) n]` and `n = out.len()` (`base` absent: from 0).
+///
+/// Each state's sum is the left-to-right sum of the axpy form (`out = base`, then
+/// `out += (c h) k_j` term by term), so the results are the same to the bit; but the partial
+/// sums of four states stay in registers instead of going through memory once per term (the
+/// axpy form was a chain of store-to-load dependences, most of the stepper's own cost).
+#[inline]
+fn combine(
+    out: &mut [f64],
+    base: Option<&[f64]>,
+    k: &[f64],
+    terms: impl Iterator<Item = (usize, f64)> + Clone,
+    h: f64,
+) {
+    let n = out.len();
+    let mut m0 = 0;
+    while m0 + LANES <= n {
+        let mut acc = [0.0; LANES];
+        if let Some(b) = base {
+            acc.copy_from_slice(&b[m0..m0 + LANES]);
+        }
+        for (j, c) in terms.clone() {
+            let a = c * h;
+            let kj = &k[j * n + m0..j * n + m0 + LANES];
+            for l in 0..LANES {
+                acc[l] += a * kj[l];
+            }
+        }
+        out[m0..m0 + LANES].copy_from_slice(&acc);
+        m0 += LANES;
+    }
+    for m in m0..n {
+        let mut acc = base.map_or(0.0, |b| b[m]);
+        for (j, c) in terms.clone() {
+            acc += c * h * k[j * n + m];
+        }
+        out[m] = acc;
+    }
+}
+
 /// Mutable state of the stepper.
 #[derive(Debug)]
 pub(crate) struct Stepper {
@@ -157,31 +201,29 @@ impl Stepper {
         // Stages 1..s (stage 0 = f(t, y)).
         // Stages computed before the new solution (the FSAL stage follows it).
         let last = self.tab.fsal;
-        // Stage sums in axpy form (contiguous inner loops over the state).
         for i in 1..last {
-            self.ystage.copy_from_slice(&self.y);
-            for &(j, a) in &self.tab.rows[i] {
-                let a = a * h;
-                let kj = &self.k[j * n..(j + 1) * n];
-                for (ys, kv) in self.ystage.iter_mut().zip(kj) {
-                    *ys += a * kv;
-                }
-            }
+            combine(
+                &mut self.ystage,
+                Some(&self.y),
+                &self.k,
+                self.tab.rows[i].iter().copied(),
+                h,
+            );
             let (_, tail) = self.k.split_at_mut(i * n);
             f(self.t + self.tab.c[i] * h, &self.ystage, &mut tail[..n]);
         }
         self.rhs_evals += (last - 1) as u64;
         // New solution.
-        self.ynew.copy_from_slice(&self.y);
-        for j in 0..last.min(s) {
-            let b = self.tab.b[j] * h;
-            if b != 0.0 {
-                let kj = &self.k[j * n..(j + 1) * n];
-                for (yn, kv) in self.ynew.iter_mut().zip(kj) {
-                    *yn += b * kv;
-                }
-            }
-        }
+        let b = &self.tab.b;
+        combine(
+            &mut self.ynew,
+            Some(&self.y),
+            &self.k,
+            (0..last.min(s))
+                .map(|j| (j, b[j]))
+                .filter(|&(_, bj)| bj * h != 0.0),
+            h,
+        );
         let t_new = self.t + h;
         // f(t+h, y_new): DOPRI5's 7th stage (FSAL), DOP853's 13th stage.
         let fsal = self.tab.fsal;
@@ -214,16 +256,36 @@ impl Stepper {
             }
             Method::Dop853 => {
                 let (mut err5, mut err3) = (0.0, 0.0);
-                for m in 0..n {
-                    let sk = self.sk(self.y[m], self.ynew[m]);
-                    let (mut e5, mut e3) = (0.0, 0.0);
-                    for j in 0..12 {
-                        let kj = self.k[j * n + m];
-                        e5 += self.tab.er[j] * kj;
-                        e3 += (self.tab.b[j] - self.tab.bh[j]) * kj;
+                // The two error sums of a state, four states at a time in registers (each
+                // state's sums in the order of the stages, as one state at a time would).
+                let (er, b, bh) = (&self.tab.er, &self.tab.b, &self.tab.bh);
+                let mut m0 = 0;
+                while m0 < n {
+                    let (mut e5, mut e3) = ([0.0; LANES], [0.0; LANES]);
+                    let w = if m0 + LANES <= n {
+                        for j in 0..12 {
+                            let kj = &self.k[j * n + m0..j * n + m0 + LANES];
+                            let (c5, c3) = (er[j], b[j] - bh[j]);
+                            for l in 0..LANES {
+                                e5[l] += c5 * kj[l];
+                                e3[l] += c3 * kj[l];
+                            }
+                        }
+                        LANES
+                    } else {
+                        for j in 0..12 {
+                            let kj = self.k[j * n + m0];
+                            e5[0] += er[j] * kj;
+                            e3[0] += (b[j] - bh[j]) * kj;
+                        }
+                        1
+                    };
+                    for l in 0..w {
+                        let sk = self.sk(self.y[m0 + l], self.ynew[m0 + l]);
+                        err5 += (e5[l] / sk).powi(2);
+                        err3 += (e3[l] / sk).powi(2);
                     }
-                    err5 += (e5 / sk).powi(2);
-                    err3 += (e3 / sk).powi(2);
+                    m0 += w;
                 }
                 let mut deno = err5 + 0.01 * err3;
                 if deno <= 0.0 {
@@ -277,14 +339,13 @@ impl Stepper {
         if self.tab.method == Method::Dop853 {
             // Three extra stages 13..15 at the old step (axpy form over the non-zero a_ij).
             for i in 13..16 {
-                self.ystage.copy_from_slice(&self.y_old);
-                for &(j, a) in &self.tab.rows[i] {
-                    let a = a * h;
-                    let kj = &self.k[j * n..(j + 1) * n];
-                    for (ys, kv) in self.ystage.iter_mut().zip(kj) {
-                        *ys += a * kv;
-                    }
-                }
+                combine(
+                    &mut self.ystage,
+                    Some(&self.y_old),
+                    &self.k,
+                    self.tab.rows[i].iter().copied(),
+                    h,
+                );
                 let (_, tail) = self.k.split_at_mut(i * n);
                 f(self.t_old + self.tab.c[i] * h, &self.ystage, &mut tail[..n]);
             }
@@ -301,17 +362,17 @@ impl Stepper {
             self.cont[3 * n + m] = ydiff - h * self.k[fsal * n + m] - bspl;
         }
         for (r, row) in self.tab.d.iter().enumerate() {
-            let out = &mut self.cont[(4 + r) * n..(5 + r) * n];
-            out.iter_mut().for_each(|v| *v = 0.0);
-            for (j, &dj) in row.iter().enumerate().take(nst) {
-                if dj != 0.0 {
-                    let a = h * dj;
-                    let kj = &self.k[j * n..(j + 1) * n];
-                    for (o, kv) in out.iter_mut().zip(kj) {
-                        *o += a * kv;
-                    }
-                }
-            }
+            combine(
+                &mut self.cont[(4 + r) * n..(5 + r) * n],
+                None,
+                &self.k,
+                row.iter()
+                    .copied()
+                    .enumerate()
+                    .take(nst)
+                    .filter(|&(_, dj)| dj != 0.0),
+                h,
+            );
         }
         self.dense_ready = true;
     }
