@@ -60,49 +60,19 @@ impl Lu {
 
     fn factor(&mut self) {
         let n = self.n;
-        let a = &mut self.a;
-        debug_assert_eq!(a.len(), n * n);
+        debug_assert_eq!(self.a.len(), n * n);
         self.piv.clear();
         self.piv.resize(n, 0);
-        let mut sign = 1.0;
-        let mut singular = false;
-        let scale = a
-            .iter()
-            .fold(0.0_f64, |m, v| m.max(v.abs()))
-            .max(f64::MIN_POSITIVE);
-        for k in 0..n {
-            self.piv[k] = k;
-            let mut p = k;
-            let mut best = a[k * n + k].abs();
-            for i in k + 1..n {
-                let v = a[i * n + k].abs();
-                if v > best {
-                    best = v;
-                    p = i;
-                }
-            }
-            if best.is_nan() || best <= 1e-300 * scale || !best.is_finite() {
-                singular = true;
-                continue;
-            }
-            if p != k {
-                for j in 0..n {
-                    a.swap(k * n + j, p * n + j);
-                }
-                self.piv[k] = p;
-                sign = -sign;
-            }
-            let d = a[k * n + k];
-            for i in k + 1..n {
-                let l = a[i * n + k] / d;
-                a[i * n + k] = l;
-                if l != 0.0 {
-                    for j in k + 1..n {
-                        a[i * n + j] -= l * a[k * n + j];
-                    }
-                }
-            }
-        }
+        // The sizes of vehicle models' corrector systems get their own copies of the loops,
+        // with the size a constant (unrolled, no bounds checks); the same operations in the
+        // same order as for any size.
+        let (sign, singular) = match n {
+            2 => factor_in(&mut self.a, &mut self.piv, 2),
+            3 => factor_in(&mut self.a, &mut self.piv, 3),
+            4 => factor_in(&mut self.a, &mut self.piv, 4),
+            5 => factor_in(&mut self.a, &mut self.piv, 5),
+            _ => factor_in(&mut self.a, &mut self.piv, n),
+        };
         self.sign = sign;
         self.singular = singular;
     }
@@ -136,26 +106,88 @@ impl Lu {
         }
         let n = self.n;
         debug_assert_eq!(b.len(), n);
-        let x = &mut b[..n];
-        for (k, &p) in self.piv.iter().enumerate() {
-            x.swap(k, p);
+        match n {
+            2 => solve_in(&self.a, &self.piv, &mut b[..2], 2),
+            3 => solve_in(&self.a, &self.piv, &mut b[..3], 3),
+            4 => solve_in(&self.a, &self.piv, &mut b[..4], 4),
+            5 => solve_in(&self.a, &self.piv, &mut b[..5], 5),
+            _ => solve_in(&self.a, &self.piv, &mut b[..n], n),
         }
-        for i in 0..n {
-            let mut s = x[i];
-            for j in 0..i {
-                s -= self.a[i * n + j] * x[j];
-            }
-            x[i] = s;
-        }
-        for i in (0..n).rev() {
-            let mut s = x[i];
-            for j in i + 1..n {
-                s -= self.a[i * n + j] * x[j];
-            }
-            x[i] = s / self.a[i * n + i];
-        }
-        x.iter().all(|v| v.is_finite())
     }
+}
+
+/// LU with partial pivoting of the row-major `n × n` matrix `a` in place, the interchanges
+/// into `piv` (`piv.len() == n`); returns the determinant's sign and whether a pivot was zero
+/// or not finite. Inlined into each call so that a constant `n` unrolls it.
+#[inline(always)]
+fn factor_in(a: &mut [f64], piv: &mut [usize], n: usize) -> (f64, bool) {
+    let a = &mut a[..n * n];
+    let piv = &mut piv[..n];
+    let mut sign = 1.0;
+    let mut singular = false;
+    let scale = a
+        .iter()
+        .fold(0.0_f64, |m, v| m.max(v.abs()))
+        .max(f64::MIN_POSITIVE);
+    for k in 0..n {
+        piv[k] = k;
+        let mut p = k;
+        let mut best = a[k * n + k].abs();
+        for i in k + 1..n {
+            let v = a[i * n + k].abs();
+            if v > best {
+                best = v;
+                p = i;
+            }
+        }
+        if best.is_nan() || best <= 1e-300 * scale || !best.is_finite() {
+            singular = true;
+            continue;
+        }
+        if p != k {
+            for j in 0..n {
+                a.swap(k * n + j, p * n + j);
+            }
+            piv[k] = p;
+            sign = -sign;
+        }
+        let d = a[k * n + k];
+        for i in k + 1..n {
+            let l = a[i * n + k] / d;
+            a[i * n + k] = l;
+            if l != 0.0 {
+                for j in k + 1..n {
+                    a[i * n + j] -= l * a[k * n + j];
+                }
+            }
+        }
+    }
+    (sign, singular)
+}
+
+/// Solves with the factors of [`factor_in`]: `x` (of length `n`) goes from `b` to the
+/// solution. Inlined into each call so that a constant `n` unrolls it.
+#[inline(always)]
+fn solve_in(a: &[f64], piv: &[usize], x: &mut [f64], n: usize) -> bool {
+    let a = &a[..n * n];
+    for (k, &p) in piv[..n].iter().enumerate() {
+        x.swap(k, p);
+    }
+    for i in 0..n {
+        let mut s = x[i];
+        for j in 0..i {
+            s -= a[i * n + j] * x[j];
+        }
+        x[i] = s;
+    }
+    for i in (0..n).rev() {
+        let mut s = x[i];
+        for j in i + 1..n {
+            s -= a[i * n + j] * x[j];
+        }
+        x[i] = s / a[i * n + i];
+    }
+    x.iter().all(|v| v.is_finite())
 }
 
 /// The state block `∂F/∂x` (`n × n`) of a row-major `n × (n + 1)` Jacobian `∂F/∂(x, p)`.
