@@ -636,6 +636,18 @@ pub fn initial_state(sys: &CarSystem) -> Vec<f64> {
 
 /// Simulates one manoeuvre.
 pub fn run(spec: &SimSpec) -> Result<CarRun, SteerError> {
+    run_with(spec, true)
+}
+
+/// [`run`] without the series (`series` left empty): the status, the metrics and the final
+/// state, what a sweep records per run. The same integration and the same samples, so every
+/// figure equals [`run`]'s to the bit; the per-sample forces and the series' vectors are not
+/// computed.
+pub fn run_summary(spec: &SimSpec) -> Result<CarRun, SteerError> {
+    run_with(spec, false)
+}
+
+fn run_with(spec: &SimSpec, keep_series: bool) -> Result<CarRun, SteerError> {
     let sys = system_for(spec)?;
     let v = spec.car.vehicle.speed;
     let input = SteerInput {
@@ -692,17 +704,19 @@ pub fn run(spec: &SimSpec) -> Result<CarRun, SteerError> {
         let (beta, r) = sys.beta_r(&y[layout::PLANT], v, 1.0);
         let out = sys.outputs(y, rho, v, 1.0);
         let df = out.delta_f;
-        s.t.push(*t);
-        s.beta.push(beta);
-        s.r.push(r);
-        s.delta.push(rho);
-        s.delta_f.push(df);
-        if let Some(st) = &body {
-            let (ff, fr) = st.forces(beta, r, df, v, spec.car.mu);
-            s.a_y.push((ff + fr) / spec.car.vehicle.mass);
+        if keep_series {
+            s.t.push(*t);
+            s.beta.push(beta);
+            s.r.push(r);
+            s.delta.push(rho);
+            s.delta_f.push(df);
+            if let Some(st) = &body {
+                let (ff, fr) = st.forces(beta, r, df, v, spec.car.mu);
+                s.a_y.push((ff + fr) / spec.car.vehicle.mass);
+            }
+            s.x.push(y[layout::X]);
+            s.y.push(y[layout::Y]);
         }
-        s.x.push(y[layout::X]);
-        s.y.push(y[layout::Y]);
         peak = peak.max(df.abs());
         match out.rate {
             Some(rate) => peak_rate = peak_rate.max(rate.abs()),
@@ -716,14 +730,16 @@ pub fn run(spec: &SimSpec) -> Result<CarRun, SteerError> {
             saturated_time += t - t0;
         }
         last = Some((*t, df, out.saturation.any()));
-        if let Some(g) = out.gains {
+        if let Some(g) = out.gains.filter(|_| keep_series) {
             s.k1.push(g[0]);
             s.k2.push(g[1]);
             s.k_r.push(g[2]);
         }
         if let Some((bm, rm)) = sys.reference_beta_r(y, v) {
-            s.beta_ref.push(bm);
-            s.r_ref.push(rm);
+            if keep_series {
+                s.beta_ref.push(bm);
+                s.r_ref.push(rm);
+            }
             e_b += (beta - bm).powi(2);
             e_r += (r - rm).powi(2);
             cnt += 1;

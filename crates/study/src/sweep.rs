@@ -11,7 +11,7 @@
 use rayon::prelude::*;
 use skidpad_core::ParseNameError;
 use skidpad_mcs::McsWeights;
-use skidpad_steer::{run, RunStatus, SimSpec};
+use skidpad_steer::{run_summary, RunStatus, SimSpec};
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -487,7 +487,7 @@ pub fn run_one(base: &SimSpec, design: &Design, i: u64) -> Row {
         .iter()
         .zip(&values)
         .try_for_each(|(p, v)| p.apply(&mut spec, *v));
-    match applied.ok().map(|()| run(&spec)) {
+    match applied.ok().map(|()| run_summary(&spec)) {
         Some(Ok(r)) => {
             let (status, spin_time) = match r.status {
                 RunStatus::Completed => (RowStatus::Completed, None),
