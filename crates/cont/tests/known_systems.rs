@@ -689,3 +689,36 @@ fn a_fold_is_not_a_branch_point_and_switching_there_is_refused() {
         "{e}"
     );
 }
+
+// x' = p − x, whose residual is NaN for p > 0.5 (a model undefined there).
+system!(NanBeyond, 1, 1, |x, p, f| {
+    let undefined = if p[0].re() > 0.5 { f64::NAN } else { 0.0 };
+    f[0] = p[0] - x[0] + undefined;
+});
+
+/// A predictor past p = 0.5 gives the chord corrector a NaN residual; it hands over to full
+/// Newton, which fails too, and the step is halved until it is too small. (Before, the chord
+/// corrector kept the residual buffer on that path and full Newton indexed an empty one: a
+/// panic.)
+#[test]
+fn a_non_finite_residual_at_the_predictor_halves_the_step() {
+    let prob = Problem::new(NanBeyond, vec![0.0], 0);
+    let par = ContinuationPar {
+        p_min: -0.5,
+        p_max: 2.0,
+        ds: 0.05,
+        ds_max: 0.2,
+        ..Default::default()
+    };
+    let b = continuation(&prob, &[0.0], &par).expect("a branch, not a panic");
+    let p_end = b
+        .points
+        .iter()
+        .map(|q| q.param)
+        .fold(f64::NEG_INFINITY, f64::max);
+    assert!(p_end > 0.49 && p_end <= 0.5, "branch ends at p = {p_end}");
+    assert!(matches!(
+        b.stop_forward,
+        Some(StopReason::StepSizeTooSmall { .. })
+    ));
+}

@@ -38,6 +38,9 @@ pub struct Lu {
 
 impl Lu {
     /// Factorises the row-major `n × n` matrix `a`.
+    ///
+    /// # Panics
+    /// When `a.len() != n²`.
     pub fn new(a: Vec<f64>, n: usize) -> Self {
         let mut lu = Self {
             n,
@@ -51,6 +54,9 @@ impl Lu {
     }
 
     /// Re-factorises with the entries of `a` (of size `n × n`), reusing the storage.
+    ///
+    /// # Panics
+    /// When `a.len() != n²`.
     pub fn refactor(&mut self, a: &[f64], n: usize) {
         self.n = n;
         self.a.clear();
@@ -60,7 +66,7 @@ impl Lu {
 
     fn factor(&mut self) {
         let n = self.n;
-        debug_assert_eq!(self.a.len(), n * n);
+        assert_eq!(self.a.len(), n * n, "an n × n matrix");
         self.piv.clear();
         self.piv.resize(n, 0);
         // The sizes of vehicle models' corrector systems get their own copies of the loops,
@@ -100,12 +106,15 @@ impl Lu {
     /// Solves `A x = b` in place (`b` becomes `x`; no allocation, no scratch: the row
     /// interchanges are applied to `b` in the order they were made); false when the matrix is
     /// singular or the result is not finite.
+    ///
+    /// # Panics
+    /// When `b.len()` is not the matrix's size.
     pub fn solve_in_place(&self, b: &mut [f64]) -> bool {
         if self.singular {
             return false;
         }
         let n = self.n;
-        debug_assert_eq!(b.len(), n);
+        assert_eq!(b.len(), n, "a right-hand side of n entries");
         match n {
             2 => solve_in(&self.a, &self.piv, &mut b[..2], 2),
             3 => solve_in(&self.a, &self.piv, &mut b[..3], 3),
