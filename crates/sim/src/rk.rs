@@ -158,7 +158,7 @@ impl Stepper {
         // finite probe (the first probe's own step if it is the one); a failed step is then
         // quartered by the driver.
         let mut good = h;
-        for probe in 0..4 {
+        for _probe in 0..4 {
             for i in 0..n {
                 self.ynew[i] = self.y[i] + dir * h * self.k[i];
             }
@@ -184,11 +184,12 @@ impl Stepper {
             if next.is_nan() || next <= 0.0 {
                 return good;
             }
-            if probe == 3 || next < 100.0 * h {
+            if next < 100.0 * h {
                 return next;
             }
             h = next;
         }
+        // Still capped after the last probe: its capped step.
         h
     }
 
