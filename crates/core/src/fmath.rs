@@ -13,17 +13,24 @@
 //! car mostly sees, and the system libm for what lies outside the reduced range (huge, infinite
 //! or NaN arguments of `sin`/`cos`).
 //!
-//! - `atan`: `atan(x) = atan(c) + atan((x − c)/(1 + c x))` with `c ∈ {0, ½, 1, 3/2, ∞}` by the
-//!   size of `|x|` (the numerator is exact there by Sterbenz's lemma), `atan(c)` as a sum of two
-//!   doubles, then `u + u³ Q(u²)` with `Q` of degree 10 on `|u| ≤ 7/16`. `atan_ratio(y, x)`
-//!   is `atan(y/x)` for `x > 0` with the same reduction applied to the pair, so that its one
-//!   division is the only one (`(y − c x)/(x + c y)`).
+//! - `atan`: for `2⁻⁶ ≤ |x| < 2⁶`, a table of 192 intervals (16 per octave, picked by the
+//!   exponent and the top four mantissa bits): `atan(c + t) = H + (L + t P(t))` about the
+//!   interval's midpoint `c` (`t = |x| − c` exact by Sterbenz's lemma), `atan(c) = H + L` as two
+//!   doubles and `P` of degree 7 — no division and no branch on the interval, so that the
+//!   Magic Formula's two dependent `atan`s wait only for bit operations, a load and a short
+//!   polynomial. Below `2⁻⁶`, `u + u³ Q(u²)` with `Q` of degree 10 (fitted on `|u| ≤ 7/16`);
+//!   above `2⁶`, `π/2 − atan(1/|x|)` on the same polynomial. `atan_ratio(y, x)` is `atan(y/x)`
+//!   for `x > 0` by the reduction `atan(c) + atan((y − c x)/(x + c y))` with `c ∈ {0, ½, 1,
+//!   3/2, ∞}` applied to the pair (the numerators exact), so that its one division is the only
+//!   one. (The table on the rounded quotient with its remainder as a correction was measured
+//!   too: as accurate, slower — its second division competes with the first.)
 //! - `sin`/`cos`: `x = k π/2 + r` with `|r| ≤ π/4`, `r` carried as two doubles (π/2 in three
 //!   parts, the first two of 42 bits so that `k·P₁` and `k·P₂` are exact for `|x| ≤ 1024`);
 //!   `sin r = r + r³ S(r²)` (`S` of degree 6), `cos r = 1 − r²/2 + r⁴ C(r²)` (`C` of degree 5).
 //!
 //! The coefficients are fitted by `tools/fmath_coeffs.py` (Chebyshev interpolation in
-//! 60-digit arithmetic; it prints the fits' own errors, below 0.2 ulp). The functions' error
+//! 60-digit arithmetic; it prints the fits' own errors, below 0.2 ulp; `--atan-table` writes
+//! `fmath/atan_table.rs`). The functions' error
 //! against the system libm is measured over 10⁸ arguments (uniform, log-uniform over 2^±60,
 //! random bit patterns, and the hard cases: doubles next to multiples of π/2 and next to the
 //! reduction's break points, tiny and subnormal denominators of `atan_ratio`) by `cargo run
@@ -93,6 +100,17 @@ const ATAN_LO: [f64; 5] = [
     1.3903311031230998e-17,
     6.123233995736766e-17,
 ];
+/// `atan_f64`'s table spans `2⁻⁶ <= |x| < 2⁶`, 16 intervals per octave (the sign, the exponent
+/// and the top four mantissa bits, `bits >> 48`, number them).
+const TABLE_MIN: f64 = 0.015625;
+const TABLE_MAX: f64 = 64.0;
+/// The bits that pick the interval, and the bit of its midpoint below them.
+const TABLE_KEY: u64 = 0xffff_0000_0000_0000;
+const TABLE_HALF: u64 = 0x0000_8000_0000_0000;
+
+mod atan_table;
+use atan_table::ATAN_TABLE;
+
 /// Above this `1/x` is below half an ulp of π/2: `atan` is π/2 to rounding.
 const ATAN_HUGE: f64 = 1.152921504606847e18; // 2^60
 
@@ -141,26 +159,36 @@ fn fma(a: f64, b: f64, c: f64) -> f64 {
 #[inline(always)]
 pub fn atan_f64(x: f64) -> f64 {
     let a = x.abs();
-    let r = if a < ATAN_BREAK[0] {
+    if a < TABLE_MIN {
+        // The odd polynomial, relative to |x|.
         let (uz, q) = atan_poly(a);
-        fma(uz, q, a)
-    } else {
-        // NaN fails every comparison, so it lands here with i = 1 and stays NaN.
-        let i = 1
-            + usize::from(a >= ATAN_BREAK[1])
-            + usize::from(a >= ATAN_BREAK[2])
-            + usize::from(a >= ATAN_BREAK[3]);
-        let ac = if a > ATAN_HUGE { ATAN_HUGE } else { a };
-        let (num, den) = if i == 4 {
-            (-1.0, ac)
-        } else {
-            (ac - ATAN_CENTRE[i], fma(ac, ATAN_CENTRE[i], 1.0))
-        };
-        let u = num / den;
-        let (uz, q) = atan_poly(u);
-        ATAN_HI[i] + (u + fma(uz, q, ATAN_LO[i]))
-    };
-    r.copysign(x)
+        return fma(uz, q, a).copysign(x);
+    }
+    if a < TABLE_MAX {
+        // No division and no branch on the interval: a chain of dependent `atan`s (the Magic
+        // Formula's two) waits only for bit operations, the row and a polynomial of degree 7.
+        // c, the interval's midpoint, shares the top bits of |x|; t = |x| − c is exact
+        // (Sterbenz: c is within a factor 17/16 of |x|).
+        let b = a.to_bits();
+        let c = f64::from_bits((b & TABLE_KEY) | TABLE_HALF);
+        let row = &ATAN_TABLE[((b >> 48) - (TABLE_MIN.to_bits() >> 48)) as usize];
+        let t = a - c;
+        let p = &row[2..];
+        let t2 = t * t;
+        let t4 = t2 * t2;
+        let poly = fma(
+            fma(fma(p[7], t, p[6]), t2, fma(p[5], t, p[4])),
+            t4,
+            fma(fma(p[3], t, p[2]), t2, fma(p[1], t, p[0])),
+        );
+        return (row[0] + fma(t, poly, row[1])).copysign(x);
+    }
+    // |x| >= 64 (and NaN, which fails both comparisons and stays NaN here):
+    // atan |x| = π/2 − atan(1/|x|), 1/|x| <= 1/64 on the odd polynomial.
+    let ac = if a > ATAN_HUGE { ATAN_HUGE } else { a };
+    let u = -1.0 / ac;
+    let (uz, q) = atan_poly(u);
+    (ATAN_HI[4] + (u + fma(uz, q, ATAN_LO[4]))).copysign(x)
 }
 
 #[inline(always)]
@@ -564,6 +592,10 @@ pub fn accuracy(n: u64, seed: u64) -> [WorstCase; 5] {
     }
     for b in ATAN_BREAK {
         around(b);
+    }
+    // The edges of `atan_f64`'s table intervals and where the table begins and ends.
+    for k in 0..=ATAN_TABLE.len() {
+        around(TABLE_MIN * (1.0 + (k % 16) as f64 / 16.0) * ((k / 16) as f64).exp2());
     }
     around(std::f64::consts::FRAC_PI_4);
     around(3.0 * std::f64::consts::FRAC_PI_4);

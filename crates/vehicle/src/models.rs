@@ -157,7 +157,7 @@ impl SingleTrack {
                 // atan(tan β ± a r/(V cos β)) = atan((sin β ± a r/V)/cos β): one division per
                 // slip angle (inside the ratio's reduction) instead of three on the chain.
                 let (sb, cb) = fmath::sin_cos(beta);
-                let rv = r / v;
+                let rv = r * (S::one() / v);
                 (
                     delta - fmath::atan_ratio(sb + rv * veh.a_f, cb),
                     -fmath::atan_ratio(sb - rv * veh.a_r, cb),
@@ -170,7 +170,7 @@ impl SingleTrack {
                 } else {
                     S::one()
                 };
-                let rv = r / v;
+                let rv = r * (S::one() / v);
                 (delta - beta - rv * veh.a_f, -beta + rv * veh.a_r, cb)
             }
         }
@@ -214,8 +214,10 @@ impl System for SingleTrack {
         let (delta, v, mu) = (p[DELTA], p[SPEED], p[MU] * self.car.mu);
         let (af, ar, cb) = self.slip_angles_cos(beta, r, delta, v);
         let (ff, fr) = self.forces_at(af, ar, mu);
-        f[0] = (ff + fr) / (v * veh.mass) - r;
-        let yaw = (ff * veh.a_f - fr * veh.a_r) / veh.yaw_inertia;
+        // The divisions by parameters are reciprocals formed beside the chain of the state
+        // (slip angle → tyre forces → rates), which then waits only for products.
+        f[0] = (ff + fr) * (S::one() / (v * veh.mass)) - r;
+        let yaw = (ff * veh.a_f - fr * veh.a_r) * (1.0 / veh.yaw_inertia);
         f[1] = if self.yaw_cos_beta { yaw * cb } else { yaw };
     }
     /// The exact kinematics are singular at `|β| = π/2` (the car moves sideways) and every
@@ -258,13 +260,17 @@ impl Canonical {
     /// defines it: `α_r = −β + a_r r/V`, `α_r' = r − l F_r(α_r)/(m a_f V)`.
     pub fn from_single_track<S: Scalar>(&self, beta: S, r: S, v: S, mu: S) -> (S, S) {
         let veh = &self.car.vehicle;
-        let ar = -beta + r * veh.a_r / v;
+        // Divisions by parameters only (beside the state's chain), as in `SingleTrack::rhs`.
+        let ar = -beta + r * (S::from(veh.a_r) / v);
         let fr = self
             .car
             .tyres
             .rear
             .force(ar, mu * self.car.mu, veh.static_axle_loads().1);
-        (ar, r - fr * veh.wheelbase() / (v * veh.mass * veh.a_f))
+        (
+            ar,
+            r - fr * (S::from(veh.wheelbase()) / (v * veh.mass * veh.a_f)),
+        )
     }
 
     /// Inverse map: `r = α_r' + l F_r(α_r)/(m a_f V)`, `β = a_r r/V − α_r`.
