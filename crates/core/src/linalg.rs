@@ -32,6 +32,8 @@ pub struct Lu {
     a: Vec<f64>,
     /// LAPACK-style interchanges: at step `k` rows `k` and `piv[k]` were swapped.
     piv: Vec<usize>,
+    /// Reciprocals of the pivots (the solve multiplies by them).
+    rdiag: Vec<f64>,
     sign: f64,
     singular: bool,
 }
@@ -46,6 +48,7 @@ impl Lu {
             n,
             a,
             piv: Vec::with_capacity(n),
+            rdiag: Vec::with_capacity(n),
             sign: 1.0,
             singular: false,
         };
@@ -69,15 +72,17 @@ impl Lu {
         assert_eq!(self.a.len(), n * n, "an n × n matrix");
         self.piv.clear();
         self.piv.resize(n, 0);
+        self.rdiag.clear();
+        self.rdiag.resize(n, f64::NAN);
         // The sizes of vehicle models' corrector systems get their own copies of the loops,
         // with the size a constant (unrolled, no bounds checks); the same operations in the
         // same order as for any size.
         let (sign, singular) = match n {
-            2 => factor_in(&mut self.a, &mut self.piv, 2),
-            3 => factor_in(&mut self.a, &mut self.piv, 3),
-            4 => factor_in(&mut self.a, &mut self.piv, 4),
-            5 => factor_in(&mut self.a, &mut self.piv, 5),
-            _ => factor_in(&mut self.a, &mut self.piv, n),
+            2 => factor_in(&mut self.a, &mut self.piv, &mut self.rdiag, 2),
+            3 => factor_in(&mut self.a, &mut self.piv, &mut self.rdiag, 3),
+            4 => factor_in(&mut self.a, &mut self.piv, &mut self.rdiag, 4),
+            5 => factor_in(&mut self.a, &mut self.piv, &mut self.rdiag, 5),
+            _ => factor_in(&mut self.a, &mut self.piv, &mut self.rdiag, n),
         };
         self.sign = sign;
         self.singular = singular;
@@ -116,27 +121,39 @@ impl Lu {
         let n = self.n;
         assert_eq!(b.len(), n, "a right-hand side of n entries");
         match n {
-            2 => solve_in(&self.a, &self.piv, &mut b[..2], 2),
-            3 => solve_in(&self.a, &self.piv, &mut b[..3], 3),
-            4 => solve_in(&self.a, &self.piv, &mut b[..4], 4),
-            5 => solve_in(&self.a, &self.piv, &mut b[..5], 5),
-            _ => solve_in(&self.a, &self.piv, &mut b[..n], n),
+            2 => solve_in(&self.a, &self.piv, &self.rdiag, &mut b[..2], 2),
+            3 => solve_in(&self.a, &self.piv, &self.rdiag, &mut b[..3], 3),
+            4 => solve_in(&self.a, &self.piv, &self.rdiag, &mut b[..4], 4),
+            5 => solve_in(&self.a, &self.piv, &self.rdiag, &mut b[..5], 5),
+            _ => solve_in(&self.a, &self.piv, &self.rdiag, &mut b[..n], n),
         }
     }
 }
 
 /// LU with partial pivoting of the row-major `n × n` matrix `a` in place, the interchanges
-/// into `piv` (`piv.len() == n`); returns the determinant's sign and whether a pivot was zero
-/// or not finite. Inlined into each call so that a constant `n` unrolls it.
+/// into `piv` (`piv.len() == n`) and the pivots' reciprocals into `rdiag`; returns the
+/// determinant's sign and whether a pivot was zero or not finite. Inlined into each call so
+/// that a constant `n` unrolls it.
+///
+/// As LAPACK's `dgetf2`, the column below a pivot is scaled by the pivot's reciprocal (one
+/// division per column, not one per entry) unless the pivot is below the smallest normal
+/// number, where the reciprocal would overflow.
 #[inline(always)]
-fn factor_in(a: &mut [f64], piv: &mut [usize], n: usize) -> (f64, bool) {
+fn factor_in(a: &mut [f64], piv: &mut [usize], rdiag: &mut [f64], n: usize) -> (f64, bool) {
     let a = &mut a[..n * n];
     let piv = &mut piv[..n];
+    let rdiag = &mut rdiag[..n];
     let mut sign = 1.0;
     let mut singular = false;
-    let scale = a
-        .iter()
-        .fold(0.0_f64, |m, v| m.max(v.abs()))
+    // The largest |entry| in four interleaved maxima (the same value as one running maximum:
+    // max is exact and skips NaN either way), a chain a quarter as long.
+    let mut lanes = [0.0_f64; 4];
+    for (j, v) in a.iter().enumerate() {
+        lanes[j % 4] = lanes[j % 4].max(v.abs());
+    }
+    let scale = lanes[0]
+        .max(lanes[1])
+        .max(lanes[2].max(lanes[3]))
         .max(f64::MIN_POSITIVE);
     for k in 0..n {
         piv[k] = k;
@@ -161,8 +178,15 @@ fn factor_in(a: &mut [f64], piv: &mut [usize], n: usize) -> (f64, bool) {
             sign = -sign;
         }
         let d = a[k * n + k];
+        let rd = 1.0 / d;
+        rdiag[k] = rd;
+        let tiny = d.abs() < f64::MIN_POSITIVE;
         for i in k + 1..n {
-            let l = a[i * n + k] / d;
+            let l = if tiny {
+                a[i * n + k] / d
+            } else {
+                a[i * n + k] * rd
+            };
             a[i * n + k] = l;
             if l != 0.0 {
                 for j in k + 1..n {
@@ -175,10 +199,13 @@ fn factor_in(a: &mut [f64], piv: &mut [usize], n: usize) -> (f64, bool) {
 }
 
 /// Solves with the factors of [`factor_in`]: `x` (of length `n`) goes from `b` to the
-/// solution. Inlined into each call so that a constant `n` unrolls it.
+/// solution, multiplied by the pivots' reciprocals `rdiag` (a chain of products instead of
+/// one of divisions; divided where a pivot is below the smallest normal number). Inlined
+/// into each call so that a constant `n` unrolls it.
 #[inline(always)]
-fn solve_in(a: &[f64], piv: &[usize], x: &mut [f64], n: usize) -> bool {
+fn solve_in(a: &[f64], piv: &[usize], rdiag: &[f64], x: &mut [f64], n: usize) -> bool {
     let a = &a[..n * n];
+    let rdiag = &rdiag[..n];
     for (k, &p) in piv[..n].iter().enumerate() {
         x.swap(k, p);
     }
@@ -194,7 +221,12 @@ fn solve_in(a: &[f64], piv: &[usize], x: &mut [f64], n: usize) -> bool {
         for j in i + 1..n {
             s -= a[i * n + j] * x[j];
         }
-        x[i] = s / a[i * n + i];
+        let d = a[i * n + i];
+        x[i] = if d.abs() < f64::MIN_POSITIVE {
+            s / d
+        } else {
+            s * rdiag[i]
+        };
     }
     x.iter().all(|v| v.is_finite())
 }
