@@ -291,6 +291,7 @@ impl McsDesign {
     /// The MCS law at plant state `x`, reference state `x_m`, input `ρ` and integral gains
     /// `k_i` (length `n`), `kr_i`: returns `(u, y_e)` and writes the rates of the integral
     /// gains into `dk` (length `n + 1`, the last entry for `K_R`).
+    #[inline(always)]
     pub fn law<S: Scalar>(
         &self,
         x: &[S],

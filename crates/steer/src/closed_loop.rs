@@ -308,6 +308,7 @@ impl CarSystem {
     }
 
     /// The controller's measurement of the plant state.
+    #[inline(always)]
     pub fn measured<S: Scalar>(&self, x: &[S], v: S, mu: S) -> [S; 2] {
         match self.plant {
             Plant::Canonical | Plant::Untransformed => [x[0], x[1]],
@@ -319,6 +320,7 @@ impl CarSystem {
     }
 
     /// Reference state in the controller's coordinates and the reference's own rates.
+    #[inline(always)]
     fn reference_eval<S: Scalar>(&self, xr: &[S], rho: S, v: S) -> ([S; 2], [S; 2]) {
         let design = self.design.as_ref().expect("MCS design");
         match self.reference {
@@ -349,6 +351,7 @@ impl CarSystem {
 
     /// [`CarSystem::control`] plus the reference model's own rates, both from one evaluation of
     /// the measurement and of the reference.
+    #[inline(always)]
     fn control_with_reference<S: Scalar>(
         &self,
         x: &[S],
@@ -430,6 +433,7 @@ impl CarSystem {
     }
 
     /// The plant's own rates `(x₁', x₂')` at the applied steering `delta_f`.
+    #[inline(always)]
     pub fn plant_rhs<S: Scalar>(&self, x: &[S], delta_f: S, v: S, mu: S, f: &mut [S]) {
         let pp = [delta_f, v, mu];
         match self.plant {

@@ -149,7 +149,7 @@ impl SingleTrack {
     }
 
     /// Slip angles and `cos β` (computed once for the kinematics and the yaw equation).
-    #[inline]
+    #[inline(always)]
     fn slip_angles_cos<S: Scalar>(&self, beta: S, r: S, delta: S, v: S) -> (S, S, S) {
         let veh = &self.car.vehicle;
         match self.slip {
@@ -182,7 +182,7 @@ impl SingleTrack {
         self.forces_at(af, ar, mu)
     }
 
-    #[inline]
+    #[inline(always)]
     fn forces_at<S: Scalar>(&self, af: S, ar: S, mu: S) -> (S, S) {
         let t = &self.car.tyres;
         let (lf, lr) = self.car.vehicle.static_axle_loads();
@@ -207,7 +207,7 @@ impl System for SingleTrack {
     fn param_names(&self) -> Vec<String> {
         Param::names()
     }
-    #[inline]
+    #[inline(always)]
     fn rhs<S: Scalar>(&self, x: &[S], p: &[S], f: &mut [S]) {
         let veh = &self.car.vehicle;
         let (beta, r) = (x[0], x[1]);
@@ -258,6 +258,7 @@ impl Canonical {
 
     /// Maps a single-track state `(β, r)` to `(α_r, α_r')` as model (c) with `J = m a_f a_r`
     /// defines it: `α_r = −β + a_r r/V`, `α_r' = r − l F_r(α_r)/(m a_f V)`.
+    #[inline(always)]
     pub fn from_single_track<S: Scalar>(&self, beta: S, r: S, v: S, mu: S) -> (S, S) {
         let veh = &self.car.vehicle;
         // Divisions by parameters only (beside the state's chain), as in `SingleTrack::rhs`.
@@ -376,7 +377,7 @@ impl System for VehicleModel {
     fn param_names(&self) -> Vec<String> {
         Param::names()
     }
-    #[inline]
+    #[inline(always)]
     fn rhs<S: Scalar>(&self, x: &[S], p: &[S], f: &mut [S]) {
         match self {
             VehicleModel::SingleTrack(s) => s.rhs(x, p, f),
