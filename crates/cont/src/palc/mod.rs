@@ -74,6 +74,20 @@ pub struct Palc<'a, M: System> {
     /// predictor) and of the chord corrector's right-hand side: no allocation per step for
     /// them. A buffer not handed back is only re-allocated on the next step.
     scratch: [Vec<f64>; 4],
+    /// `cos` of `max_angle` and of half of it: the turning-angle tests compare the tangents'
+    /// cosine with them (no `acos` per step; −∞ where the bound is π or more, which no angle
+    /// passes).
+    cos_max_angle: f64,
+    cos_half_max_angle: f64,
+}
+
+/// `cos a` for an angle bound `a > 0`, or −∞ from `a = π` on (no angle exceeds it).
+fn cos_of_bound(a: f64) -> f64 {
+    if a >= std::f64::consts::PI {
+        f64::NEG_INFINITY
+    } else {
+        a.cos()
+    }
 }
 
 /// `‖a − b‖` without a vector for the difference (the same sums as `norm` of it).
@@ -139,6 +153,8 @@ impl<'a, M: System> Palc<'a, M> {
             z: z0.to_vec(),
             tau: tau0.to_vec(),
             ds: par.ds.min(par.ds_max),
+            cos_max_angle: cos_of_bound(par.max_angle),
+            cos_half_max_angle: cos_of_bound(0.5 * par.max_angle),
             tests: Tests {
                 lp: 0.0,
                 hopf: None,
@@ -275,8 +291,8 @@ impl<'a, M: System> Palc<'a, M> {
             return Step::Stopped(StopReason::SingularJacobian { param: z[n] });
         };
         let cosang = dot(&t, tau).clamp(-1.0, 1.0);
-        let angle = cosang.acos();
-        if angle > self.par.max_angle && self.ds > 2.0 * self.par.ds_min {
+        // The turning angle acos(cosang) above max_angle, as a comparison of cosines.
+        if cosang < self.cos_max_angle && self.ds > 2.0 * self.par.ds_min {
             return reject(self, obs);
         }
         let mut s_new = self.ds;
@@ -423,7 +439,7 @@ impl<'a, M: System> Palc<'a, M> {
         if flow == Flow::Stop {
             return Step::Stopped(StopReason::Observer { param: self.z[n] });
         }
-        let grow = if iters <= 3 && angle < 0.5 * self.par.max_angle {
+        let grow = if iters <= 3 && cosang > self.cos_half_max_angle {
             1.5
         } else if iters >= 7 {
             0.6
