@@ -22,8 +22,8 @@
 //!   above `2⁶`, `π/2 − atan(1/|x|)` on the same polynomial. `atan_ratio(y, x)` is `atan(y/x)`
 //!   for `x > 0` by the reduction `atan(c) + atan((y − c x)/(x + c y))` with `c ∈ {0, ½, 1,
 //!   3/2, ∞}` applied to the pair (the numerators exact), so that its one division is the only
-//!   one. (The table on the rounded quotient with its remainder as a correction was measured
-//!   too: as accurate, slower — its second division competes with the first.)
+//!   one. (The table on the rounded quotient, with the quotient's remainder as a correction,
+//!   was measured twice: as accurate, and slower on the car's right-hand side both times.)
 //! - `sin`/`cos`: `x = k π/2 + r` with `|r| ≤ π/4`, `r` carried as two doubles (π/2 in three
 //!   parts, the first two of 42 bits so that `k·P₁` and `k·P₂` are exact for `|x| ≤ 1024`);
 //!   `sin r = r + r³ S(r²)` (`S` of degree 6), `cos r = 1 − r²/2 + r⁴ C(r²)` (`C` of degree 5).
