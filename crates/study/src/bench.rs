@@ -70,10 +70,19 @@ pub fn rhs_cost<M: System>(m: &M, states: &[Vec<f64>], p: &[f64]) -> f64 {
 /// The machine-speed unit `C` \[s\]: the median time of one bundle of six `atan` and three
 /// `sin`/`cos` from the system libm over 401 batches of 2000, the same arithmetic as
 /// `shared/bench/libm_calib.c` (Rust's `f64::sin`, `cos`, `atan` call that libm).
+///
+/// The C program's accumulator is `volatile`: each bundle reads it, stores it and reads it again
+/// (`sink += ...; x = sink * 1e-12`), and those memory round trips lie on the chain from one
+/// bundle to the next. They are part of its `C`, so they are here too (volatile reads and
+/// writes of a stack slot). Kept in a register instead, as up to session 11, the bundle
+/// measured 3.2 % below the C program on the same machine (75.69 ns against 78.16 ns, five
+/// alternated runs of each); with them, 1.3 % below (77.14 ns against 78.15 ns). The rest is
+/// the calls themselves: Rust calls libm through the GOT, gcc's `-O2` through the PLT's stubs.
 pub fn calibration_c() -> f64 {
     const BATCH: usize = 2000;
     let mut ts = Vec::with_capacity(401);
-    let mut sink = 0.0_f64;
+    let mut sink_slot = 0.0_f64;
+    let sink: *mut f64 = &mut sink_slot;
     let mut x = 0.01_f64;
     for _ in 0..401 {
         let t0 = Instant::now();
@@ -85,12 +94,17 @@ pub fn calibration_c() -> f64 {
             let ar = -((20.0 * s - 1.3 * r) / (20.0 * c)).atan();
             let ff = (1.56 * (11.0 * af * 3.0 + -2.0 * (11.0 * af).atan()).atan()).sin();
             let fr = (1.56 * (18.0 * ar * 2.8 + -1.8 * (18.0 * ar).atan()).atan()).sin();
-            sink += ff + fr + c;
-            x = sink * 1e-12;
+            // SAFETY: `sink` points to `sink_slot`, a live, aligned local that nothing else
+            // borrows while the loop runs.
+            unsafe {
+                let v = std::ptr::read_volatile(sink) + (ff + fr + c);
+                std::ptr::write_volatile(sink, v);
+                x = std::ptr::read_volatile(sink) * 1e-12;
+            }
         }
         ts.push(t0.elapsed().as_secs_f64() / BATCH as f64);
     }
-    black_box(sink);
+    black_box(sink_slot);
     ts.sort_by(f64::total_cmp);
     ts[ts.len() / 2]
 }
