@@ -155,6 +155,65 @@ fn fma(a: f64, b: f64, c: f64) -> f64 {
     }
 }
 
+/// The sign bit of an `f64`.
+const SIGN_BIT: u64 = 0x8000_0000_0000_0000;
+
+/// `x`'s bits and `mask`, `or` and `xor` below: in the floating-point registers on x86-64
+/// (SSE2's `andpd`, `orpd`, `xorpd`, one cycle each), where `f64::from_bits` of an integer
+/// operation makes LLVM move the value to an integer register and back (two transfers of
+/// three cycles each, on the chain of a dependent `atan`).
+#[inline(always)]
+fn bits_and(x: f64, mask: u64) -> f64 {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::_mm_set_sd;
+        use std::arch::x86_64::{_mm_and_pd, _mm_castsi128_pd, _mm_cvtsd_f64, _mm_set1_epi64x};
+        // SAFETY: SSE2 is part of every x86-64 processor; no memory is touched.
+        unsafe {
+            let m = _mm_castsi128_pd(_mm_set1_epi64x(mask as i64));
+            _mm_cvtsd_f64(_mm_and_pd(_mm_set_sd(x), m))
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        f64::from_bits(x.to_bits() & mask)
+    }
+}
+
+/// See [`bits_and`].
+#[inline(always)]
+fn bits_or(x: f64, mask: u64) -> f64 {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::_mm_set_sd;
+        use std::arch::x86_64::{_mm_castsi128_pd, _mm_cvtsd_f64, _mm_or_pd, _mm_set1_epi64x};
+        // SAFETY: as in `bits_and`.
+        unsafe {
+            let m = _mm_castsi128_pd(_mm_set1_epi64x(mask as i64));
+            _mm_cvtsd_f64(_mm_or_pd(_mm_set_sd(x), m))
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        f64::from_bits(x.to_bits() | mask)
+    }
+}
+
+/// `x`'s bits xor `y`'s. See [`bits_and`].
+#[inline(always)]
+fn bits_xor(x: f64, y: f64) -> f64 {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{_mm_cvtsd_f64, _mm_set_sd, _mm_xor_pd};
+        // SAFETY: as in `bits_and`.
+        unsafe { _mm_cvtsd_f64(_mm_xor_pd(_mm_set_sd(x), _mm_set_sd(y))) }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        f64::from_bits(x.to_bits() ^ y.to_bits())
+    }
+}
+
 /// `atan(x)` for `f64`, within 1 ulp of the system libm (see the module docs).
 #[inline(always)]
 pub fn atan_f64(x: f64) -> f64 {
@@ -169,9 +228,15 @@ pub fn atan_f64(x: f64) -> f64 {
         // Formula's two) waits only for bit operations, the row and a polynomial of degree 7.
         // c, the interval's midpoint, shares the top bits of |x|; t = |x| − c is exact
         // (Sterbenz: c is within a factor 17/16 of |x|).
-        let b = a.to_bits();
-        let c = f64::from_bits((b & TABLE_KEY) | TABLE_HALF);
-        let row = &ATAN_TABLE[((b >> 48) - (TABLE_MIN.to_bits() >> 48)) as usize];
+        // c from a's bits without a trip through the integer registers (the row's index is
+        // formed there, beside it).
+        let c = bits_or(bits_and(a, TABLE_KEY), TABLE_HALF);
+        let i = ((a.to_bits() >> 48) - (TABLE_MIN.to_bits() >> 48)) as usize;
+        debug_assert!(i < ATAN_TABLE.len());
+        // SAFETY: TABLE_MIN <= a < TABLE_MAX, so `bits >> 48` runs over the table's 192 keys
+        // from TABLE_MIN's. Unchecked, the offset of the key folds into the load's address
+        // (the row's load is on the chain: its address waits for a's bits).
+        let row = unsafe { ATAN_TABLE.get_unchecked(i) };
         let t = a - c;
         let p = &row[2..];
         let t2 = t * t;
@@ -181,7 +246,8 @@ pub fn atan_f64(x: f64) -> f64 {
             t4,
             fma(fma(p[3], t, p[2]), t2, fma(p[1], t, p[0])),
         );
-        return (row[0] + fma(t, poly, row[1])).copysign(x);
+        // The sum is positive: x's sign bit is its sign.
+        return bits_xor(row[0] + fma(t, poly, row[1]), bits_and(x, SIGN_BIT));
     }
     // |x| >= 64 (and NaN, which fails both comparisons and stays NaN here):
     // atan |x| = π/2 − atan(1/|x|), 1/|x| <= 1/64 on the odd polynomial.
