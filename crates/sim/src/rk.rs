@@ -15,46 +15,70 @@ const LANES: usize = 4;
 ///
 /// Each state's sum is the left-to-right sum of the axpy form (`out = base`, then
 /// `out += (c h) k_j` term by term), so the results are the same to the bit; but the partial
-/// sums of four states stay in registers instead of going through memory once per term (the
-/// axpy form was a chain of store-to-load dependences, most of the stepper's own cost).
-#[inline]
-fn combine(
+/// sums of up to four states stay in registers instead of going through memory once per term
+/// (the axpy form was a chain of store-to-load dependences, most of the stepper's own cost),
+/// and each term's `c h` is formed once for them.
+#[inline(always)]
+fn combine(out: &mut [f64], base: Option<&[f64]>, k: &[f64], terms: &[(usize, f64)], h: f64) {
+    let n = out.len();
+    if n < LANES {
+        // A small system (the car's two states) is all chain: a stage's input waits for the
+        // last stage's output, which the right-hand side stores state by state. Loaded back
+        // one state at a time, each load is forwarded from its store (a wide load across
+        // several stores is not, and waits for them to reach the cache): the open-loop
+        // benchmark steps 5 % faster so (`skidpad bench`, 20.9 -> 19.9 us).
+        for m in 0..n {
+            let mut acc = base.map_or(0.0, |b| b[m]);
+            for &(j, c) in terms {
+                acc += c * h * k[j * n + m];
+            }
+            out[m] = acc;
+        }
+        return;
+    }
+    // Larger systems: four states at a time, the rest (1 to 3 states) together (the MCS
+    // loop's ten states: 111.7 us against 113.5 us with the rest one at a time).
+    let mut m0 = 0;
+    while m0 < n {
+        match n - m0 {
+            1 => combine_lanes::<1>(out, base, k, terms, h, m0),
+            2 => combine_lanes::<2>(out, base, k, terms, h, m0),
+            3 => combine_lanes::<3>(out, base, k, terms, h, m0),
+            _ => combine_lanes::<LANES>(out, base, k, terms, h, m0),
+        }
+        m0 += (n - m0).min(LANES);
+    }
+}
+
+/// [`combine`] for the `W` states from `m0`.
+#[inline(always)]
+fn combine_lanes<const W: usize>(
     out: &mut [f64],
     base: Option<&[f64]>,
     k: &[f64],
-    terms: impl Iterator<Item = (usize, f64)> + Clone,
+    terms: &[(usize, f64)],
     h: f64,
+    m0: usize,
 ) {
     let n = out.len();
-    let mut m0 = 0;
-    while m0 + LANES <= n {
-        let mut acc = [0.0; LANES];
-        if let Some(b) = base {
-            acc.copy_from_slice(&b[m0..m0 + LANES]);
-        }
-        for (j, c) in terms.clone() {
-            let a = c * h;
-            let kj = &k[j * n + m0..j * n + m0 + LANES];
-            for l in 0..LANES {
-                acc[l] += a * kj[l];
-            }
-        }
-        out[m0..m0 + LANES].copy_from_slice(&acc);
-        m0 += LANES;
+    let mut acc = [0.0; W];
+    if let Some(b) = base {
+        acc.copy_from_slice(&b[m0..m0 + W]);
     }
-    for m in m0..n {
-        let mut acc = base.map_or(0.0, |b| b[m]);
-        for (j, c) in terms.clone() {
-            acc += c * h * k[j * n + m];
+    for &(j, c) in terms {
+        let a = c * h;
+        let kj = &k[j * n + m0..j * n + m0 + W];
+        for l in 0..W {
+            acc[l] += a * kj[l];
         }
-        out[m] = acc;
     }
+    out[m0..m0 + W].copy_from_slice(&acc);
 }
 
 /// Mutable state of the stepper.
 #[derive(Debug)]
 pub(crate) struct Stepper {
-    pub tab: Tableau,
+    pub tab: &'static Tableau,
     pub n: usize,
     pub t: f64,
     pub y: Vec<f64>,
@@ -89,7 +113,7 @@ pub(crate) enum StepResult {
 
 impl Stepper {
     pub fn new(method: Method, n: usize, t0: f64, y0: &[f64], rtol: f64, atol: f64) -> Self {
-        let tab = Tableau::cached(method).clone();
+        let tab = Tableau::cached(method);
         let ncont = tab.ncont;
         Self {
             n,
@@ -198,7 +222,6 @@ impl Stepper {
     pub fn step(&mut self, f: &mut impl FnMut(f64, &[f64], &mut [f64]), h_max: f64) -> StepResult {
         let n = self.n;
         let h = self.h;
-        let s = self.tab.stages;
         // Stages 1..s (stage 0 = f(t, y)).
         // Stages computed before the new solution (the FSAL stage follows it).
         let last = self.tab.fsal;
@@ -207,7 +230,7 @@ impl Stepper {
                 &mut self.ystage,
                 Some(&self.y),
                 &self.k,
-                self.tab.rows[i].iter().copied(),
+                &self.tab.rows[i],
                 h,
             );
             let (_, tail) = self.k.split_at_mut(i * n);
@@ -215,16 +238,7 @@ impl Stepper {
         }
         self.rhs_evals += (last - 1) as u64;
         // New solution.
-        let b = &self.tab.b;
-        combine(
-            &mut self.ynew,
-            Some(&self.y),
-            &self.k,
-            (0..last.min(s))
-                .map(|j| (j, b[j]))
-                .filter(|&(_, bj)| bj * h != 0.0),
-            h,
-        );
+        combine(&mut self.ynew, Some(&self.y), &self.k, &self.tab.b_terms, h);
         let t_new = self.t + h;
         // f(t+h, y_new): DOPRI5's 7th stage (FSAL), DOP853's 13th stage.
         let fsal = self.tab.fsal;
@@ -259,14 +273,14 @@ impl Stepper {
                 let (mut err5, mut err3) = (0.0, 0.0);
                 // The two error sums of a state, four states at a time in registers (each
                 // state's sums in the order of the stages, as one state at a time would).
-                let (er, b, bh) = (&self.tab.er, &self.tab.b, &self.tab.bh);
+                let (er, e3w) = (&self.tab.er, &self.tab.e3);
                 let mut m0 = 0;
                 while m0 < n {
                     let (mut e5, mut e3) = ([0.0; LANES], [0.0; LANES]);
                     let w = if m0 + LANES <= n {
                         for j in 0..12 {
                             let kj = &self.k[j * n + m0..j * n + m0 + LANES];
-                            let (c5, c3) = (er[j], b[j] - bh[j]);
+                            let (c5, c3) = (er[j], e3w[j]);
                             for l in 0..LANES {
                                 e5[l] += c5 * kj[l];
                                 e3[l] += c3 * kj[l];
@@ -277,7 +291,7 @@ impl Stepper {
                         for j in 0..12 {
                             let kj = self.k[j * n + m0];
                             e5[0] += er[j] * kj;
-                            e3[0] += (b[j] - bh[j]) * kj;
+                            e3[0] += e3w[j] * kj;
                         }
                         1
                     };
@@ -344,7 +358,7 @@ impl Stepper {
                     &mut self.ystage,
                     Some(&self.y_old),
                     &self.k,
-                    self.tab.rows[i].iter().copied(),
+                    &self.tab.rows[i],
                     h,
                 );
                 let (_, tail) = self.k.split_at_mut(i * n);
@@ -352,7 +366,6 @@ impl Stepper {
             }
             self.rhs_evals += 3;
         }
-        let nst = self.tab.dense_stages;
         for m in 0..n {
             let y0 = self.y_old[m];
             let ydiff = self.y[m] - y0;
@@ -362,16 +375,12 @@ impl Stepper {
             self.cont[2 * n + m] = bspl;
             self.cont[3 * n + m] = ydiff - h * self.k[fsal * n + m] - bspl;
         }
-        for (r, row) in self.tab.d.iter().enumerate() {
+        for (r, row) in self.tab.d_terms.iter().enumerate() {
             combine(
                 &mut self.cont[(4 + r) * n..(5 + r) * n],
                 None,
                 &self.k,
-                row.iter()
-                    .copied()
-                    .enumerate()
-                    .take(nst)
-                    .filter(|&(_, dj)| dj != 0.0),
+                row,
                 h,
             );
         }

@@ -39,6 +39,12 @@ pub(crate) struct Tableau {
     pub expo: f64,
     /// Non-zero entries `(j, a_ij)` of each row of `a` (the stage loops skip the zeros).
     pub rows: Vec<Vec<(usize, f64)>>,
+    /// Non-zero solution weights `(j, b_j)` of the stages before the FSAL one.
+    pub b_terms: Vec<(usize, f64)>,
+    /// DOP853 only: `b − b̂₃`, the weights of the 3rd-order error estimate.
+    pub e3: Vec<f64>,
+    /// Non-zero entries `(j, d_rj)` of each dense-output row over its stages.
+    pub d_terms: Vec<Vec<(usize, f64)>>,
     /// The stage that holds `f(t + h, y_new)` (first-same-as-last): DOPRI5 6, DOP853 12.
     pub fsal: usize,
     /// Stages the dense output combines: DOPRI5 7, DOP853 16 (with its 3 extra stages).
@@ -78,6 +84,9 @@ impl Tableau {
                     d: vec![bi[0].to_vec()],
                     expo: 1.0 / 5.0,
                     rows: Vec::new(),
+                    b_terms: Vec::new(),
+                    e3: Vec::new(),
+                    d_terms: Vec::new(),
                     fsal: 6,
                     dense_stages: 7,
                     ncont: 5,
@@ -101,6 +110,9 @@ impl Tableau {
                     d: (4..8).map(|i| bi[i].to_vec()).collect(),
                     expo: 1.0 / 8.0,
                     rows: Vec::new(),
+                    b_terms: Vec::new(),
+                    e3: Vec::new(),
+                    d_terms: Vec::new(),
                     fsal: 12,
                     dense_stages: 16,
                     ncont: 8,
@@ -121,6 +133,21 @@ impl Tableau {
                     })
                     .collect()
             })
+            .collect();
+        let nonzero = |v: &[f64], len: usize| -> Vec<(usize, f64)> {
+            v.iter()
+                .copied()
+                .enumerate()
+                .take(len)
+                .filter(|&(_, c)| c != 0.0)
+                .collect()
+        };
+        self.b_terms = nonzero(&self.b, self.fsal.min(self.stages));
+        self.e3 = self.b.iter().zip(&self.bh).map(|(b, bh)| b - bh).collect();
+        self.d_terms = self
+            .d
+            .iter()
+            .map(|row| nonzero(row, self.dense_stages))
             .collect();
         self
     }
