@@ -42,6 +42,8 @@ pub const OPTIONAL_FIELDS: &[&str] = &[
     "rhs_evals",
     "bare_rhs_s",
     "overhead_ratio",
+    "chained_rhs_s",
+    "chained_ratio",
     "load_average",
     "second_tangent",
     "unstable_before",
@@ -401,7 +403,8 @@ pub fn bench(report: &BenchReport) -> Value {
                 "name": p.name, "median_s": p.timing.median, "min_s": p.timing.min,
                 "median_c": p.timing.median / report.c,
                 "repeats": p.timing.repeats, "rhs_evals": p.rhs_evals, "bare_rhs_s": p.bare_rhs_s,
-                "overhead_ratio": p.overhead_ratio(), "note": p.note,
+                "overhead_ratio": p.overhead_ratio(), "chained_rhs_s": p.chained_rhs_s,
+                "chained_ratio": p.chained_ratio(), "note": p.note,
             })
         })
         .collect();

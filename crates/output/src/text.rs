@@ -389,8 +389,17 @@ pub fn bench(report: &BenchReport) -> String {
     );
     let _ = writeln!(
         s,
-        "{:<62} {:>12} {:>9} {:>12} {:>8} {:>10} {:>12} {:>8}",
-        "problem", "median", "[C]", "min", "repeats", "RHS evals", "bare RHS", "ratio"
+        "{:<62} {:>12} {:>9} {:>12} {:>8} {:>10} {:>12} {:>8} {:>12} {:>8}",
+        "problem",
+        "median",
+        "[C]",
+        "min",
+        "repeats",
+        "RHS evals",
+        "bare RHS",
+        "ratio",
+        "chained RHS",
+        "ratio"
     );
     for p in &report.problems {
         let ratio = p
@@ -398,9 +407,13 @@ pub fn bench(report: &BenchReport) -> String {
             .map(|r| format!("{r:.2}"))
             // No ratio, or one below 1 (measured under interference): not shown.
             .unwrap_or("—".into());
+        let chained_ratio = p
+            .chained_ratio()
+            .map(|r| format!("{r:.2}"))
+            .unwrap_or("—".into());
         let _ = writeln!(
             s,
-            "{:<62} {:>9.1} µs {:>9.0} {:>9.1} µs {:>8} {:>10} {:>12} {:>8} {}",
+            "{:<62} {:>9.1} µs {:>9.0} {:>9.1} µs {:>8} {:>10} {:>12} {:>8} {:>12} {:>8} {}",
             p.name,
             p.timing.median * 1e6,
             p.timing.median / c,
@@ -411,6 +424,10 @@ pub fn bench(report: &BenchReport) -> String {
                 .map(|r| format!("{:.1} ns", r * 1e9))
                 .unwrap_or_default(),
             ratio,
+            p.chained_rhs_s
+                .map(|r| format!("{:.1} ns", r * 1e9))
+                .unwrap_or_default(),
+            chained_ratio,
             p.note
         );
     }
@@ -434,7 +451,9 @@ pub fn bench(report: &BenchReport) -> String {
     }
     let _ = writeln!(
         s,
-        "(lfr_diagram counts a Jacobian as 3 RHS-equivalent dual sweeps in its ratio.)"
+        "(lfr_diagram counts a Jacobian as 3 RHS-equivalent dual sweeps in its ratio. \
+         bare RHS: consecutive evaluations free to overlap; chained RHS: each waits for the \
+         last, as a Runge-Kutta stage waits for the one before.)"
     );
     s
 }

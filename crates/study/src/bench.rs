@@ -67,6 +67,36 @@ pub fn rhs_cost<M: System>(m: &M, states: &[Vec<f64>], p: &[f64]) -> f64 {
     ts[ts.len() / 2]
 }
 
+/// Cost \[s\] of one `f64` RHS evaluation of `m` in a chain, as an integrator's stages call it:
+/// each evaluation's state is the next of `states` plus the previous evaluation's rates times
+/// zero (the same state, bit for bit, but one that cannot be read before the previous rates
+/// exist; the product and the sum stand for the stage's own combination). [`rhs_cost`] lets
+/// consecutive evaluations overlap in the processor, which an explicit Runge–Kutta stage never
+/// can: its state waits for the stage before. The median over 201 short batches, as there.
+pub fn rhs_cost_chained<M: System>(m: &M, states: &[Vec<f64>], p: &[f64]) -> f64 {
+    let n = m.n_states();
+    let mut f = vec![0.0; n];
+    let mut y = vec![0.0; n];
+    let per = states.len().max(1);
+    let passes = 500usize.div_ceil(per);
+    let mut ts = Vec::with_capacity(201);
+    for _ in 0..201 {
+        let t = Instant::now();
+        for _ in 0..passes {
+            for s in states {
+                for ((yi, si), fi) in y.iter_mut().zip(s).zip(&f) {
+                    *yi = si + fi * 0.0;
+                }
+                m.rhs(&y, black_box(p), &mut f);
+            }
+        }
+        black_box(&f);
+        ts.push(t.elapsed().as_secs_f64() / (passes * per) as f64);
+    }
+    ts.sort_by(f64::total_cmp);
+    ts[ts.len() / 2]
+}
+
 /// The machine-speed unit `C` \[s\]: the median time of one bundle of six `atan` and three
 /// `sin`/`cos` from the system libm over 401 batches of 2000, the same arithmetic as
 /// `shared/bench/libm_calib.c` (Rust's `f64::sin`, `cos`, `atan` call that libm).
@@ -123,12 +153,21 @@ pub fn load_average() -> Option<[f64; 3]> {
 /// Mean bare RHS cost over the states of the 4 s trajectory from `y0` (sampled every 0.01 s):
 /// `atan`/`sin` cost depends on the argument, so a single fixed state would flatter it.
 pub fn trajectory_rhs_cost<M: System>(m: &M, y0: &[f64], p: &[f64]) -> Result<f64, SimError> {
+    Ok(rhs_cost(m, &trajectory_states(m, y0, p)?, p))
+}
+
+/// The states of the 4 s trajectory from `y0`, every 0.01 s (the states [`trajectory_rhs_cost`]
+/// times the RHS on).
+pub fn trajectory_states<M: System>(
+    m: &M,
+    y0: &[f64],
+    p: &[f64],
+) -> Result<Vec<Vec<f64>>, SimError> {
     let o = SimOptions {
         output: Output::Every(0.01),
         ..Default::default()
     };
-    let samp = simulate(m, &Constant(p.to_vec()), y0, 0.0, 4.0, &o, &[])?;
-    Ok(rhs_cost(m, &samp.y, p))
+    Ok(simulate(m, &Constant(p.to_vec()), y0, 0.0, 4.0, &o, &[])?.y)
 }
 
 /// One timed problem.
@@ -140,8 +179,12 @@ pub struct Problem {
     pub timing: Timing,
     /// RHS evaluations of one solve (a Jacobian counts as `n + 1` dual sweeps).
     pub rhs_evals: Option<u64>,
-    /// Cost of one bare RHS evaluation \[s\].
+    /// Cost of one bare RHS evaluation \[s\] ([`rhs_cost`]: consecutive evaluations free to
+    /// overlap).
     pub bare_rhs_s: Option<f64>,
+    /// Cost of one RHS evaluation in a chain \[s\] ([`rhs_cost_chained`]: each waits for the
+    /// last, as an integrator's stages do), for the time-stepping problems.
+    pub chained_rhs_s: Option<f64>,
     /// A note (points, ...).
     pub note: String,
 }
@@ -153,6 +196,15 @@ impl Problem {
     pub fn overhead_ratio(&self) -> Option<f64> {
         let r = self.timing.median / (self.rhs_evals? as f64 * self.bare_rhs_s?);
         (r >= 1.0).then_some(r)
+    }
+
+    /// Median time over (RHS evaluations × chained RHS cost): what the solver adds to the
+    /// right-hand side's own latency. It may be a little below 1, unlike
+    /// [`Problem::overhead_ratio`]: the chain's product and sum stand for a stage's
+    /// combination, and a solver whose bookkeeping fits into the waits of the chain adds
+    /// nothing to it.
+    pub fn chained_ratio(&self) -> Option<f64> {
+        Some(self.timing.median / (self.rhs_evals? as f64 * self.chained_rhs_s?))
     }
 }
 
@@ -229,6 +281,7 @@ pub fn standard_problems(sweep_runs: u64) -> Result<BenchReport, BenchError> {
         timing,
         rhs_evals: Some(b.stats.evals.rhs_evals + b.stats.evals.jacobian_evals * 3),
         bare_rhs_s: Some(rhs_cost(&car, &states, &[0.01, 20.0, 1.0])),
+        chained_rhs_s: None,
         note: format!("{} points", b.points.len()),
     });
     // 2. Open-loop step steer (β, r).
@@ -239,11 +292,13 @@ pub fn standard_problems(sweep_runs: u64) -> Result<BenchReport, BenchError> {
     let input = Constant(p.to_vec());
     let tr = simulate(&car, &input, &[0.0, 0.0], 0.0, 4.0, &o, &[])?;
     let timing = time(|| simulate(&car, &input, &[0.0, 0.0], 0.0, 4.0, &o, &[]));
+    let ol_states = trajectory_states(&car, &[0.0, 0.0], &p)?;
     problems.push(Problem {
         name: "open_loop_step (LFR, delta 0.03, 4 s, DOP853 1e-8/1e-10)",
         timing,
         rhs_evals: Some(tr.stats.rhs_evals),
-        bare_rhs_s: Some(trajectory_rhs_cost(&car, &[0.0, 0.0], &p)?),
+        bare_rhs_s: Some(rhs_cost(&car, &ol_states, &p)),
+        chained_rhs_s: Some(rhs_cost_chained(&car, &ol_states, &p)),
         note: String::new(),
     });
     // 3. MCS step steer.
@@ -261,11 +316,13 @@ pub fn standard_problems(sweep_runs: u64) -> Result<BenchReport, BenchError> {
     let r = run(&spec)?;
     let timing = time(|| run(&spec));
     let sys = system_for(&spec)?;
+    let mcs_states = trajectory_states(&sys, &initial_state(&sys), &p)?;
     problems.push(Problem {
         name: "mcs_step (real plant, linear ref., ideal actuator, 0.03, 4 s)",
         timing,
         rhs_evals: Some(r.stats.rhs_evals),
-        bare_rhs_s: Some(trajectory_rhs_cost(&sys, &initial_state(&sys), &p)?),
+        bare_rhs_s: Some(rhs_cost(&sys, &mcs_states, &p)),
+        chained_rhs_s: Some(rhs_cost_chained(&sys, &mcs_states, &p)),
         note: String::new(),
     });
     // 4. Fold curves.
@@ -286,6 +343,7 @@ pub fn standard_problems(sweep_runs: u64) -> Result<BenchReport, BenchError> {
         timing,
         rhs_evals: Some(fc.iter().map(|c| c.branch.stats.evals.rhs_evals).sum()),
         bare_rhs_s: None,
+        chained_rhs_s: None,
         note: format!(
             "{} points",
             fc.iter().map(|c| c.points.len()).sum::<usize>()
@@ -326,6 +384,7 @@ pub fn standard_problems(sweep_runs: u64) -> Result<BenchReport, BenchError> {
         timing,
         rhs_evals: Some(cb.stats.evals.rhs_evals + cb.stats.evals.jacobian_evals * (n + 1)),
         bare_rhs_s: None,
+        chained_rhs_s: None,
         note: format!(
             "{} orbits, {} Newton iterations, {} linear solves",
             cb.points.len(),
@@ -364,6 +423,7 @@ pub fn standard_problems(sweep_runs: u64) -> Result<BenchReport, BenchError> {
         timing,
         rhs_evals: Some(bb.stats.evals.rhs_evals + bb.stats.evals.jacobian_evals * 3),
         bare_rhs_s: None,
+        chained_rhs_s: None,
         note: format!(
             "{} orbits, {} Newton iterations, {} linear solves",
             bb.points.len(),
