@@ -240,6 +240,13 @@ pub fn state_block(jac: &[f64], n: usize) -> Vec<f64> {
     a
 }
 
+/// [`state_block`] into `out` (`n × n`, overwritten).
+pub fn state_block_into(jac: &[f64], n: usize, out: &mut [f64]) {
+    for i in 0..n {
+        out[i * n..i * n + n].copy_from_slice(&jac[i * (n + 1)..i * (n + 1) + n]);
+    }
+}
+
 /// Transpose of a row-major `n × n` matrix.
 pub fn transpose(a: &[f64], n: usize) -> Vec<f64> {
     let mut t = vec![0.0; n * n];

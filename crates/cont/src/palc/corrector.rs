@@ -52,7 +52,9 @@ impl<'a, M: System> Palc<'a, M> {
         self.big[..n * m].copy_from_slice(&self.jz);
         self.big[n * m..].copy_from_slice(tau);
         self.lu.refactor(&self.big, m);
-        let mut y = guess.to_vec();
+        let mut y = std::mem::take(&mut self.spare_z);
+        y.clear();
+        y.extend_from_slice(guess);
         let mut f = std::mem::take(&mut self.f);
         let mut rhs = std::mem::take(&mut self.scratch[3]);
         rhs.clear();
