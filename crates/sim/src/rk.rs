@@ -37,7 +37,7 @@ fn combine(out: &mut [f64], base: Option<&[f64]>, k: &[f64], terms: &[(usize, f6
         return;
     }
     // Larger systems: four states at a time, the rest (1 to 3 states) together (the MCS
-    // loop's ten states: 111.7 us against 113.5 us with the rest one at a time).
+    // loop's ten states: 112.0 us against 113.5 us with the rest one at a time).
     let mut m0 = 0;
     while m0 < n {
         match n - m0 {

@@ -1,0 +1,72 @@
+#!/usr/bin/env python3
+"""The README's performance table from one `skidpad bench --json` document.
+
+    skidpad bench --json > bench.json && python3 tools/bench_table.py bench.json
+
+Times are the run's medians (and minima), also in units of C, the libm calibration measured in
+the same run; the targets are issue 15's.
+"""
+import json
+import sys
+
+# problem name prefix -> (target in C or None, what else the target asks)
+TARGETS = {
+    "lfr_diagram": (1800, ""),
+    "open_loop_step": (270, "overhead ≤ 1.15"),
+    "mcs_step": (1500, ""),
+    "fold_curves": (17000, ""),
+}
+SWEEP_TARGET = 9e6
+
+
+def fmt_time(s):
+    if s >= 1e-3:
+        return f"{s * 1e3:.2f} ms"
+    return f"{s * 1e6:.1f} µs"
+
+
+def main(path):
+    d = json.load(open(path))
+    c = d["c_s"]
+    load = d.get("load_average")
+    print(f"C = {c * 1e9:.1f} ns" + (f", load averages {load[0]:.2f} {load[1]:.2f} {load[2]:.2f} before the run" if load else ""))
+    print()
+    print("| problem | median (min) | median in C | target | RHS evals | bare RHS / ratio | chained RHS / ratio |")
+    print("|---|---|---|---|---|---|---|")
+    for p in d["problems"]:
+        key = p["name"].split(" ")[0]
+        target, extra = TARGETS.get(key, (None, ""))
+        med_c = p["median_s"] / c
+        if target is None:
+            verdict = "—"
+        else:
+            ok = med_c <= target
+            verdict = f"≤ {target:,} C: {'met' if ok else 'not met'}".replace(",", " ")
+            if extra:
+                r = p.get("overhead_ratio")
+                verdict += f"; {extra}: {'met' if r is not None and r <= 1.15 else 'not met'}"
+        bare = (
+            f"{p['bare_rhs_s'] * 1e9:.1f} ns / {p['overhead_ratio']:.2f}"
+            if p.get("bare_rhs_s") and p.get("overhead_ratio")
+            else "—"
+        )
+        chained = (
+            f"{p['chained_rhs_s'] * 1e9:.1f} ns / {p['chained_ratio']:.2f}"
+            if p.get("chained_rhs_s") and p.get("chained_ratio")
+            else "—"
+        )
+        print(
+            f"| {key} | {fmt_time(p['median_s'])} ({fmt_time(p['min_s'])}) | {med_c:,.0f} | {verdict} | "
+            f"{p.get('rhs_evals') or '—'} | {bare} | {chained} |".replace(",", " ")
+        )
+    runs = d["sweep"]["runs"]
+    for t in d["sweep"]["timings"]:
+        w = t["wall_s"] / c
+        verdict = "—"
+        if t["threads"] == 2:
+            verdict = f"≤ 9·10⁶ C: {'met' if w <= SWEEP_TARGET else 'not met'}"
+        print(f"| sweep of {runs} MCS steps, {t['threads']} thread(s) | {t['wall_s']:.3f} s | {w:.3g} | {verdict} | | | |")
+
+
+if __name__ == "__main__":
+    main(sys.argv[1])
