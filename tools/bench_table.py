@@ -3,8 +3,8 @@
 
     skidpad bench --json > bench.json && python3 tools/bench_table.py bench.json
 
-Times are the run's medians (and minima), also in units of C, the libm calibration measured in
-the same run; the targets are issue 15's.
+Times are the run's medians (and minima; a sweep is one wall time), also in units of C, the
+libm calibration measured in the same run; the targets are issue 15's.
 """
 import json
 import sys
@@ -43,8 +43,10 @@ def main(path):
             ok = med_c <= target
             verdict = f"≤ {target:,} C: {'met' if ok else 'not met'}".replace(",", " ")
             if extra:
+                # null: the ratio came out below 1, a bare cost measured under interference.
                 r = p.get("overhead_ratio")
-                verdict += f"; {extra}: {'met' if r is not None and r <= 1.15 else 'not met'}"
+                state = "unknown" if r is None else ("met" if r <= 1.15 else "not met")
+                verdict += f"; {extra}: {state}"
         bare = (
             f"{p['bare_rhs_s'] * 1e9:.1f} ns / {p['overhead_ratio']:.2f}"
             if p.get("bare_rhs_s") and p.get("overhead_ratio")
@@ -63,7 +65,8 @@ def main(path):
     for t in d["sweep"]["timings"]:
         w = t["wall_s"] / c
         verdict = "—"
-        if t["threads"] == 2:
+        # The target is for 10⁴ runs on 2 threads.
+        if t["threads"] == 2 and runs == 10_000:
             verdict = f"≤ 9·10⁶ C: {'met' if w <= SWEEP_TARGET else 'not met'}"
         print(f"| sweep of {runs} MCS steps, {t['threads']} thread(s) | {t['wall_s']:.3f} s | {w:.3g} | {verdict} | | | |")
 

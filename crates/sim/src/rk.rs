@@ -17,7 +17,7 @@ const LANES: usize = 4;
 /// `out += (c h) k_j` term by term), so the results are the same to the bit; but the partial
 /// sums of up to four states stay in registers instead of going through memory once per term
 /// (the axpy form was a chain of store-to-load dependences, most of the stepper's own cost),
-/// and each term's `c h` is formed once for them.
+/// and in the lanes each term's `c h` is formed once for them.
 #[inline(always)]
 fn combine(out: &mut [f64], base: Option<&[f64]>, k: &[f64], terms: &[(usize, f64)], h: f64) {
     let n = out.len();
@@ -25,8 +25,9 @@ fn combine(out: &mut [f64], base: Option<&[f64]>, k: &[f64], terms: &[(usize, f6
         // A small system (the car's two states) is all chain: a stage's input waits for the
         // last stage's output, which the right-hand side stores state by state. Loaded back
         // one state at a time, each load is forwarded from its store (a wide load across
-        // several stores is not, and waits for them to reach the cache): the open-loop
-        // benchmark steps 5 % faster so (`skidpad bench`, 20.9 -> 19.9 us).
+        // several stores is not, and waits for them to reach the cache). As before lanes were
+        // used for the rest of larger systems: the two states as one pair of lanes made the
+        // open-loop benchmark 5 % slower (`skidpad bench`, 19.9 -> 20.9 us).
         for m in 0..n {
             let mut acc = base.map_or(0.0, |b| b[m]);
             for &(j, c) in terms {

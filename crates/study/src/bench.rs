@@ -69,11 +69,13 @@ pub fn rhs_cost<M: System>(m: &M, states: &[Vec<f64>], p: &[f64]) -> f64 {
 
 /// Cost \[s\] of one `f64` RHS evaluation of `m` in a chain, as an integrator's stages call it:
 /// each evaluation's state is the next of `states` plus the previous evaluation's rates times
-/// zero (the same state, bit for bit, but one that cannot be read before the previous rates
-/// exist; the product and the sum stand for the stage's own combination). [`rhs_cost`] lets
-/// consecutive evaluations overlap in the processor, which an explicit Runge–Kutta stage never
-/// can: its state waits for the stage before. The median over 201 short batches, as there.
-pub fn rhs_cost_chained<M: System>(m: &M, states: &[Vec<f64>], p: &[f64]) -> f64 {
+/// zero (the same value, signed zeros aside, but one that cannot be read before the previous
+/// rates exist; the product and the sum stand for the stage's own combination). [`rhs_cost`]
+/// lets consecutive evaluations overlap in the processor, which an explicit Runge–Kutta stage
+/// never can: its state waits for the stage before. The median over 201 short batches, as
+/// there. `None` if a rate is not finite (a non-finite rate times zero would turn the states
+/// that follow into NaN, and the figure into the cost of the NaN path).
+pub fn rhs_cost_chained<M: System>(m: &M, states: &[Vec<f64>], p: &[f64]) -> Option<f64> {
     let n = m.n_states();
     let mut f = vec![0.0; n];
     let mut y = vec![0.0; n];
@@ -92,9 +94,12 @@ pub fn rhs_cost_chained<M: System>(m: &M, states: &[Vec<f64>], p: &[f64]) -> f64
         }
         black_box(&f);
         ts.push(t.elapsed().as_secs_f64() / (passes * per) as f64);
+        if !f.iter().all(|v| v.is_finite()) {
+            return None;
+        }
     }
     ts.sort_by(f64::total_cmp);
-    ts[ts.len() / 2]
+    Some(ts[ts.len() / 2])
 }
 
 /// The machine-speed unit `C` \[s\]: the median time of one bundle of six `atan` and three
@@ -107,7 +112,8 @@ pub fn rhs_cost_chained<M: System>(m: &M, states: &[Vec<f64>], p: &[f64]) -> f64
 /// writes of a stack slot). Kept in a register instead, as up to session 11, the bundle
 /// measured 3.2 % below the C program on the same machine (75.69 ns against 78.16 ns, five
 /// alternated runs of each); with them, 1.3 % below (77.14 ns against 78.15 ns). The rest is
-/// the calls themselves: Rust calls libm through the GOT, gcc's `-O2` through the PLT's stubs.
+/// not pinned down: both fuse `sin` and `cos` into one `sincos` call (objdump), and Rust calls
+/// libm through the GOT where gcc's `-O2` goes through the PLT's stubs.
 pub fn calibration_c() -> f64 {
     const BATCH: usize = 2000;
     let mut ts = Vec::with_capacity(401);
@@ -298,7 +304,7 @@ pub fn standard_problems(sweep_runs: u64) -> Result<BenchReport, BenchError> {
         timing,
         rhs_evals: Some(tr.stats.rhs_evals),
         bare_rhs_s: Some(rhs_cost(&car, &ol_states, &p)),
-        chained_rhs_s: Some(rhs_cost_chained(&car, &ol_states, &p)),
+        chained_rhs_s: rhs_cost_chained(&car, &ol_states, &p),
         note: String::new(),
     });
     // 3. MCS step steer.
@@ -322,7 +328,7 @@ pub fn standard_problems(sweep_runs: u64) -> Result<BenchReport, BenchError> {
         timing,
         rhs_evals: Some(r.stats.rhs_evals),
         bare_rhs_s: Some(rhs_cost(&sys, &mcs_states, &p)),
-        chained_rhs_s: Some(rhs_cost_chained(&sys, &mcs_states, &p)),
+        chained_rhs_s: rhs_cost_chained(&sys, &mcs_states, &p),
         note: String::new(),
     });
     // 4. Fold curves.
