@@ -20,6 +20,7 @@ Errors are :class:`skidpad.errors.SkidpadError`; bad input is
 
 from __future__ import annotations
 
+import functools
 import io
 import json
 import os
@@ -161,16 +162,35 @@ class Branch:
         self.state_names: List[str] = list(raw["state_names"])
         self.param = _f64(raw["param"])
         self.states = _f64(raw["states"], (n, k))
-        self.eigenvalues = _f64(raw["eig_re"], (n, k)) + 1j * _f64(raw["eig_im"], (n, k))
+        # Filled in place: the parts exactly as sent (no temporaries for `re + 1j*im`).
+        self.eigenvalues = np.empty((n, k), dtype=np.complex128)
+        self.eigenvalues.real = np.frombuffer(raw["eig_re"], dtype=np.float64).reshape(n, k)
+        self.eigenvalues.imag = np.frombuffer(raw["eig_im"], dtype=np.float64).reshape(n, k)
         self.arclength = _f64(raw["arclength"])
         self.stable = np.frombuffer(raw["stable"], dtype=np.uint8).astype(bool)
         self.labels: List[Optional[str]] = list(raw["labels"])
-        self.special_points: List[SpecialPoint] = [
-            SpecialPoint._from(d) for d in json.loads(raw["special_points"])
-        ]
         self.stop_reason: str = raw["stop_reason"]
-        self.stop_reasons: dict = json.loads(raw["stop_reasons"])
-        self.stats: dict = json.loads(raw["stats"])
+        # The documents below are parsed on first use (`special_points`, `stop_reasons`,
+        # `stats`): most calls never read them, and parsing was a third of the call's cost in
+        # Python (python/bench/overhead.py).
+        self._special_points_json: str = raw["special_points"]
+        self._stop_reasons_json: str = raw["stop_reasons"]
+        self._stats_json: str = raw["stats"]
+
+    @functools.cached_property
+    def special_points(self) -> List[SpecialPoint]:
+        """The located special points, in branch order."""
+        return [SpecialPoint._from(d) for d in json.loads(self._special_points_json)]
+
+    @functools.cached_property
+    def stop_reasons(self) -> dict:
+        """Why each direction stopped (``forward``, ``backward``)."""
+        return json.loads(self._stop_reasons_json)
+
+    @functools.cached_property
+    def stats(self) -> dict:
+        """Newton iterations, Jacobians, RHS evaluations, wall time."""
+        return json.loads(self._stats_json)
 
     def __len__(self) -> int:
         return len(self.param)
