@@ -12,7 +12,7 @@ fn skidpad(args: &[&str]) -> Output {
 }
 
 fn tmpdir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("skidpad-cli-{}-{name}", std::process::id()));
+    let d = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("skidpad-cli-{name}"));
     let _ = std::fs::remove_dir_all(&d);
     d
 }

@@ -52,7 +52,7 @@ fn cycles_json_holds_the_hopf_point_and_its_cycle_branch() {
 
 #[test]
 fn cycles_writes_tables_and_figures() {
-    let dir = std::env::temp_dir().join(format!("skidpad-cycles-{}", std::process::id()));
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("skidpad-cycles");
     let _ = std::fs::remove_dir_all(&dir);
     let d = dir.to_str().unwrap();
     let out = skidpad(&[

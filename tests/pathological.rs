@@ -10,7 +10,7 @@ fn car_file(name: &str, from: &str, to: &str) -> std::path::PathBuf {
     ))
     .unwrap();
     assert!(text.contains(from), "{from}");
-    let dir = std::env::temp_dir().join(format!("skidpad-patho-{}", std::process::id()));
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("skidpad-patho");
     std::fs::create_dir_all(&dir).unwrap();
     let p = dir.join(format!("{name}.toml"));
     std::fs::write(&p, text.replacen(from, to, 1)).unwrap();

@@ -143,7 +143,7 @@ fn a_car_on_tir_tyres_runs_through_continue_map_and_simulate() {
 
 #[test]
 fn symmetrise_makes_the_folds_mirror_images() {
-    let dir = std::env::temp_dir().join(format!("skidpad-tir-{}", std::process::id()));
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("skidpad-tir");
     std::fs::create_dir_all(&dir).unwrap();
     let tyre = root()
         .join("examples/tyres/generic-205-55R16.tir")
@@ -165,7 +165,7 @@ fn symmetrise_makes_the_folds_mirror_images() {
 
 #[test]
 fn bad_tyre_files_are_errors_naming_the_field() {
-    let dir = std::env::temp_dir().join(format!("skidpad-tirbad-{}", std::process::id()));
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("skidpad-tirbad");
     std::fs::create_dir_all(&dir).unwrap();
     let car = |front: &str| {
         let p = dir.join("car.toml");

@@ -9,7 +9,7 @@ use std::sync::OnceLock;
 fn rendered() -> &'static (PathBuf, Vec<(PathBuf, Figure)>) {
     static R: OnceLock<(PathBuf, Vec<(PathBuf, Figure)>)> = OnceLock::new();
     R.get_or_init(|| {
-        let dir = std::env::temp_dir().join(format!("skidpad-figures-{}", std::process::id()));
+        let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("skidpad-figures");
         let _ = std::fs::remove_dir_all(&dir);
         std::fs::create_dir_all(&dir).unwrap();
         let paper = compute().unwrap();
