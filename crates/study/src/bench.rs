@@ -50,21 +50,12 @@ pub fn time<T>(mut f: impl FnMut() -> T) -> Timing {
 /// spoils one batch, not the figure.
 pub fn rhs_cost<M: System>(m: &M, states: &[Vec<f64>], p: &[f64]) -> f64 {
     let mut f = vec![0.0; m.n_states()];
-    let per = states.len().max(1);
-    let passes = 500usize.div_ceil(per);
-    let mut ts = Vec::with_capacity(201);
-    for _ in 0..201 {
-        let t = Instant::now();
-        for _ in 0..passes {
-            for y in states {
-                m.rhs(black_box(y), black_box(p), &mut f);
-                black_box(&f);
-            }
+    per_evaluation(states.len(), || {
+        for y in states {
+            m.rhs(black_box(y), black_box(p), &mut f);
+            black_box(&f);
         }
-        ts.push(t.elapsed().as_secs_f64() / (passes * per) as f64);
-    }
-    ts.sort_by(f64::total_cmp);
-    ts[ts.len() / 2]
+    })
 }
 
 /// Cost \[s\] of one `f64` RHS evaluation of `m` in a chain, as an integrator's stages call it:
@@ -79,27 +70,35 @@ pub fn rhs_cost_chained<M: System>(m: &M, states: &[Vec<f64>], p: &[f64]) -> Opt
     let n = m.n_states();
     let mut f = vec![0.0; n];
     let mut y = vec![0.0; n];
-    let per = states.len().max(1);
+    let mut finite = true;
+    let cost = per_evaluation(states.len(), || {
+        for s in states {
+            for ((yi, si), fi) in y.iter_mut().zip(s).zip(&f) {
+                *yi = si + fi * 0.0;
+            }
+            m.rhs(&y, black_box(p), &mut f);
+        }
+        black_box(&f);
+        finite &= f.iter().all(|v| v.is_finite());
+    });
+    finite.then_some(cost)
+}
+
+/// The time of one evaluation: the median over 201 short batches of `pass` (one pass over `per`
+/// evaluations, repeated to at least 500 evaluations a batch).
+fn per_evaluation(per: usize, mut pass: impl FnMut()) -> f64 {
+    let per = per.max(1);
     let passes = 500usize.div_ceil(per);
     let mut ts = Vec::with_capacity(201);
     for _ in 0..201 {
         let t = Instant::now();
         for _ in 0..passes {
-            for s in states {
-                for ((yi, si), fi) in y.iter_mut().zip(s).zip(&f) {
-                    *yi = si + fi * 0.0;
-                }
-                m.rhs(&y, black_box(p), &mut f);
-            }
+            pass();
         }
-        black_box(&f);
         ts.push(t.elapsed().as_secs_f64() / (passes * per) as f64);
-        if !f.iter().all(|v| v.is_finite()) {
-            return None;
-        }
     }
     ts.sort_by(f64::total_cmp);
-    Some(ts[ts.len() / 2])
+    ts[ts.len() / 2]
 }
 
 /// The machine-speed unit `C` \[s\]: the median time of one bundle of six `atan` and three
