@@ -25,9 +25,9 @@ fn combine(out: &mut [f64], base: Option<&[f64]>, k: &[f64], terms: &[(usize, f6
         // A small system (the car's two states) is all chain: a stage's input waits for the
         // last stage's output, which the right-hand side stores state by state. Loaded back
         // one state at a time, each load is forwarded from its store (a wide load across
-        // several stores is not, and waits for them to reach the cache). As before lanes were
-        // used for the rest of larger systems: the two states as one pair of lanes made the
-        // open-loop benchmark 5 % slower (`skidpad bench`, 19.9 -> 20.9 us).
+        // several stores is not, and waits for them to reach the cache). Lanes are for larger
+        // systems, as before: the two states as one pair of lanes made the open-loop benchmark
+        // 5 % slower (`skidpad bench`, 19.9 -> 20.9 us).
         for m in 0..n {
             let mut acc = base.map_or(0.0, |b| b[m]);
             for &(j, c) in terms {
@@ -239,6 +239,8 @@ impl Stepper {
         }
         self.rhs_evals += (last - 1) as u64;
         // New solution.
+        // The non-zero weights (a filter on `b_j h != 0`, as before, would differ only for a
+        // step of 0 or a subnormal one, which the driver never tries).
         combine(&mut self.ynew, Some(&self.y), &self.k, &self.tab.b_terms, h);
         let t_new = self.t + h;
         // f(t+h, y_new): DOPRI5's 7th stage (FSAL), DOP853's 13th stage.
