@@ -24,10 +24,11 @@ fn combine(out: &mut [f64], base: Option<&[f64]>, k: &[f64], terms: &[(usize, f6
     if n < LANES {
         // A small system (the car's two states) is all chain: a stage's input waits for the
         // last stage's output, which the right-hand side stores state by state. Loaded back
-        // one state at a time, each load is forwarded from its store (a wide load across
-        // several stores is not, and waits for them to reach the cache). Lanes are for larger
-        // systems, as before: the two states as one pair of lanes made the open-loop benchmark
-        // 5 % slower (`skidpad bench`, 19.9 -> 20.9 us).
+        // one state at a time, each load can be forwarded from its store (a wide load across
+        // several stores cannot, and waits for them to reach the cache: the likely cause, not
+        // confirmed by counters, which this machine lacks, of what was measured). Lanes are for
+        // larger systems, as before: the two states as one pair of lanes made the open-loop
+        // benchmark 5 % slower (`skidpad bench`, 19.9 -> 20.9 us).
         for m in 0..n {
             let mut acc = base.map_or(0.0, |b| b[m]);
             for &(j, c) in terms {
