@@ -234,9 +234,7 @@ fn solve_in(a: &[f64], piv: &[usize], rdiag: &[f64], x: &mut [f64], n: usize) ->
 /// The state block `∂F/∂x` (`n × n`) of a row-major `n × (n + 1)` Jacobian `∂F/∂(x, p)`.
 pub fn state_block(jac: &[f64], n: usize) -> Vec<f64> {
     let mut a = vec![0.0; n * n];
-    for i in 0..n {
-        a[i * n..i * n + n].copy_from_slice(&jac[i * (n + 1)..i * (n + 1) + n]);
-    }
+    state_block_into(jac, n, &mut a);
     a
 }
 
