@@ -271,18 +271,77 @@ pub fn simulate<M: System, I: Input>(
     opts: &SimOptions,
     events: &[&dyn Event],
 ) -> Result<Trajectory, SimError> {
+    let mut samples = Samples::default();
+    let end = simulate_into(sys, input, y0, t0, t_end, opts, events, &mut samples)?;
+    Ok(Trajectory {
+        t: samples.t,
+        y: samples.y,
+        status: end.status,
+        crossings: end.crossings,
+        stats: end.stats,
+    })
+}
+
+/// Where a driver puts a run's samples: [`simulate_into`] hands each one over as it is made
+/// instead of storing it, so a caller that only needs figures of the run (peaks, sums, the
+/// last state) keeps no trajectory.
+pub trait Sink {
+    /// The sample `y` at `t`; samples come in time order.
+    fn sample(&mut self, t: f64, y: &[f64]);
+}
+
+/// The samples of a run, as [`simulate`] stores them.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Samples {
+    /// Sample times.
+    pub t: Vec<f64>,
+    /// States at the sample times (row per sample).
+    pub y: Vec<Vec<f64>>,
+}
+
+impl Sink for Samples {
+    fn sample(&mut self, t: f64, y: &[f64]) {
+        self.t.push(t);
+        self.y.push(y.to_vec());
+    }
+}
+
+/// How a run of [`simulate_into`] ended: a [`Trajectory`] without its samples.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunEnd {
+    /// How the run ended.
+    pub status: Status,
+    /// Sign changes of the non-terminal events, in time order: `(name, t)`.
+    pub crossings: Vec<(String, f64)>,
+    /// Work done (the wall time includes the sink's).
+    pub stats: SimStats,
+}
+
+/// [`simulate`] with each sample handed to `sink` as it is made, in the same order and with
+/// the same values as [`simulate`]'s `t` and `y` (which is this with a [`Samples`] sink).
+#[allow(clippy::too_many_arguments)]
+pub fn simulate_into<M: System, I: Input, K: Sink + ?Sized>(
+    sys: &M,
+    input: &I,
+    y0: &[f64],
+    t0: f64,
+    t_end: f64,
+    opts: &SimOptions,
+    events: &[&dyn Event],
+    sink: &mut K,
+) -> Result<RunEnd, SimError> {
     let clock = Instant::now();
     let mut solver = Solver::new(sys, input, y0, t0, t_end, opts)?;
-    let mut traj = Trajectory {
-        t: Vec::new(),
-        y: Vec::new(),
+    let mut end = RunEnd {
         status: Status::Completed,
         crossings: Vec::new(),
         stats: SimStats::default(),
     };
+    // The last sample's time (the run's end is recorded unless it was the last sample).
+    let mut t_last: Option<f64> = None;
     if opts.output != Output::End {
-        traj.t.push(t0);
-        traj.y.push(y0.to_vec());
+        sink.sample(t0, y0);
+        t_last = Some(t0);
     }
     let dt = match opts.output {
         Output::Every(dt) => dt,
@@ -297,7 +356,7 @@ pub fn simulate<M: System, I: Input>(
             Ok(StepOutcome::Accepted { t_old, t }) => (t_old, t),
             Ok(StepOutcome::Finished) => break,
             Err(reason) => {
-                traj.status = Status::Failed {
+                end.status = Status::Failed {
                     t: solver.t(),
                     reason,
                 };
@@ -322,7 +381,7 @@ pub fn simulate<M: System, I: Input>(
         passed.sort_by(|a, b| a.1.total_cmp(&b.1));
         for (k, te) in passed.drain(..) {
             if te <= t_stop {
-                traj.crossings.push((events[k].name().to_string(), te));
+                end.crossings.push((events[k].name().to_string(), te));
             }
         }
         // Samples on the grid.
@@ -340,37 +399,33 @@ pub fn simulate<M: System, I: Input>(
             let to = to.min(t_stop);
             // A step was just accepted: its dense output exists.
             let _ = solver.interpolate(to, &mut buf);
-            traj.t.push(to);
-            traj.y.push(buf.clone());
+            sink.sample(to, &buf);
+            t_last = Some(to);
             next_out_k += 1;
         }
         if opts.output == Output::Steps && fired.is_none() {
-            traj.t.push(t);
-            traj.y.push(solver.y().to_vec());
+            sink.sample(t, solver.y());
+            t_last = Some(t);
         }
         if let Some((k, te)) = fired {
             let _ = solver.interpolate(te, &mut buf);
-            traj.t.push(te);
-            traj.y.push(buf.clone());
-            traj.status = Status::Event {
+            sink.sample(te, &buf);
+            end.status = Status::Event {
                 name: events[k].name().to_string(),
                 t: te,
             };
             break;
         }
     }
-    if traj.status == Status::Completed || matches!(traj.status, Status::Failed { .. }) {
-        let t_last = traj.t.last().copied();
-        if t_last != Some(solver.t()) {
-            traj.t.push(solver.t());
-            traj.y.push(solver.y().to_vec());
-        }
+    let ended = end.status == Status::Completed || matches!(end.status, Status::Failed { .. });
+    if ended && t_last != Some(solver.t()) {
+        sink.sample(solver.t(), solver.y());
     }
-    traj.stats = SimStats {
+    end.stats = SimStats {
         wall_time_s: clock.elapsed().as_secs_f64(),
         ..solver.stats()
     };
-    Ok(traj)
+    Ok(end)
 }
 
 /// The event time on the dense output of the last step, by the Illinois iteration of

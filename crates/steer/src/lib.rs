@@ -30,7 +30,7 @@ use closed_loop::{layout, linear_canonical_reference, linear_single_track_refere
 use serde::{Deserialize, Serialize};
 use skidpad_cont::ContError;
 use skidpad_mcs::{McsDesign, McsError, McsWeights};
-use skidpad_sim::{simulate, Event, Input, SimError, SimOptions, SimStats, Status};
+use skidpad_sim::{simulate_into, Event, Input, SimError, SimOptions, SimStats, Sink, Status};
 use skidpad_vehicle::{Car, Road};
 pub use steering::{Steering, SteeringError, SteeringSpec};
 
@@ -667,7 +667,24 @@ fn run_with(spec: &SimSpec, keep_series: bool) -> Result<CarRun, SteerError> {
         limit: spec.sideslip_limit,
     };
     let y0 = initial_state(&sys);
-    let traj = simulate(
+    let mut m = Metrics {
+        sys: &sys,
+        spec,
+        v,
+        keep_series,
+        body: skidpad_vehicle::SingleTrack::new(spec.car, skidpad_vehicle::ModelKind::Full),
+        s: Series::default(),
+        peak: 0.0,
+        peak_rate: 0.0,
+        saturated_time: 0.0,
+        last: None,
+        e_b: 0.0,
+        e_r: 0.0,
+        cnt: 0,
+        t_final: f64::NAN,
+        y_final: Vec::new(),
+    };
+    let end = simulate_into(
         &sys,
         &input,
         &y0,
@@ -675,13 +692,14 @@ fn run_with(spec: &SimSpec, keep_series: bool) -> Result<CarRun, SteerError> {
         spec.t_end,
         &spec.options,
         &[&spin, &lost],
+        &mut m,
     )?;
-    let lost_control_at = traj
+    let lost_control_at = end
         .crossings
         .iter()
         .find(|(n, _)| n == "lost_control")
         .map(|(_, t)| *t);
-    let status = match &traj.status {
+    let status = match &end.status {
         Status::Completed => match lost_control_at {
             Some(t) => RunStatus::LostControl { t },
             None => RunStatus::Completed,
@@ -692,60 +710,18 @@ fn run_with(spec: &SimSpec, keep_series: bool) -> Result<CarRun, SteerError> {
             reason: reason.clone(),
         },
     };
-    let mut s = Series::default();
-    let body = skidpad_vehicle::SingleTrack::new(spec.car, skidpad_vehicle::ModelKind::Full);
-    let mut peak: f64 = 0.0;
-    let mut peak_rate: f64 = 0.0;
-    let mut saturated_time = 0.0;
-    let mut last: Option<(f64, f64, bool)> = None;
-    let (mut e_b, mut e_r, mut cnt) = (0.0, 0.0, 0usize);
-    for (t, y) in traj.t.iter().zip(&traj.y) {
-        let rho = spec.steering.value(*t);
-        let (beta, r) = sys.beta_r(&y[layout::PLANT], v, 1.0);
-        let out = sys.outputs(y, rho, v, 1.0);
-        let df = out.delta_f;
-        if keep_series {
-            s.t.push(*t);
-            s.beta.push(beta);
-            s.r.push(r);
-            s.delta.push(rho);
-            s.delta_f.push(df);
-            if let Some(st) = &body {
-                let (ff, fr) = st.forces(beta, r, df, v, spec.car.mu);
-                s.a_y.push((ff + fr) / spec.car.vehicle.mass);
-            }
-            s.x.push(y[layout::X]);
-            s.y.push(y[layout::Y]);
-        }
-        peak = peak.max(df.abs());
-        match out.rate {
-            Some(rate) => peak_rate = peak_rate.max(rate.abs()),
-            None => {
-                if let Some((t0, d0, _)) = last.filter(|(t0, ..)| t > t0) {
-                    peak_rate = peak_rate.max(((df - d0) / (t - t0)).abs());
-                }
-            }
-        }
-        if let Some((t0, _, true)) = last {
-            saturated_time += t - t0;
-        }
-        last = Some((*t, df, out.saturation.any()));
-        if let Some(g) = out.gains.filter(|_| keep_series) {
-            s.k1.push(g[0]);
-            s.k2.push(g[1]);
-            s.k_r.push(g[2]);
-        }
-        if let Some((bm, rm)) = sys.reference_beta_r(y, v) {
-            if keep_series {
-                s.beta_ref.push(bm);
-                s.r_ref.push(rm);
-            }
-            e_b += (beta - bm).powi(2);
-            e_r += (r - rm).powi(2);
-            cnt += 1;
-        }
-    }
-    let last = traj.final_state().to_vec();
+    let Metrics {
+        s,
+        peak,
+        peak_rate,
+        saturated_time,
+        e_b,
+        e_r,
+        cnt,
+        t_final,
+        y_final: last,
+        ..
+    } = m;
     let (beta, r) = sys.beta_r(&last[layout::PLANT], v, 1.0);
     let mut final_state = vec![("beta".to_string(), beta), ("r".to_string(), r)];
     let names = skidpad_core::System::state_names(&sys);
@@ -759,11 +735,11 @@ fn run_with(spec: &SimSpec, keep_series: bool) -> Result<CarRun, SteerError> {
         r: (e_r / cnt as f64).sqrt(),
     });
     let final_tracking_error = sys
-        .outputs(&last, spec.steering.value(traj.t_final()), v, 1.0)
+        .outputs(&last, spec.steering.value(t_final), v, 1.0)
         .tracking_error;
     Ok(CarRun {
         status,
-        t_final: traj.t_final(),
+        t_final,
         final_state,
         series: s,
         peak_delta_f: peak,
@@ -775,6 +751,82 @@ fn run_with(spec: &SimSpec, keep_series: bool) -> Result<CarRun, SteerError> {
         baseline: sys.baseline().cloned(),
         final_tracking_error,
         final_y: last,
-        stats: traj.stats,
+        stats: end.stats,
     })
+}
+
+/// The figures of a run, formed sample by sample as the integration makes them (no
+/// trajectory is stored), and its series when asked for.
+struct Metrics<'a> {
+    sys: &'a CarSystem,
+    spec: &'a SimSpec,
+    v: f64,
+    keep_series: bool,
+    body: Option<skidpad_vehicle::SingleTrack>,
+    s: Series,
+    peak: f64,
+    peak_rate: f64,
+    saturated_time: f64,
+    /// The last sample's time, `δ_f` and whether an actuator limit acted there.
+    last: Option<(f64, f64, bool)>,
+    e_b: f64,
+    e_r: f64,
+    cnt: usize,
+    /// The last sample (the run's end).
+    t_final: f64,
+    y_final: Vec<f64>,
+}
+
+impl Sink for Metrics<'_> {
+    fn sample(&mut self, t: f64, y: &[f64]) {
+        let (sys, spec, v) = (self.sys, self.spec, self.v);
+        let s = &mut self.s;
+        let rho = spec.steering.value(t);
+        let (beta, r) = sys.beta_r(&y[layout::PLANT], v, 1.0);
+        let out = sys.outputs(y, rho, v, 1.0);
+        let df = out.delta_f;
+        if self.keep_series {
+            s.t.push(t);
+            s.beta.push(beta);
+            s.r.push(r);
+            s.delta.push(rho);
+            s.delta_f.push(df);
+            if let Some(st) = &self.body {
+                let (ff, fr) = st.forces(beta, r, df, v, spec.car.mu);
+                s.a_y.push((ff + fr) / spec.car.vehicle.mass);
+            }
+            s.x.push(y[layout::X]);
+            s.y.push(y[layout::Y]);
+        }
+        self.peak = self.peak.max(df.abs());
+        match out.rate {
+            Some(rate) => self.peak_rate = self.peak_rate.max(rate.abs()),
+            None => {
+                if let Some((t0, d0, _)) = self.last.filter(|(t0, ..)| t > *t0) {
+                    self.peak_rate = self.peak_rate.max(((df - d0) / (t - t0)).abs());
+                }
+            }
+        }
+        if let Some((t0, _, true)) = self.last {
+            self.saturated_time += t - t0;
+        }
+        self.last = Some((t, df, out.saturation.any()));
+        if let Some(g) = out.gains.filter(|_| self.keep_series) {
+            s.k1.push(g[0]);
+            s.k2.push(g[1]);
+            s.k_r.push(g[2]);
+        }
+        if let Some((bm, rm)) = sys.reference_beta_r(y, v) {
+            if self.keep_series {
+                s.beta_ref.push(bm);
+                s.r_ref.push(rm);
+            }
+            self.e_b += (beta - bm).powi(2);
+            self.e_r += (r - rm).powi(2);
+            self.cnt += 1;
+        }
+        self.t_final = t;
+        self.y_final.clear();
+        self.y_final.extend_from_slice(y);
+    }
 }

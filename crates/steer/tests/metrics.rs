@@ -1,6 +1,6 @@
 //! The metrics a run reports, recomputed from its own series or known in closed form.
 
-use skidpad_steer::{run, Plant, Reference, SimSpec, Steering};
+use skidpad_steer::{run, run_summary, Plant, Reference, RunStatus, SimSpec, Steering};
 use skidpad_vehicle::{Canonical, Car, Road};
 
 #[test]
@@ -65,6 +65,55 @@ fn peak_steering_and_rms_tracking_are_what_the_series_say() {
         (r.peak_delta_f, t.beta, t.r, r.saturated_time),
         (0.0, 0.0, 0.0, 0.0)
     );
+}
+
+#[test]
+fn a_summary_run_reports_what_the_full_run_does() {
+    // `run_summary` forms its figures sample by sample and stores no trajectory; `run` keeps
+    // the series. Every figure must agree to the bit, and the final state must be the series'
+    // last sample, over runs that complete, lose control (limited actuator) and spin.
+    let step = |d: f64| Steering::Step {
+        amplitude: d,
+        at: 0.0,
+    };
+    let mut open = SimSpec::new(Road::Low, step(0.03));
+    open.t_end = 3.0;
+    let mut mcs = SimSpec::new(Road::Low, step(0.03)).controlled(Plant::Real, Reference::Linear);
+    mcs.t_end = 3.0;
+    let mut spin = SimSpec::new(Road::Low, step(0.12));
+    spin.t_end = 6.0;
+    let mut limited =
+        SimSpec::new(Road::Low, step(0.08)).controlled(Plant::Real, Reference::Linear);
+    limited.t_end = 4.0;
+    let mut statuses = Vec::new();
+    for spec in [open, mcs, spin, limited] {
+        let full = run(&spec).unwrap();
+        let summary = run_summary(&spec).unwrap();
+        assert!(summary.series.t.is_empty());
+        let strip = |r: &skidpad_steer::CarRun| {
+            let mut r = r.clone();
+            r.series = Default::default();
+            r.stats.wall_time_s = 0.0;
+            r
+        };
+        assert_eq!(strip(&full), strip(&summary));
+        let s = &full.series;
+        assert_eq!(full.t_final, *s.t.last().unwrap());
+        assert_eq!(full.final_beta(), *s.beta.last().unwrap());
+        assert_eq!(full.final_r(), *s.r.last().unwrap());
+        statuses.push(std::mem::discriminant(&full.status));
+    }
+    // The runs cover the three endings.
+    for want in [
+        RunStatus::Completed,
+        RunStatus::LostControl { t: 0.0 },
+        RunStatus::Spun { t: 0.0 },
+    ] {
+        assert!(
+            statuses.contains(&std::mem::discriminant(&want)),
+            "{want:?}"
+        );
+    }
 }
 
 #[test]

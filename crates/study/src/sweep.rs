@@ -656,19 +656,20 @@ pub fn run_sweep(
         .collect();
     let mut count = 0;
     for chunk in todo.chunks(256) {
-        let rows: Vec<Row> = chunk
+        // Each row is formatted by the thread that ran it: what is left between two chunks,
+        // on one thread, is joining the lines and writing them.
+        let lines: Vec<String> = chunk
             .par_iter()
-            .map(|&i| run_one(base, design, i))
+            .map(|&i| {
+                let mut line = run_one(base, design, i).csv();
+                line.push('\n');
+                line
+            })
             .collect();
-        let mut buf = String::new();
-        for r in &rows {
-            buf.push_str(&r.csv());
-            buf.push('\n');
-        }
-        out.write_all(buf.as_bytes())?;
+        out.write_all(lines.concat().as_bytes())?;
         out.flush()?;
-        count += rows.len() as u64;
-        progress(rows.len() as u64);
+        count += lines.len() as u64;
+        progress(lines.len() as u64);
     }
     Ok(count)
 }
