@@ -633,6 +633,18 @@ fn bench_reports_every_standard_problem() {
     );
     assert!(probs[1]["bare_rhs_s"].as_f64().unwrap() > 0.0);
     assert!(v["sweep"]["timings"][0]["threads"].as_u64().unwrap() == 1);
+    // Each sweep timing is the median of its repetitions, all of them listed.
+    for t in v["sweep"]["timings"].as_array().unwrap() {
+        let mut each: Vec<f64> = t["repeats_s"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect();
+        assert_eq!(each.len(), 3);
+        each.sort_by(f64::total_cmp);
+        assert_eq!(t["wall_s"].as_f64().unwrap(), each[1]);
+    }
 }
 
 #[test]

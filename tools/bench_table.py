@@ -3,8 +3,9 @@
 
     skidpad bench --json > bench.json && python3 tools/bench_table.py bench.json
 
-Times are the run's medians (and minima; a sweep is one wall time), also in units of C, the
-libm calibration measured in the same run; the targets are issue 15's.
+Times are the run's medians (and minima; a sweep is the median of its repetitions, each
+listed), also in units of C, the libm calibration measured in the same run; the targets are
+issue 15's.
 """
 import json
 import sys
@@ -68,7 +69,9 @@ def main(path):
         # The target is for 10⁴ runs on 2 threads.
         if t["threads"] == 2 and runs == 10_000:
             verdict = f"≤ 9·10⁶ C: {'met' if w <= SWEEP_TARGET else 'not met'}"
-        print(f"| sweep of {runs} MCS steps, {t['threads']} thread(s) | {t['wall_s']:.3f} s | {w:.3g} | {verdict} | | | |")
+        each = ", ".join(f"{x:.3f}" for x in t.get("repeats_s", []))
+        spread = f" (runs: {each} s)" if each else ""
+        print(f"| sweep of {runs} MCS steps, {t['threads']} thread(s) | {t['wall_s']:.3f} s{spread} | {w:.3g} | {verdict} | | | |")
 
 
 if __name__ == "__main__":

@@ -416,6 +416,7 @@ pub fn bench(report: &BenchReport) -> Value {
             "runs": report.sweep_runs,
             "timings": report.sweep.iter().map(|t| json!({
                 "threads": t.threads, "wall_s": t.wall_s, "wall_c": t.wall_s / report.c,
+                "repeats_s": t.repeats_s,
             })).collect::<Vec<_>>(),
         },
     })

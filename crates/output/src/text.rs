@@ -432,16 +432,20 @@ pub fn bench(report: &BenchReport) -> String {
         );
     }
     for t in &report.sweep {
+        let each: Vec<String> = t.repeats_s.iter().map(|w| format!("{w:.3}")).collect();
         let _ = writeln!(
             s,
-            "sweep of {} MCS step steers (4 s each), {} thread(s): {:.3} s = {:.3e} C",
+            "sweep of {} MCS step steers (4 s each), {} thread(s): {:.3} s = {:.3e} C \
+             (median of {} runs: {} s)",
             report.sweep_runs,
             t.threads,
             t.wall_s,
-            t.wall_s / c
+            t.wall_s / c,
+            t.repeats_s.len(),
+            each.join(", ")
         );
     }
-    if let [one, all] = report.sweep[..] {
+    if let [one, all] = &report.sweep[..] {
         let _ = writeln!(
             s,
             "speed-up 1 → {} threads: {:.2}×",

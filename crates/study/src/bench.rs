@@ -214,13 +214,21 @@ impl Problem {
 }
 
 /// Wall time of the sweep problem on some threads.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct SweepTiming {
     /// Threads.
     pub threads: usize,
-    /// Wall time \[s\].
+    /// Wall time \[s\]: the median of `repeats_s`.
     pub wall_s: f64,
+    /// The wall time of each repetition \[s\], in the order run (the thread counts alternate
+    /// from one repetition to the next, so a slow phase of the machine falls on both).
+    pub repeats_s: Vec<f64>,
 }
+
+/// Repetitions of each timed sweep. One sweep's wall time on both vCPUs of a shared machine
+/// moved by 30 % from one run of the bench to the next (0.84–1.10 s in session 12); the median
+/// of three is what is reported, with all three beside it.
+pub const SWEEP_REPEATS: usize = 3;
 
 /// What [`standard_problems`] measured.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -448,17 +456,30 @@ pub fn standard_problems(sweep_runs: u64) -> Result<BenchReport, BenchError> {
         .unwrap_or(1);
     let mut sweep_spec = spec.clone();
     sweep_spec.options.output = Output::Every(0.05);
-    let mut sweep = Vec::new();
-    for threads in [1, cores] {
-        let pool = pool(threads)?;
-        sweep.push(SweepTiming {
-            threads,
-            wall_s: sweep_seconds(&pool, &sweep_spec, &design)?,
-        });
-        if cores == 1 {
-            break;
+    let counts: Vec<usize> = if cores == 1 { vec![1] } else { vec![1, cores] };
+    let pools = counts
+        .iter()
+        .map(|&t| pool(t))
+        .collect::<Result<Vec<_>, _>>()?;
+    let mut repeats = vec![Vec::new(); counts.len()];
+    for _ in 0..SWEEP_REPEATS {
+        for (pool, times) in pools.iter().zip(&mut repeats) {
+            times.push(sweep_seconds(pool, &sweep_spec, &design)?);
         }
     }
+    let sweep = counts
+        .iter()
+        .zip(repeats)
+        .map(|(&threads, repeats_s)| {
+            let mut sorted = repeats_s.clone();
+            sorted.sort_by(f64::total_cmp);
+            SweepTiming {
+                threads,
+                wall_s: sorted[sorted.len() / 2],
+                repeats_s,
+            }
+        })
+        .collect();
     Ok(BenchReport {
         problems,
         sweep_runs,
