@@ -1,5 +1,6 @@
 //! How far `skidpad_core::fmath` is from the system libm, over 10⁸ arguments and the hard cases
-//! (the module docs say which); exits with 1 above 2 ulp.
+//! (the module docs say which), and `sin_c_atan` from its reference for four shape factors;
+//! exits with 1 above the bounds.
 //!
 //! ```sh
 //! cargo run --release -p skidpad-core --example fmath_ulps [ARGUMENTS] [SEED]
@@ -36,8 +37,23 @@ fn main() {
         println!("  {:8} {:.3} ulp at {:e}", w.function, w.max_ulps, w.at);
         fail |= w.max_ulps > 2.0;
     }
+    // The Magic Formula's outer part sin(C·atan(w)) for the built-in cars' shape factors
+    // (1.3 and 1.56) and the ends of its range, against the compensated libm composition.
+    for c in [0.5, 1.3, 1.56, 2.0] {
+        let t = Instant::now();
+        let w = skidpad_core::fmath::sin_c_atan_accuracy(n, seed, c);
+        println!(
+            "  sin_c_atan C = {c}: {:.3} ulp at {:e}; {:.3} of the conditioned scale at {:e} ({:.1} s)",
+            w.max_ulps,
+            w.at,
+            w.max_conditioned,
+            w.at_conditioned,
+            t.elapsed().as_secs_f64()
+        );
+        fail |= w.max_conditioned > 3.0 || (c <= 1.3 && w.max_ulps > 2.0);
+    }
     if fail {
-        eprintln!("error: above the 2 ulp bound");
+        eprintln!("error: above the bound (2 ulp; for sin_c_atan 3 units of the conditioned scale, and 2 ulp for C <= 1.3)");
         std::process::exit(1);
     }
 }

@@ -27,6 +27,13 @@
 //! - `sin`/`cos`: `x = k π/2 + r` with `|r| ≤ π/4`, `r` carried as two doubles (π/2 in three
 //!   parts, the first two of 42 bits so that `k·P₁` and `k·P₂` are exact for `|x| ≤ 1024`);
 //!   `sin r = r + r³ S(r²)` (`S` of degree 6), `cos r = 1 − r²/2 + r⁴ C(r²)` (`C` of degree 5).
+//! - `sin_c_atan(w, C) = sin(C·atan(w))`, the Magic Formula's outer part, in one step: a table
+//!   per shape factor `C` on `atan`'s intervals, built at run time the first time `C` is used
+//!   (see [`SinCAtanTable`] for the fit, the range and the caches). Its error is measured
+//!   against `sin(p) + cos(p)·p_lo` at `p + p_lo = C·atan(w)` by [`sin_c_atan_accuracy`]: at
+//!   most 2 ulp for `C ≤ 1.3`; for larger `C` and large `|w|`, where `g` is small beside
+//!   `∂g/∂θ`, within 3 units of that conditioning (`atan`'s half ulp times `C |cos Cθ|`, plus
+//!   an ulp), the composition it replaces included.
 //!
 //! The coefficients are fitted by `tools/fmath_coeffs.py` (Chebyshev interpolation in
 //! 60-digit arithmetic; it prints the fits' own errors, below 0.2 ulp; `--atan-table` writes
@@ -110,6 +117,10 @@ const TABLE_HALF: u64 = 0x0000_8000_0000_0000;
 
 mod atan_table;
 use atan_table::ATAN_TABLE;
+mod sin_c_atan;
+pub use sin_c_atan::{
+    sin_c_atan_accuracy, sin_c_atan_f64, SinCAtanTable, SinCAtanWorst, CACHE_SIZE, C_MAX,
+};
 
 /// Above this `1/x` is below half an ulp of π/2: `atan` is π/2 to rounding.
 const ATAN_HUGE: f64 = 1.152921504606847e18; // 2^60
@@ -475,6 +486,31 @@ pub fn atan_ratio<S: Scalar>(y: S, x: S) -> S {
     let q0 = q.re();
     taylor(q, atan_ratio_f64(y.re(), x.re()), |order| {
         atan_derivatives(q0, order)
+    })
+}
+
+/// `sin(c·atan(w))` for any [`Scalar`] (the Magic Formula's outer part, `c` its shape
+/// factor): [`sin_c_atan_f64`] with the exact derivatives of `sin(c·atan(w))`.
+#[inline(always)]
+pub fn sin_c_atan<S: Scalar>(w: S, c: f64) -> S {
+    if S::NDERIV > 3 {
+        return (w.atan() * c).sin();
+    }
+    let w0 = w.re();
+    taylor(w, sin_c_atan_f64(w0, c), |order| {
+        // θ = atan w: θ′ = q, θ″ = −2 w q², θ‴ = (6 w² − 2) q³ with q = 1/(1 + w²).
+        let [d1, d2, d3] = atan_derivatives(w0, order);
+        let (s, co) = sin_cos_f64(c * atan_f64(w0));
+        let g1 = c * co * d1;
+        if order == 1 {
+            return [g1, 0.0, 0.0];
+        }
+        let c2 = c * c;
+        [
+            g1,
+            c * co * d2 - c2 * s * d1 * d1,
+            c * co * d3 - 3.0 * c2 * s * d1 * d2 - c2 * c * co * d1 * d1 * d1,
+        ]
     })
 }
 

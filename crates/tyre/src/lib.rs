@@ -81,7 +81,7 @@ impl MagicFormula {
     pub fn force<S: DualNum<Primitive = f64> + Copy>(&self, alpha: S, mu: S) -> S {
         let ba = alpha * self.b;
         let inner = ba * (1.0 - self.e) + fmath::atan(ba) * self.e;
-        fmath::sin(fmath::atan(inner) * self.c) * mu * self.d
+        fmath::sin_c_atan(inner, self.c) * mu * self.d
     }
 
     /// Cornering stiffness `B·C·D` [N/rad]: the slope of the force at `α = 0` for `μ = 1`.

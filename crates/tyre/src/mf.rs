@@ -293,7 +293,7 @@ impl MfLateral {
         let sgn_dy = if dy.re() >= 0.0 { 1.0 } else { -1.0 };
         let by = (dy * cy + EPSILON_Y * sgn_dy).recip() * kya;
         let bay = by * ay;
-        dy * fmath::sin(fmath::atan(bay - (bay - fmath::atan(bay)) * ey) * cy) + svy
+        dy * fmath::sin_c_atan(bay - (bay - fmath::atan(bay)) * ey, cy) + svy
     }
 
     /// `Kyα` of the formula at load `fz`: the slope at `αy = 0` (`α = −SHy`), not at `α = 0`.

@@ -155,3 +155,115 @@ fn the_processor_check_agrees_with_proc_cpuinfo() {
         has("fma") && has("avx")
     );
 }
+
+/// `sin_c_atan` against the reference over a million arguments for shape factors across its
+/// range, and a closed form: `sin(2 atan w) = 2w/(1 + w²)` (an independent reference, no libm).
+#[test]
+fn sin_c_atan_is_within_its_bounds() {
+    for c in [0.4, 1.0, 1.3, 1.56, 1.9, 2.0] {
+        let w = sin_c_atan_accuracy(250_000, 11, c);
+        assert!(w.max_conditioned <= 3.0, "{w:?}");
+        if c <= 1.3 {
+            assert!(w.max_ulps <= 2.0, "{w:?}");
+        }
+    }
+    let mut state = 5u64;
+    for _ in 0..100_000 {
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        let u = (state >> 11) as f64 / (1u64 << 53) as f64;
+        // |w| ≤ 0.4: 2w/(1 + w²) is within an ulp and a half, far from where g is flat.
+        let x = (u - 0.5) * 0.8;
+        let exact = 2.0 * x / (1.0 + x * x);
+        assert!(ulps(sin_c_atan_f64(x, 2.0), exact) <= 3.0, "{x}");
+    }
+}
+
+#[test]
+fn sin_c_atan_outside_its_table_is_the_composition() {
+    for c in [1.3, 2.5, 0.0, -1.0, f64::NAN] {
+        for w in [
+            0.0,
+            -0.0,
+            1e-300,
+            0.01,
+            -0.015,
+            64.0,
+            -1e9,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        ] {
+            let want = sin_f64(atan_f64(w) * c);
+            let got = sin_c_atan_f64(w, c);
+            assert!(
+                got.to_bits() == want.to_bits() || (got.is_nan() && want.is_nan()),
+                "{c} {w}"
+            );
+        }
+        assert!(sin_c_atan_f64(f64::NAN, c).is_nan());
+    }
+    // C beyond the table's range: the composition on every argument.
+    assert_eq!(sin_c_atan_f64(0.7, 2.5), sin_f64(atan_f64(0.7) * 2.5));
+    assert!(SinCAtanTable::new(2.5).is_none() && SinCAtanTable::new(0.0).is_none());
+    // Odd, to the bit.
+    for w in [0.02, 0.3, 1.0, 7.5, 63.9] {
+        assert_eq!(sin_c_atan_f64(-w, 1.3), -sin_c_atan_f64(w, 1.3));
+    }
+}
+
+/// The values do not depend on what the caches hold: a table pushed out and built again, and
+/// one built by another thread, give the same bits.
+#[test]
+fn sin_c_atan_values_do_not_depend_on_the_caches() {
+    let args: Vec<f64> = (1..200).map(|k| 0.0173 * k as f64).collect();
+    let first: Vec<u64> = args
+        .iter()
+        .map(|&w| sin_c_atan_f64(w, 1.37).to_bits())
+        .collect();
+    // More shape factors than the caches hold push 1.37's table out of both.
+    for k in 0..(CACHE_SIZE + 8) {
+        let _ = sin_c_atan_f64(0.5, 0.5 + k as f64 * 1e-3);
+    }
+    let again: Vec<u64> = args
+        .iter()
+        .map(|&w| sin_c_atan_f64(w, 1.37).to_bits())
+        .collect();
+    assert_eq!(first, again);
+    let other = std::thread::spawn(move || {
+        args.iter()
+            .map(|&w| sin_c_atan_f64(w, 1.37).to_bits())
+            .collect::<Vec<u64>>()
+    })
+    .join()
+    .unwrap();
+    assert_eq!(first, other);
+}
+
+/// The derivatives are those of num-dual's composition `sin(c·atan(w))`.
+#[test]
+fn sin_c_atan_carries_exact_derivatives() {
+    let close = |a: f64, b: f64| (a - b).abs() <= 8e-16 * b.abs().max(1.0);
+    for c in [1.3, 1.56, 2.0, 2.5] {
+        for w0 in [-30.0, -2.0, -0.3, 0.0, 0.01, 0.2, 0.9, 5.0, 63.0, 100.0] {
+            let w = Dual64::from_re(w0).derivative();
+            let (ours, theirs) = (sin_c_atan(w, c), (w.atan() * c).sin());
+            assert!(
+                close(ours.re, theirs.re) && close(ours.eps, theirs.eps),
+                "{c} {w0}"
+            );
+            let h = HyperDual64::from_re(w0).derivative1().derivative2();
+            let (ours, theirs) = (sin_c_atan(h, c), (h.atan() * c).sin());
+            assert!(
+                close(ours.eps1, theirs.eps1) && close(ours.eps1eps2, theirs.eps1eps2),
+                "{c} {w0}"
+            );
+            let t = Dual3_64::from_re(w0).derivative();
+            let (ours, theirs) = (sin_c_atan(t, c), (t.atan() * c).sin());
+            assert!(
+                close(ours.v1, theirs.v1) && close(ours.v2, theirs.v2) && close(ours.v3, theirs.v3),
+                "{c} {w0}: {ours:?} {theirs:?}"
+            );
+        }
+    }
+}
