@@ -611,12 +611,16 @@ fn bench_reports_every_standard_problem() {
         .unwrap()
         .starts_with("brusselator_cycles"));
     // C measured in the same run, every time also in units of it; no overhead ratio below 1.
-    let c = v["c_s"].as_f64().unwrap();
-    assert!(c > 0.0 && c < 1e-5, "C = {c} s");
+    let c_run = v["c_s"].as_f64().unwrap();
+    assert!(c_run > 0.0 && c_run < 1e-5, "C = {c_run} s");
+    // Each figure in C is over the C measured around it; the run's C is their median.
+    let mut cs = Vec::new();
     for p in probs {
         let m = p["median_s"].as_f64().unwrap();
-        assert!(m > 0.0);
-        assert!((p["median_c"].as_f64().unwrap() - m / c).abs() <= 1e-9 * m / c);
+        let pc = p["c_s"].as_f64().unwrap();
+        cs.push(pc);
+        assert!(m > 0.0 && pc > 0.0);
+        assert!((p["median_c"].as_f64().unwrap() - m / pc).abs() <= 1e-9 * m / pc);
         if let Some(r) = p["overhead_ratio"].as_f64() {
             assert!(r >= 1.0, "{r}");
         }
@@ -644,7 +648,17 @@ fn bench_reports_every_standard_problem() {
         assert_eq!(each.len(), 3);
         each.sort_by(f64::total_cmp);
         assert_eq!(t["wall_s"].as_f64().unwrap(), each[1]);
+        let rc: Vec<f64> = t["repeats_c_s"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect();
+        assert_eq!(rc.len(), 3);
+        cs.extend(rc);
     }
+    cs.sort_by(f64::total_cmp);
+    assert_eq!(c_run, cs[cs.len() / 2]);
 }
 
 #[test]

@@ -4,8 +4,8 @@
     skidpad bench --json > bench.json && python3 tools/bench_table.py bench.json
 
 Times are the run's medians (and minima; a sweep is the median of its repetitions, each
-listed), also in units of C, the libm calibration measured in the same run; the targets are
-issue 15's.
+listed), also in units of C, the libm calibration measured in the same run around each problem
+(each figure over its own C); the targets are issue 15's.
 """
 import json
 import sys
@@ -30,14 +30,19 @@ def main(path):
     d = json.load(open(path))
     c = d["c_s"]
     load = d.get("load_average")
-    print(f"C = {c * 1e9:.1f} ns" + (f", load averages {load[0]:.2f} {load[1]:.2f} {load[2]:.2f} before the run" if load else ""))
+    cs = [p["c_s"] for p in d["problems"]] + [x for t in d["sweep"]["timings"] for x in t["repeats_c_s"]]
+    print(
+        f"C = {c * 1e9:.1f} ns (median of {len(cs)} measurements, one around each problem and sweep, "
+        f"{min(cs) * 1e9:.1f}–{max(cs) * 1e9:.1f} ns; each figure in C uses its own)"
+        + (f", load averages {load[0]:.2f} {load[1]:.2f} {load[2]:.2f} before the run" if load else "")
+    )
     print()
     print("| problem | median (min) | median in C | target | RHS evals | bare RHS / ratio | chained RHS / ratio |")
     print("|---|---|---|---|---|---|---|")
     for p in d["problems"]:
         key = p["name"].split(" ")[0]
         target, extra = TARGETS.get(key, (None, ""))
-        med_c = p["median_s"] / c
+        med_c = p["median_c"]
         if target is None:
             verdict = "—"
         else:
@@ -64,7 +69,7 @@ def main(path):
         )
     runs = d["sweep"]["runs"]
     for t in d["sweep"]["timings"]:
-        w = t["wall_s"] / c
+        w = t["wall_c"]
         verdict = "—"
         # The target is for 10⁴ runs on 2 threads.
         if t["threads"] == 2 and runs == 10_000:

@@ -401,7 +401,7 @@ pub fn bench(report: &BenchReport) -> Value {
         .map(|p| {
             json!({
                 "name": p.name, "median_s": p.timing.median, "min_s": p.timing.min,
-                "median_c": p.timing.median / report.c,
+                "median_c": p.timing.median / p.c_s, "c_s": p.c_s,
                 "repeats": p.timing.repeats, "rhs_evals": p.rhs_evals, "bare_rhs_s": p.bare_rhs_s,
                 "overhead_ratio": p.overhead_ratio(), "chained_rhs_s": p.chained_rhs_s,
                 "chained_ratio": p.chained_ratio(), "note": p.note,
@@ -415,8 +415,8 @@ pub fn bench(report: &BenchReport) -> Value {
         "sweep": {
             "runs": report.sweep_runs,
             "timings": report.sweep.iter().map(|t| json!({
-                "threads": t.threads, "wall_s": t.wall_s, "wall_c": t.wall_s / report.c,
-                "repeats_s": t.repeats_s,
+                "threads": t.threads, "wall_s": t.wall_s, "wall_c": t.wall_c,
+                "repeats_s": t.repeats_s, "repeats_c_s": t.repeats_c,
             })).collect::<Vec<_>>(),
         },
     })

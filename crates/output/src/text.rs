@@ -378,10 +378,23 @@ pub fn portrait(pt: &Portrait) -> String {
 pub fn bench(report: &BenchReport) -> String {
     let mut s = String::new();
     let c = report.c;
+    let cs = report.problems.iter().map(|p| p.c_s).chain(
+        report
+            .sweep
+            .iter()
+            .flat_map(|t| t.repeats_c.iter().copied()),
+    );
+    let c_range = cs.fold((f64::INFINITY, 0.0_f64), |(lo, hi), x| {
+        (lo.min(x), hi.max(x))
+    });
     let _ = writeln!(
         s,
-        "C = {:.1} ns (libm bundle of six atan and three sin/cos, median of 401 batches){}",
+        "C = {:.1} ns (libm bundle of six atan and three sin/cos, median of 401 batches; the \
+         median of its measurements around each problem, {:.1}–{:.1} ns: each figure in C uses \
+         its own){}",
         c * 1e9,
+        c_range.0 * 1e9,
+        c_range.1 * 1e9,
         report
             .load
             .map(|l| format!("; load averages {:.2} {:.2} {:.2}", l[0], l[1], l[2]))
@@ -416,7 +429,7 @@ pub fn bench(report: &BenchReport) -> String {
             "{:<62} {:>9.1} µs {:>9.0} {:>9.1} µs {:>8} {:>10} {:>12} {:>8} {:>12} {:>8} {}",
             p.name,
             p.timing.median * 1e6,
-            p.timing.median / c,
+            p.timing.median / p.c_s,
             p.timing.min * 1e6,
             p.timing.repeats,
             p.rhs_evals.map(|e| e.to_string()).unwrap_or_default(),
@@ -440,7 +453,7 @@ pub fn bench(report: &BenchReport) -> String {
             report.sweep_runs,
             t.threads,
             t.wall_s,
-            t.wall_s / c,
+            t.wall_c,
             t.repeats_s.len(),
             each.join(", ")
         );

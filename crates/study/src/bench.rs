@@ -45,6 +45,16 @@ pub fn time<T>(mut f: impl FnMut() -> T) -> Timing {
     }
 }
 
+/// [`time`] with the unit `C` measured right before and right after it ([`calibration_c`]; their
+/// mean is returned beside the timing). The machine's speed moves while a bench runs: in one
+/// process of the 2-core machine `C` stepped through 77.1, 75.0, 73.1, 69.4 and 67.8 ns in a
+/// few seconds (session 13), so each figure is given in units of the `C` of its own moment.
+pub fn time_in_c<T>(f: impl FnMut() -> T) -> (Timing, f64) {
+    let before = calibration_c();
+    let t = time(f);
+    (t, 0.5 * (before + calibration_c()))
+}
+
 /// Cost \[s\] of one `f64` RHS evaluation of `m` over the given states: the median over 201
 /// short batches (each one pass over the states, at least 500 evaluations), so a pre-emption
 /// spoils one batch, not the figure.
@@ -182,6 +192,8 @@ pub struct Problem {
     pub name: &'static str,
     /// Its timings.
     pub timing: Timing,
+    /// The unit `C` \[s\] measured around its timing ([`time_in_c`]).
+    pub c_s: f64,
     /// RHS evaluations of one solve (a Jacobian counts as `n + 1` dual sweeps).
     pub rhs_evals: Option<u64>,
     /// Cost of one bare RHS evaluation \[s\] ([`rhs_cost`]: consecutive evaluations free to
@@ -220,9 +232,14 @@ pub struct SweepTiming {
     pub threads: usize,
     /// Wall time \[s\]: the median of `repeats_s`.
     pub wall_s: f64,
+    /// Wall time in units of `C`: the median over the repetitions of each one's wall time over
+    /// the `C` measured around it.
+    pub wall_c: f64,
     /// The wall time of each repetition \[s\], in the order run (the thread counts alternate
     /// from one repetition to the next, so a slow phase of the machine falls on both).
     pub repeats_s: Vec<f64>,
+    /// The `C` \[s\] measured around each repetition (the mean of one before and one after).
+    pub repeats_c: Vec<f64>,
 }
 
 /// Repetitions of each timed sweep. One sweep's wall time on both vCPUs of a shared machine
@@ -239,7 +256,8 @@ pub struct BenchReport {
     pub sweep_runs: u64,
     /// The sweep on one and on all threads.
     pub sweep: Vec<SweepTiming>,
-    /// The machine-speed unit `C` \[s\] measured in the same run ([`calibration_c`]).
+    /// The machine-speed unit `C` \[s\] of the run: the median of the `C`s measured around
+    /// each problem and each sweep ([`time_in_c`]); each figure in `C` uses its own.
     pub c: f64,
     /// The load averages before the run.
     pub load: Option<[f64; 3]>,
@@ -275,7 +293,6 @@ pub enum BenchError {
 /// (δ, V) fold curves, the branch of limit cycles of the driver-in-the-loop car, and a sweep of `sweep_runs` MCS step steers on 1 and on all threads.
 pub fn standard_problems(sweep_runs: u64) -> Result<BenchReport, BenchError> {
     let load = load_average();
-    let c = calibration_c();
     let mut problems = Vec::new();
     let p = [0.03, 20.0, 1.0];
     // 1. The low-friction diagram.
@@ -287,11 +304,12 @@ pub fn standard_problems(sweep_runs: u64) -> Result<BenchReport, BenchError> {
         ..Default::default()
     };
     let b = continuation(&prob, &[0.0, 0.0], &par)?;
-    let timing = time(|| continuation(&prob, &[0.0, 0.0], &par));
+    let (timing, c_s) = time_in_c(|| continuation(&prob, &[0.0, 0.0], &par));
     let states: Vec<Vec<f64>> = b.points.iter().map(|q| q.state.clone()).collect();
     problems.push(Problem {
         name: "lfr_diagram (delta in [-0.1, 0.1], both folds)",
         timing,
+        c_s,
         rhs_evals: Some(b.stats.evals.rhs_evals + b.stats.evals.jacobian_evals * 3),
         bare_rhs_s: Some(rhs_cost(&car, &states, &[0.01, 20.0, 1.0])),
         chained_rhs_s: None,
@@ -304,11 +322,12 @@ pub fn standard_problems(sweep_runs: u64) -> Result<BenchReport, BenchError> {
     };
     let input = Constant(p.to_vec());
     let tr = simulate(&car, &input, &[0.0, 0.0], 0.0, 4.0, &o, &[])?;
-    let timing = time(|| simulate(&car, &input, &[0.0, 0.0], 0.0, 4.0, &o, &[]));
+    let (timing, c_s) = time_in_c(|| simulate(&car, &input, &[0.0, 0.0], 0.0, 4.0, &o, &[]));
     let ol_states = trajectory_states(&car, &[0.0, 0.0], &p)?;
     problems.push(Problem {
         name: "open_loop_step (LFR, delta 0.03, 4 s, DOP853 1e-8/1e-10)",
         timing,
+        c_s,
         rhs_evals: Some(tr.stats.rhs_evals),
         bare_rhs_s: Some(rhs_cost(&car, &ol_states, &p)),
         chained_rhs_s: rhs_cost_chained(&car, &ol_states, &p),
@@ -327,12 +346,13 @@ pub fn standard_problems(sweep_runs: u64) -> Result<BenchReport, BenchError> {
     // The ideal actuator, as in the earlier sessions' timings (comparable from run to run).
     spec.car.actuator = skidpad_vehicle::Actuator::IDEAL;
     let r = run(&spec)?;
-    let timing = time(|| run(&spec));
+    let (timing, c_s) = time_in_c(|| run(&spec));
     let sys = system_for(&spec)?;
     let mcs_states = trajectory_states(&sys, &initial_state(&sys), &p)?;
     problems.push(Problem {
         name: "mcs_step (real plant, linear ref., ideal actuator, 0.03, 4 s)",
         timing,
+        c_s,
         rhs_evals: Some(r.stats.rhs_evals),
         bare_rhs_s: Some(rhs_cost(&sys, &mcs_states, &p)),
         chained_rhs_s: rhs_cost_chained(&sys, &mcs_states, &p),
@@ -350,10 +370,11 @@ pub fn standard_problems(sweep_runs: u64) -> Result<BenchReport, BenchError> {
         )
     };
     let fc = folds()?;
-    let timing = time(folds);
+    let (timing, c_s) = time_in_c(folds);
     problems.push(Problem {
         name: "fold_curves (delta, V), V in [5, 60], both curves",
         timing,
+        c_s,
         rhs_evals: Some(fc.iter().map(|c| c.branch.stats.evals.rhs_evals).sum()),
         bare_rhs_s: None,
         chained_rhs_s: None,
@@ -390,11 +411,12 @@ pub fn standard_problems(sweep_runs: u64) -> Result<BenchReport, BenchError> {
     copts.max_points = 60;
     let cyc = || skidpad_cont::cycles_from_hopf(&dprob, &eq, &h, &copts);
     let cb = cyc()?;
-    let timing = time(cyc);
+    let (timing, c_s) = time_in_c(cyc);
     let n = 7u64;
     problems.push(Problem {
         name: "driver_cycles (HFR + driver, from its Hopf point, NTST 30, NCOL 4)",
         timing,
+        c_s,
         rhs_evals: Some(cb.stats.evals.rhs_evals + cb.stats.evals.jacobian_evals * (n + 1)),
         bare_rhs_s: None,
         chained_rhs_s: None,
@@ -430,10 +452,11 @@ pub fn standard_problems(sweep_runs: u64) -> Result<BenchReport, BenchError> {
     };
     let bcyc = || skidpad_cont::cycles_from_hopf(&bprob, &beq, &bh, &bopts);
     let bb = bcyc()?;
-    let timing = time(bcyc);
+    let (timing, c_s) = time_in_c(bcyc);
     problems.push(Problem {
         name: "brusselator_cycles (A = 1, Hopf to B = 3, NTST 40, NCOL 4)",
         timing,
+        c_s,
         rhs_evals: Some(bb.stats.evals.rhs_evals + bb.stats.evals.jacobian_evals * 3),
         bare_rhs_s: None,
         chained_rhs_s: None,
@@ -461,25 +484,44 @@ pub fn standard_problems(sweep_runs: u64) -> Result<BenchReport, BenchError> {
         .iter()
         .map(|&t| pool(t))
         .collect::<Result<Vec<_>, _>>()?;
-    let mut repeats = vec![Vec::new(); counts.len()];
+    let mut repeats = vec![(Vec::new(), Vec::new()); counts.len()];
     for _ in 0..SWEEP_REPEATS {
-        for (pool, times) in pools.iter().zip(&mut repeats) {
+        for (pool, (times, cs)) in pools.iter().zip(&mut repeats) {
+            let before = calibration_c();
             times.push(sweep_seconds(pool, &sweep_spec, &design)?);
+            cs.push(0.5 * (before + calibration_c()));
         }
     }
-    let sweep = counts
+    let median = |v: &[f64]| {
+        let mut sorted = v.to_vec();
+        sorted.sort_by(f64::total_cmp);
+        sorted[sorted.len() / 2]
+    };
+    let sweep: Vec<SweepTiming> = counts
         .iter()
         .zip(repeats)
-        .map(|(&threads, repeats_s)| {
-            let mut sorted = repeats_s.clone();
-            sorted.sort_by(f64::total_cmp);
+        .map(|(&threads, (repeats_s, repeats_c))| {
+            let in_c: Vec<f64> = repeats_s
+                .iter()
+                .zip(&repeats_c)
+                .map(|(t, c)| t / c)
+                .collect();
             SweepTiming {
                 threads,
-                wall_s: sorted[sorted.len() / 2],
+                wall_s: median(&repeats_s),
+                wall_c: median(&in_c),
                 repeats_s,
+                repeats_c,
             }
         })
         .collect();
+    // The run's C: the median of every measurement of it.
+    let all_c: Vec<f64> = problems
+        .iter()
+        .map(|p| p.c_s)
+        .chain(sweep.iter().flat_map(|t| t.repeats_c.iter().copied()))
+        .collect();
+    let c = median(&all_c);
     Ok(BenchReport {
         problems,
         sweep_runs,
