@@ -1,6 +1,7 @@
 //! Elementary functions for right-hand sides: `atan`, `sin`, `cos`, `sin_cos`, `atan_ratio`,
 //! within one unit in the last place of the system libm on every argument measured, inlined, and
-//! generic over [`Scalar`] with exact derivatives.
+//! generic over [`Scalar`] with exact derivatives; and the Magic Formula's `sin(C·atan(w))` as
+//! one function, [`sin_c_atan`] (its own bounds below).
 //!
 //! The single-track car's right-hand side is a chain of six `atan` and three `sin`/`cos`
 //! (slip angle → Magic Formula's inner and outer `atan` → `sin`), so its cost is the latency
@@ -30,10 +31,11 @@
 //! - `sin_c_atan(w, C) = sin(C·atan(w))`, the Magic Formula's outer part, in one step: a table
 //!   per shape factor `C` on `atan`'s intervals, built at run time the first time `C` is used
 //!   (see [`SinCAtanTable`] for the fit, the range and the caches). Its error is measured
-//!   against `sin(p) + cos(p)·p_lo` at `p + p_lo = C·atan(w)` by [`sin_c_atan_accuracy`]: at
+//!   against `sin(p) + cos(p)·p_lo` at `p + p_lo = C·atan(w)` (musl's functions, the `libm`
+//!   crate) by [`sin_c_atan_accuracy`], over 10⁸ arguments per `C` in `fmath_ulps`: at
 //!   most 2 ulp for `C ≤ 1.3`; for larger `C` and large `|w|`, where `g` is small beside
 //!   `∂g/∂θ`, within 3 units of that conditioning (`atan`'s half ulp times `C |cos Cθ|`, plus
-//!   an ulp), the composition it replaces included.
+//!   an ulp; the built-in cars' `C = 1.56`: 1.8–2.3 units, 4–5 ulp at `|w|` of 60–85).
 //!
 //! The coefficients are fitted by `tools/fmath_coeffs.py` (Chebyshev interpolation in
 //! 60-digit arithmetic; it prints the fits' own errors, below 0.2 ulp; `--atan-table` writes

@@ -1,61 +1,70 @@
-//! `g(w) = sin(C·atan(w))`, the Magic Formula's outer part, as one function: a table built
-//! once for each shape factor `C` on `atan_f64`'s own intervals, so that the tyre's chain
-//! `atan` → `atan` → `sin` becomes `atan` → this: one table polynomial instead of a
-//! polynomial, a product and a reduced `sin` one after the other. (Written here: no crate
-//! evaluates this composition, and the gain is the shorter chain. The MCS sweep's run:
-//! 140.2–145.8 µs → 119.2–125.2 µs, `docs/performance.md`, session 13.)
-//!
-//! For `2⁻⁶ ≤ |w| < 2⁶` and `0 < C ≤ 2` (a lateral Magic Formula's shape factor is about
-//! 1.3; with `C ≤ 2`, `C·atan|w| < π` and `g` has no zero inside the range, where a relative
-//! error could not be bounded): on each of the 192 intervals about a midpoint `c`,
-//! `g(c + t) = H + (L + t Q(t))` with `Q` of degree 7, the shape of `atan_f64`'s rows. `H` is
-//! the reference `sin(p) + cos(p)·p_lo` at `p + p_lo = C·atan(c)` (the system libm's `atan`,
-//! `sin`, `cos`; the product's rounding carried); `L` and `Q` are the Chebyshev series, to
-//! degree 8, of the interpolant of `g − H` at 64 nodes (more than the degree needs: the
-//! series also averages the reference's own rounding at the nodes, `H`'s included, which is
-//! what `L` corrects). Elsewhere — small or huge `|w|`, NaN, `C` outside `(0, 2]` — it is the
-//! composition `sin_f64(atan_f64(w)·C)`, as before.
-//!
-//! A table is built the first time its `C` is used in a process (0.34 ms on the 2-core
-//! machine) and kept in a cache of [`CACHE_SIZE`] tables shared by the threads, each thread
-//! keeping its last two at hand; a table pushed out is built again, identically, when its `C`
-//! comes back, so a value never depends on what was evaluated before.
+//! `sin(C·atan(w))` in one step: [`SinCAtanTable`] (the fit, the range, the caches) and
+//! [`sin_c_atan_f64`].
 
 use super::{atan_f64, bits_and, bits_or, bits_xor, fma, sin_f64, SIGN_BIT};
 use super::{TABLE_HALF, TABLE_KEY, TABLE_MAX, TABLE_MIN};
-use std::cell::RefCell;
+use std::cell::{Cell, RefCell};
 use std::sync::{Arc, RwLock};
 
 /// Intervals of the table: `atan_f64`'s.
 const ROWS: usize = 192;
+const _: () = assert!(
+    ROWS == super::ATAN_TABLE.len()
+        && (TABLE_MAX.to_bits() >> 48) - (TABLE_MIN.to_bits() >> 48) == ROWS as u64
+);
 /// Chebyshev nodes per interval (more than the degree needs: the fit also averages the
 /// reference's own rounding, about half an ulp at each node).
 const NODES: usize = 64;
 /// The largest shape factor with a table: with `C ≤ 2`, `C·atan|w| < π` and `g` keeps the
 /// sign of `w` (no zero inside the range, where a relative error would be unbounded).
 pub const C_MAX: f64 = 2.0;
-/// Tables kept by the process (14 KB each).
+/// Tables kept by the process (15 KB each).
 pub const CACHE_SIZE: usize = 64;
 
-/// The table of one shape factor: per interval `[H, L, q₀ … q₇]`, `g(c + t) = H + (L + t Q(t))`.
+/// `g(w) = sin(C·atan(w))`, the Magic Formula's outer part, as one function: a table built
+/// once for each shape factor `C` on `atan_f64`'s own intervals, so that the tyre's chain
+/// `atan` → `atan` → `sin` becomes `atan` → this: one table polynomial instead of a
+/// polynomial, a product and a reduced `sin` one after the other. (Written here: no crate
+/// evaluates this composition, and the gain is the shorter chain. The MCS sweep's run:
+/// 140.2–145.8 µs → 119.2–125.2 µs, `docs/performance.md`, session 13.)
+///
+/// For `2⁻⁶ ≤ |w| < 2⁶` and `0 < C ≤ 2` (a lateral Magic Formula's shape factor is about
+/// 1.3; with `C ≤ 2`, `C·atan|w| < π` and `g` has no zero inside the range, where a relative
+/// error could not be bounded): on each of the 192 intervals about a midpoint `c`,
+/// `g(c + t) = H + (L + t Q(t))` with `Q` of degree 7, the shape of `atan_f64`'s rows. `H` is
+/// the reference `sin(p) + cos(p)·p_lo` at `p + p_lo = C·atan(c)` (musl's `atan`, `sin`,
+/// `cos` from the `libm` crate, the same on every platform; the product's rounding carried); `L` and `Q` are the Chebyshev series, to
+/// degree 8, of the interpolant of `g − H` at 64 nodes (more than the degree needs: the
+/// series also averages the reference's own rounding at the nodes, `H`'s included, which is
+/// what `L` corrects). Elsewhere — small or huge `|w|`, NaN, `C` outside `(0, 2]` — it is the
+/// composition `sin_f64(atan_f64(w)·C)`, as before.
+///
+/// A table is built the first time its `C` is used in a process (0.46 ms on the 2-core
+/// machine) and kept in a cache of [`CACHE_SIZE`] tables shared by the threads, each thread
+/// keeping its last four at hand; a table pushed out is built again, identically, when its `C`
+/// comes back, so a value never depends on what was evaluated before.
+///
+/// The table of one shape factor holds, per interval, `[H, L, q₀ … q₇]`.
 #[derive(Debug)]
 pub struct SinCAtanTable {
     c: f64,
     rows: Box<[[f64; 10]; ROWS]>,
 }
 
-/// The reference `sin(C·atan(x))`: the product's rounding error carried as `p_lo`.
+/// The reference `sin(C·atan(x))`: the product's rounding error carried as `p_lo`; musl's
+/// `atan`, `sin` and `cos` (the `libm` crate), so that a table has the same bits on every
+/// platform.
 fn reference(c: f64, x: f64) -> f64 {
-    let th = x.atan();
+    let th = libm::atan(x);
     let p = c * th;
     let p_lo = c.mul_add(th, -p);
-    p.sin() + p.cos() * p_lo
+    libm::sin(p) + libm::cos(p) * p_lo
 }
 
 /// `d/dx sin(C·atan(x)) = C cos(C·atan x)/(1 + x²)` (to carry a node's value a rounding
 /// away).
 fn derivative(c: f64, x: f64) -> f64 {
-    c * (c * x.atan()).cos() / (1.0 + x * x)
+    c * libm::cos(c * libm::atan(x)) / (1.0 + x * x)
 }
 
 impl SinCAtanTable {
@@ -169,8 +178,31 @@ impl SinCAtanTable {
 static CACHE: RwLock<Vec<Arc<SinCAtanTable>>> = RwLock::new(Vec::new());
 
 thread_local! {
-    /// This thread's two last tables, the last used first.
-    static RECENT: RefCell<[Option<Arc<SinCAtanTable>>; 2]> = const { RefCell::new([None, None]) };
+    /// This thread's last tables, the last used first (a car's two axles, and the axles of a
+    /// controller's design car): their shape factors' bits and pointers to them, read on every
+    /// call (a copy of eight words, beside the argument's chain, so that the table's
+    /// polynomial inlines into the caller)...
+    static RECENT: Cell<[(u64, *const SinCAtanTable); SLOTS]> = const { Cell::new(EMPTY) };
+    /// ... and the tables themselves, kept alive here while `RECENT` points to them (touched
+    /// on a miss only).
+    static HELD: RefCell<Held> = const { RefCell::new(Held([None, None, None, None])) };
+}
+
+/// Tables at hand per thread.
+const SLOTS: usize = 4;
+
+/// No table: a null pointer (never read) in every slot.
+const EMPTY: [(u64, *const SinCAtanTable); SLOTS] = [(0, std::ptr::null()); SLOTS];
+
+/// The tables `RECENT` points to. Dropped with the thread, it empties `RECENT` first (which
+/// has no destructor and outlives it), so that a late call takes the slow path instead of
+/// following a pointer to a freed table.
+struct Held([Option<Arc<SinCAtanTable>>; SLOTS]);
+
+impl Drop for Held {
+    fn drop(&mut self) {
+        let _ = RECENT.try_with(|r| r.set(EMPTY));
+    }
 }
 
 /// The table for `c` from the cache, built and cached if missing (`None` where there is none:
@@ -197,37 +229,47 @@ fn shared_table(c: f64) -> Option<Arc<SinCAtanTable>> {
 /// `sin(c·atan(w))` for `f64` (see the module docs): the table for `c`, else the composition.
 #[inline(always)]
 pub fn sin_c_atan_f64(w: f64, c: f64) -> f64 {
-    let hit = RECENT.with(|r| {
-        let r = r.borrow();
-        for t in r.iter().flatten() {
-            if t.c.to_bits() == c.to_bits() {
-                return Some(t.eval(w));
-            }
-        }
-        None
-    });
-    if let Some(v) = hit {
-        return v;
+    // No table for this C (beside the argument's chain, like the lookup).
+    if !(c > 0.0 && c <= C_MAX) {
+        return sin_f64(atan_f64(w) * c);
     }
-    sin_c_atan_slow(w, c)
+    let key = c.to_bits();
+    let recent = RECENT.with(Cell::get);
+    let mut table = std::ptr::null();
+    for (k, t) in recent {
+        if k == key {
+            table = t;
+        }
+    }
+    if table.is_null() {
+        return sin_c_atan_slow(w, c);
+    }
+    // SAFETY: a non-null pointer in `RECENT` points to the table that the same slot of `HELD`
+    // keeps alive: both change together, in `sin_c_atan_slow`, on this thread only (nothing
+    // between the read above and this use runs it), and `HELD`'s drop empties `RECENT`.
+    unsafe { &*table }.eval(w)
 }
 
 /// The miss of [`sin_c_atan_f64`]: the table from the shared cache into this thread's.
 #[cold]
 #[inline(never)]
 fn sin_c_atan_slow(w: f64, c: f64) -> f64 {
-    match shared_table(c) {
-        Some(t) => {
-            let v = t.eval(w);
-            RECENT.with(|r| {
-                let mut r = r.borrow_mut();
-                r[1] = r[0].take();
-                r[0] = Some(t);
-            });
-            v
-        }
-        None => sin_f64(atan_f64(w) * c),
-    }
+    let Some(t) = shared_table(c) else {
+        return sin_f64(atan_f64(w) * c);
+    };
+    let v = t.eval(w);
+    // During the thread's teardown `HELD` may be gone: then the table is used this once.
+    let _ = HELD.try_with(|held| {
+        let mut held = held.borrow_mut();
+        // Every slot moves down one; the last one's table is let go.
+        let mut recent = RECENT.with(Cell::get);
+        recent.rotate_right(1);
+        recent[0] = (c.to_bits(), Arc::as_ptr(&t));
+        held.0.rotate_right(1);
+        held.0[0] = Some(t);
+        RECENT.with(|r| r.set(recent));
+    });
+    v
 }
 
 /// The largest error of [`sin_c_atan_f64`] found by [`sin_c_atan_accuracy`] for one `C`.
@@ -256,7 +298,7 @@ fn ulp(x: f64) -> f64 {
 }
 
 /// How far [`sin_c_atan_f64`] is from the reference `sin(p) + cos(p)·p_lo` at `p + p_lo =
-/// C·atan(w)` (the system libm's functions, the product's rounding carried) for shape factor
+/// C·atan(w)` (musl's functions from the `libm` crate, the product's rounding carried) for shape factor
 /// `c`, over `n` arguments from `seed` (half log-uniform in magnitude over `2⁻⁸ … 2⁸`, past
 /// both ends of the table, a quarter uniform on `[−8, 8]`, a quarter random bit patterns) and
 /// the 64 doubles on either side of every interval's edge.
@@ -272,8 +314,8 @@ pub fn sin_c_atan_accuracy(n: u64, seed: u64, c: f64) -> SinCAtanWorst {
         let g = sin_c_atan_f64(w, c);
         let r = reference(c, w);
         let e = super::ulps(g, r);
-        let th = w.atan();
-        let scale = ulp(r) + 0.5 * c * (c * th).cos().abs() * ulp(th);
+        let th = libm::atan(w);
+        let scale = ulp(r) + 0.5 * c * libm::cos(c * th).abs() * ulp(th);
         let k = if g == r || (g.is_nan() && r.is_nan()) {
             0.0
         } else {

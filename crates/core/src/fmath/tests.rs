@@ -203,6 +203,21 @@ fn sin_c_atan_outside_its_table_is_the_composition() {
         }
         assert!(sin_c_atan_f64(f64::NAN, c).is_nan());
     }
+    // Inside the range the public function is the table's value, to the bit (the cache hands
+    // out the table built for its C), and a different function from the composition: they
+    // differ by an ulp or two on some arguments.
+    let table = SinCAtanTable::new(1.3).unwrap();
+    let mut differ = 0;
+    for k in 0..20_000 {
+        let w = 0.0157 + k as f64 * 0.0031;
+        assert_eq!(
+            table.eval(w).to_bits(),
+            sin_c_atan_f64(w, 1.3).to_bits(),
+            "{w}"
+        );
+        differ += usize::from(table.eval(w) != sin_f64(atan_f64(w) * 1.3));
+    }
+    assert!(differ > 1000, "{differ}");
     // C beyond the table's range: the composition on every argument.
     assert_eq!(sin_c_atan_f64(0.7, 2.5), sin_f64(atan_f64(0.7) * 2.5));
     assert!(SinCAtanTable::new(2.5).is_none() && SinCAtanTable::new(0.0).is_none());
@@ -243,14 +258,18 @@ fn sin_c_atan_values_do_not_depend_on_the_caches() {
 /// The derivatives are those of num-dual's composition `sin(c·atan(w))`.
 #[test]
 fn sin_c_atan_carries_exact_derivatives() {
-    let close = |a: f64, b: f64| (a - b).abs() <= 8e-16 * b.abs().max(1.0);
-    for c in [1.3, 1.56, 2.0, 2.5] {
+    // Relative (the derivatives fall to 1e-6 at |w| = 100). The values are the table's, a few
+    // ulps from the composition's, more where g is small beside ∂g/∂θ (C = 2, w = −30: 14 ulp
+    // of conditioning); `sin_c_atan_is_within_its_bounds` measures them.
+    let close = |a: f64, b: f64| (a - b).abs() <= 2e-15 * b.abs() + 1e-300;
+    let near = |a: f64, b: f64| (a - b).abs() <= 1e-14 * b.abs() + 1e-300;
+    for c in [1e-3, 1.3, 1.56, 2.0, 2.5] {
         for w0 in [-30.0, -2.0, -0.3, 0.0, 0.01, 0.2, 0.9, 5.0, 63.0, 100.0] {
             let w = Dual64::from_re(w0).derivative();
             let (ours, theirs) = (sin_c_atan(w, c), (w.atan() * c).sin());
             assert!(
-                close(ours.re, theirs.re) && close(ours.eps, theirs.eps),
-                "{c} {w0}"
+                near(ours.re, theirs.re) && close(ours.eps, theirs.eps),
+                "{c} {w0}: {ours:?} {theirs:?}"
             );
             let h = HyperDual64::from_re(w0).derivative1().derivative2();
             let (ours, theirs) = (sin_c_atan(h, c), (h.atan() * c).sin());
