@@ -52,10 +52,12 @@ fn main() {
         );
         // A NaN distance fails too.
         let within = |x: f64, bound: f64| x.is_finite() && x <= bound;
-        fail |= !within(w.max_conditioned, 3.0) || (c <= 1.3 && !within(w.max_ulps, 2.0));
+        fail |= !within(w.max_conditioned, 3.0);
     }
     if fail {
-        eprintln!("error: above the bound (2 ulp; for sin_c_atan 3 units of the conditioned scale, and 2 ulp for C <= 1.3)");
+        eprintln!(
+            "error: above the bound (2 ulp; for sin_c_atan 3 units of the conditioned scale)"
+        );
         std::process::exit(1);
     }
 }

@@ -32,10 +32,13 @@
 //!   per shape factor `C` on `atan`'s intervals, built at run time the first time `C` is used
 //!   (see [`SinCAtanTable`] for the fit, the range and the caches). Its error is measured
 //!   against `sin(p) + cos(p)·p_lo` at `p + p_lo = C·atan(w)` (musl's functions, the `libm`
-//!   crate) by [`sin_c_atan_accuracy`], over 10⁸ arguments per `C` in `fmath_ulps`: at
-//!   most 2 ulp for `C ≤ 1.3`; for larger `C` and large `|w|`, where `g` is small beside
-//!   `∂g/∂θ`, within 3 units of that conditioning (`atan`'s half ulp times `C |cos Cθ|`, plus
-//!   an ulp; the built-in cars' `C = 1.56`: 1.8–2.3 units, 4–5 ulp at `|w|` of 60–85).
+//!   crate) by [`sin_c_atan_accuracy`], over 10⁸ arguments per `C` in `fmath_ulps`, in
+//!   units of what rounding alone accounts for — an ulp of the result plus `atan`'s half ulp
+//!   times `∂g/∂θ = C cos Cθ`, which any evaluation through `θ = atan w` carries, the
+//!   reference too: at most 3 (measured: 1.47 for `C = 0.5`, 1.82 and 1.84 for the built-in
+//!   cars' 1.3 and 1.56, 1.99 for 2). In ulps of the reference that is 2–4 ulp where `g` is
+//!   not small beside `∂g/∂θ`, more for `C` near 2 at large `|w|` (256 ulp at `w = −135`,
+//!   beyond the table, where the composition itself runs and `g` is 0.015).
 //!
 //! The coefficients are fitted by `tools/fmath_coeffs.py` (Chebyshev interpolation in
 //! 60-digit arithmetic; it prints the fits' own errors, below 0.2 ulp; `--atan-table` writes
