@@ -645,16 +645,16 @@ fn bench_reports_every_standard_problem() {
             .iter()
             .map(|x| x.as_f64().unwrap())
             .collect();
-        assert_eq!(each.len(), 3);
+        assert_eq!(each.len(), 5);
         each.sort_by(f64::total_cmp);
-        assert_eq!(t["wall_s"].as_f64().unwrap(), each[1]);
+        assert_eq!(t["wall_s"].as_f64().unwrap(), each[2]);
         let rc: Vec<f64> = t["repeats_c_s"]
             .as_array()
             .unwrap()
             .iter()
             .map(|x| x.as_f64().unwrap())
             .collect();
-        assert_eq!(rc.len(), 3);
+        assert_eq!(rc.len(), 5);
         cs.extend(rc);
     }
     cs.sort_by(f64::total_cmp);

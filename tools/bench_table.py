@@ -30,7 +30,10 @@ def main(path):
     d = json.load(open(path))
     c = d["c_s"]
     load = d.get("load_average")
-    cs = [p["c_s"] for p in d["problems"]] + [x for t in d["sweep"]["timings"] for x in t["repeats_c_s"]]
+    # Documents from before per-problem C (session 13) have only the run's C.
+    cs = [p.get("c_s", c) for p in d["problems"]] + [
+        x for t in d["sweep"]["timings"] for x in t.get("repeats_c_s", [c])
+    ]
     print(
         f"C = {c * 1e9:.1f} ns (median of {len(cs)} measurements, one around each problem and sweep, "
         f"{min(cs) * 1e9:.1f}–{max(cs) * 1e9:.1f} ns; each figure in C uses its own)"
@@ -42,7 +45,7 @@ def main(path):
     for p in d["problems"]:
         key = p["name"].split(" ")[0]
         target, extra = TARGETS.get(key, (None, ""))
-        med_c = p["median_c"]
+        med_c = p.get("median_c", p["median_s"] / c)
         if target is None:
             verdict = "—"
         else:
@@ -69,7 +72,7 @@ def main(path):
         )
     runs = d["sweep"]["runs"]
     for t in d["sweep"]["timings"]:
-        w = t["wall_c"]
+        w = t.get("wall_c", t["wall_s"] / c)
         verdict = "—"
         # The target is for 10⁴ runs on 2 threads.
         if t["threads"] == 2 and runs == 10_000:

@@ -136,6 +136,7 @@ impl ReferenceModel {
     }
 
     /// `x_m' = A_m x_m + B_m ρ`, generic over the scalar type.
+    #[inline(always)]
     pub fn rhs<S: Scalar>(&self, xm: &[S], rho: S, out: &mut [S]) {
         let n = self.n;
         for i in 0..n {

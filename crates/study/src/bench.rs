@@ -243,9 +243,10 @@ pub struct SweepTiming {
 }
 
 /// Repetitions of each timed sweep. One sweep's wall time on both vCPUs of a shared machine
-/// moved by 30 % from one run of the bench to the next (0.84–1.10 s in session 12); the median
-/// of three is what is reported, with all three beside it.
-pub const SWEEP_REPEATS: usize = 3;
+/// moved by 30 % from one run of the bench to the next (0.84–1.10 s in session 12, 0.67–0.87 s
+/// within one run in session 13); the median of five is what is reported, with all five beside
+/// it.
+pub const SWEEP_REPEATS: usize = 5;
 
 /// What [`standard_problems`] measured.
 #[derive(Debug, Clone, PartialEq, Serialize)]
