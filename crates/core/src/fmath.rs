@@ -230,6 +230,36 @@ fn bits_xor(x: f64, y: f64) -> f64 {
     }
 }
 
+/// `H + (L + t Q(t))` on the row of `a`'s interval, `t = a − c` about its midpoint `c` and
+/// `Q` of degree 7 in Estrin's scheme (`row = [H, L, q₀ … q₇]`), with the sign bit of `x`
+/// (the sum is positive: `atan_f64`'s table and `SinCAtanTable`'s). `c` shares the top bits of
+/// `a` and `t` is exact (Sterbenz: `c` is within a factor 17/16 of `a`); `c` comes from `a`'s
+/// bits without a trip through the integer registers (the row's index is formed there, beside
+/// it).
+///
+/// # Safety
+/// `TABLE_MIN <= a < TABLE_MAX`: then `bits >> 48` runs over the table's 192 keys from
+/// `TABLE_MIN`'s. The row is loaded unchecked, so that the key's offset folds into the load's
+/// address (the row's load is on the chain: its address waits for `a`'s bits).
+#[inline(always)]
+unsafe fn table_eval(table: &[[f64; 10]; 192], a: f64, x: f64) -> f64 {
+    let c = bits_or(bits_and(a, TABLE_KEY), TABLE_HALF);
+    let i = ((a.to_bits() >> 48) - (TABLE_MIN.to_bits() >> 48)) as usize;
+    debug_assert!(i < table.len());
+    // SAFETY: the caller's range of `a`, above.
+    let row = unsafe { table.get_unchecked(i) };
+    let t = a - c;
+    let p = &row[2..];
+    let t2 = t * t;
+    let t4 = t2 * t2;
+    let poly = fma(
+        fma(fma(p[7], t, p[6]), t2, fma(p[5], t, p[4])),
+        t4,
+        fma(fma(p[3], t, p[2]), t2, fma(p[1], t, p[0])),
+    );
+    bits_xor(row[0] + fma(t, poly, row[1]), bits_and(x, SIGN_BIT))
+}
+
 /// `atan(x)` for `f64`, within 1 ulp of the system libm (see the module docs).
 #[inline(always)]
 pub fn atan_f64(x: f64) -> f64 {
@@ -242,28 +272,8 @@ pub fn atan_f64(x: f64) -> f64 {
     if a < TABLE_MAX {
         // No division and no branch on the interval: a chain of dependent `atan`s (the Magic
         // Formula's two) waits only for bit operations, the row and a polynomial of degree 7.
-        // c, the interval's midpoint, shares the top bits of |x|; t = |x| − c is exact
-        // (Sterbenz: c is within a factor 17/16 of |x|).
-        // c from a's bits without a trip through the integer registers (the row's index is
-        // formed there, beside it).
-        let c = bits_or(bits_and(a, TABLE_KEY), TABLE_HALF);
-        let i = ((a.to_bits() >> 48) - (TABLE_MIN.to_bits() >> 48)) as usize;
-        debug_assert!(i < ATAN_TABLE.len());
-        // SAFETY: TABLE_MIN <= a < TABLE_MAX, so `bits >> 48` runs over the table's 192 keys
-        // from TABLE_MIN's. Unchecked, the offset of the key folds into the load's address
-        // (the row's load is on the chain: its address waits for a's bits).
-        let row = unsafe { ATAN_TABLE.get_unchecked(i) };
-        let t = a - c;
-        let p = &row[2..];
-        let t2 = t * t;
-        let t4 = t2 * t2;
-        let poly = fma(
-            fma(fma(p[7], t, p[6]), t2, fma(p[5], t, p[4])),
-            t4,
-            fma(fma(p[3], t, p[2]), t2, fma(p[1], t, p[0])),
-        );
-        // The sum is positive: x's sign bit is its sign.
-        return bits_xor(row[0] + fma(t, poly, row[1]), bits_and(x, SIGN_BIT));
+        // SAFETY: TABLE_MIN <= a < TABLE_MAX.
+        return unsafe { table_eval(&ATAN_TABLE, a, x) };
     }
     // |x| >= 64 (and NaN, which fails both comparisons and stays NaN here):
     // atan |x| = π/2 − atan(1/|x|), 1/|x| <= 1/64 on the odd polynomial.

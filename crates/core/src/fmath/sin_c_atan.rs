@@ -1,8 +1,7 @@
 //! `sin(C·atan(w))` in one step: [`SinCAtanTable`] (the fit, the range, the caches) and
 //! [`sin_c_atan_f64`].
 
-use super::{atan_f64, bits_and, bits_or, bits_xor, fma, sin_f64, SIGN_BIT};
-use super::{TABLE_HALF, TABLE_KEY, TABLE_MAX, TABLE_MIN};
+use super::{atan_f64, sin_f64, table_eval, TABLE_HALF, TABLE_MAX, TABLE_MIN};
 use std::cell::{Cell, RefCell};
 use std::sync::{Arc, RwLock};
 
@@ -153,24 +152,9 @@ impl SinCAtanTable {
         if !(TABLE_MIN..TABLE_MAX).contains(&a) {
             return sin_f64(atan_f64(w) * self.c);
         }
-        // The interval and its midpoint as in `atan_f64`.
-        let mid = bits_or(bits_and(a, TABLE_KEY), TABLE_HALF);
-        let i = ((a.to_bits() >> 48) - (TABLE_MIN.to_bits() >> 48)) as usize;
-        debug_assert!(i < ROWS);
-        // SAFETY: TABLE_MIN <= a < TABLE_MAX, so `bits >> 48` runs over the 192 keys from
-        // TABLE_MIN's, as in `atan_f64`.
-        let row = unsafe { self.rows.get_unchecked(i) };
-        let t = a - mid;
-        let p = &row[2..];
-        let t2 = t * t;
-        let t4 = t2 * t2;
-        let q = fma(
-            fma(fma(p[7], t, p[6]), t2, fma(p[5], t, p[4])),
-            t4,
-            fma(fma(p[3], t, p[2]), t2, fma(p[1], t, p[0])),
-        );
-        // g is odd: w's sign bit flips the value's.
-        bits_xor(row[0] + fma(t, q, row[1]), bits_and(w, SIGN_BIT))
+        // g is odd: w's sign bit is the value's (g > 0 for w > 0 with C <= 2).
+        // SAFETY: TABLE_MIN <= a < TABLE_MAX, checked above.
+        unsafe { table_eval(&self.rows, a, w) }
     }
 }
 
