@@ -634,6 +634,16 @@ pub struct WorstCase {
     pub at: f64,
 }
 
+/// The next draw of xorshift64* (cheap and full-period; the accuracy checks' arguments need
+/// spread, not cryptography): its 64 bits and a uniform number in `[0, 1)` from the top 53.
+fn next_random(state: &mut u64) -> (u64, f64) {
+    *state ^= *state >> 12;
+    *state ^= *state << 25;
+    *state ^= *state >> 27;
+    let r = state.wrapping_mul(0x2545_f491_4f6c_dd1d);
+    (r, (r >> 11) as f64 / (1u64 << 53) as f64)
+}
+
 /// How far these functions are from the system libm: the largest distance in ulps
 /// ([`ulps`]) of `atan`, `sin`, `cos`, both halves of `sin_cos` and `atan_ratio` (against
 /// `atan2`, with a denominator log-uniform over `2^−32 … 2^32`, 1 in the hard cases), over `n`
@@ -671,12 +681,7 @@ pub fn accuracy(n: u64, seed: u64) -> [WorstCase; 5] {
     };
     let mut state = seed | 1;
     for j in 0..n {
-        // xorshift64*: cheap and full-period; the arguments need spread, not cryptography.
-        state ^= state >> 12;
-        state ^= state << 25;
-        state ^= state >> 27;
-        let r = state.wrapping_mul(0x2545_f491_4f6c_dd1d);
-        let unit = (r >> 11) as f64 / (1u64 << 53) as f64;
+        let (r, unit) = next_random(&mut state);
         let x = match j % 3 {
             0 => (unit - 0.5) * 16.0,
             1 => {

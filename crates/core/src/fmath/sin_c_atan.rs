@@ -314,12 +314,7 @@ pub fn sin_c_atan_accuracy(n: u64, seed: u64, c: f64) -> SinCAtanWorst {
     };
     let mut state = seed | 1;
     for j in 0..n {
-        // xorshift64*, as in `accuracy`.
-        state ^= state >> 12;
-        state ^= state << 25;
-        state ^= state >> 27;
-        let r = state.wrapping_mul(0x2545_f491_4f6c_dd1d);
-        let unit = (r >> 11) as f64 / (1u64 << 53) as f64;
+        let (r, unit) = super::next_random(&mut state);
         let sign = if r & 1 == 0 { 1.0 } else { -1.0 };
         let w = match j % 4 {
             0 | 1 => sign * (unit * 16.0 - 8.0).exp2(),
