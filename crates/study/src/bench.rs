@@ -25,6 +25,12 @@ pub struct Timing {
     pub repeats: usize,
 }
 
+/// The median of `v` (the upper of the middle two for an even count), by sorting it.
+fn median_of(v: &mut [f64]) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
 /// Times `f` after a warm-up of three calls, repeating until 0.5 s or 2000 repeats (at least 5).
 pub fn time<T>(mut f: impl FnMut() -> T) -> Timing {
     for _ in 0..3 {
@@ -37,9 +43,8 @@ pub fn time<T>(mut f: impl FnMut() -> T) -> Timing {
         black_box(f());
         ts.push(t.elapsed().as_secs_f64());
     }
-    ts.sort_by(f64::total_cmp);
     Timing {
-        median: ts[ts.len() / 2],
+        median: median_of(&mut ts),
         min: ts[0],
         repeats: ts.len(),
     }
@@ -50,9 +55,14 @@ pub fn time<T>(mut f: impl FnMut() -> T) -> Timing {
 /// process of the 2-core machine `C` stepped through 77.1, 75.0, 73.1, 69.4 and 67.8 ns in a
 /// few seconds (session 13), so each figure is given in units of the `C` of its own moment.
 pub fn time_in_c<T>(f: impl FnMut() -> T) -> (Timing, f64) {
+    around_c(|| time(f))
+}
+
+/// `f()` and the mean of the `C`s measured right before and right after it.
+fn around_c<T>(f: impl FnOnce() -> T) -> (T, f64) {
     let before = calibration_c();
-    let t = time(f);
-    (t, 0.5 * (before + calibration_c()))
+    let r = f();
+    (r, 0.5 * (before + calibration_c()))
 }
 
 /// Cost \[s\] of one `f64` RHS evaluation of `m` over the given states: the median over 201
@@ -107,8 +117,7 @@ fn per_evaluation(per: usize, mut pass: impl FnMut()) -> f64 {
         }
         ts.push(t.elapsed().as_secs_f64() / (passes * per) as f64);
     }
-    ts.sort_by(f64::total_cmp);
-    ts[ts.len() / 2]
+    median_of(&mut ts)
 }
 
 /// The machine-speed unit `C` \[s\]: the median time of one bundle of six `atan` and three
@@ -150,8 +159,7 @@ pub fn calibration_c() -> f64 {
         ts.push(t0.elapsed().as_secs_f64() / BATCH as f64);
     }
     black_box(sink_slot);
-    ts.sort_by(f64::total_cmp);
-    ts[ts.len() / 2]
+    median_of(&mut ts)
 }
 
 /// The 1, 5 and 15 minute load averages of the machine (Linux), printed with a run.
@@ -488,16 +496,12 @@ pub fn standard_problems(sweep_runs: u64) -> Result<BenchReport, BenchError> {
     let mut repeats = vec![(Vec::new(), Vec::new()); counts.len()];
     for _ in 0..SWEEP_REPEATS {
         for (pool, (times, cs)) in pools.iter().zip(&mut repeats) {
-            let before = calibration_c();
-            times.push(sweep_seconds(pool, &sweep_spec, &design)?);
-            cs.push(0.5 * (before + calibration_c()));
+            let (wall, c) = around_c(|| sweep_seconds(pool, &sweep_spec, &design));
+            times.push(wall?);
+            cs.push(c);
         }
     }
-    let median = |v: &[f64]| {
-        let mut sorted = v.to_vec();
-        sorted.sort_by(f64::total_cmp);
-        sorted[sorted.len() / 2]
-    };
+    let median = |v: &[f64]| median_of(&mut v.to_vec());
     let sweep: Vec<SweepTiming> = counts
         .iter()
         .zip(repeats)

@@ -74,7 +74,7 @@ impl SinCAtanTable {
         }
         let mut rows = Box::new([[0.0; 10]; ROWS]);
         let key0 = TABLE_MIN.to_bits() >> 48;
-        // Chebyshev nodes on [−1, 1] and T_j at them.
+        // Chebyshev nodes on [−1, 1].
         let s: [f64; NODES] =
             std::array::from_fn(|k| (std::f64::consts::PI * (k as f64 + 0.5) / NODES as f64).cos());
         for (i, row) in rows.iter_mut().enumerate() {
@@ -83,7 +83,7 @@ impl SinCAtanTable {
             // The half-width, a power of two.
             let h = mid - lo;
             let g0 = reference(c, mid);
-            // r(σ) = g(mid + h σ) − g(mid) at the nodes (at the rounded node's own σ).
+            // r(σ) = g(mid + h σ) − g(mid) at the nodes.
             let mut a = [0.0; 9];
             for &sk in &s {
                 // The node rounds to x; r is carried from x to the exact node by r′ (the
