@@ -470,7 +470,8 @@ pub fn bench(report: &BenchReport) -> String {
         s,
         "(lfr_diagram counts a Jacobian as 3 RHS-equivalent dual sweeps in its ratio. \
          bare RHS: consecutive evaluations free to overlap; chained RHS: each waits for the \
-         last, as a Runge-Kutta stage waits for the one before.)"
+         last, as a Runge-Kutta stage waits for the one before, the cost a solver's overhead \
+         is measured against.)"
     );
     s
 }

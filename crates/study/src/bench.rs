@@ -224,7 +224,10 @@ impl Problem {
     }
 
     /// Median time over (RHS evaluations × chained RHS cost): what the solver adds to the
-    /// right-hand side's own latency. It may be a little below 1, unlike
+    /// right-hand side's own latency, the ratio issue 15's overhead target (≤ 1.15) is judged
+    /// on. [`Problem::overhead_ratio`] is not a solver's overhead: on the car's model the chain
+    /// alone, with no solver around it, costs about 1.6 times the overlapped evaluations, the
+    /// right-hand side's own latency against its throughput. It may be a little below 1, unlike
     /// [`Problem::overhead_ratio`]: the chain's product and sum stand for a stage's
     /// combination, and a solver whose bookkeeping fits into the waits of the chain adds
     /// nothing to it.

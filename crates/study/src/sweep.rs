@@ -655,7 +655,16 @@ pub fn run_sweep(
         .filter(|i| i % shard.count == shard.index && !done.contains(i))
         .collect();
     let mut count = 0;
-    for chunk in todo.chunks(256) {
+    // Chunks whose size follows their time: between two chunks one thread writes while the
+    // others wait for the chunk's last run, so fewer chunks waste less, but the progress
+    // report and what an interrupted sweep loses are a chunk (256 runs of a slow manoeuvre
+    // were minutes). From 256 runs, doubled (up to 4096, about 0.6 MB of rows) while a chunk
+    // takes under 0.25 s, halved (down to 64) while one takes over 1 s. The rows and their
+    // order do not depend on it.
+    let (mut size, mut at) = (256usize, 0usize);
+    while at < todo.len() {
+        let chunk = &todo[at..(at + size).min(todo.len())];
+        let started = std::time::Instant::now();
         // Each row is formatted by the thread that ran it: what is left between two chunks,
         // on one thread, is joining the lines and writing them.
         let lines: Vec<String> = chunk
@@ -669,7 +678,14 @@ pub fn run_sweep(
         out.write_all(lines.concat().as_bytes())?;
         out.flush()?;
         count += lines.len() as u64;
+        at += chunk.len();
         progress(lines.len() as u64);
+        let took = started.elapsed().as_secs_f64();
+        if took < 0.25 && size < 4096 {
+            size *= 2;
+        } else if took > 1.0 && size > 64 {
+            size /= 2;
+        }
     }
     Ok(count)
 }

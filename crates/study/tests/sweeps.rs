@@ -132,3 +132,45 @@ fn a_seeded_robustness_study_equals_direct_runs_row_by_row() {
     };
     assert_eq!(run_one(&spec, &study.design, 3), study.open[3]);
 }
+
+/// A sweep long enough for several chunks (the first is 256 runs, the next ones grow or shrink
+/// with their time): its rows, in run order, are `run_one`'s, and progress adds up to the runs.
+#[test]
+fn a_sweep_over_several_chunks_writes_every_row_in_run_order() {
+    use skidpad_study::sweep::{run_sweep, Shard};
+    use std::sync::atomic::{AtomicU64, Ordering};
+    // Short open-loop runs: 700 of them cross at least two chunk boundaries.
+    let mut spec = SimSpec::new(Road::Low, step(0.02));
+    spec.t_end = 0.2;
+    spec.options.output = Output::Every(0.05);
+    let design = Design::parse("delta=0.005:0.05:700", None, 1).unwrap();
+    let reported = AtomicU64::new(0);
+    let mut out = Vec::new();
+    let done = run_sweep(
+        &spec,
+        &design,
+        Shard::ALL,
+        &Default::default(),
+        &mut out,
+        &|k| {
+            reported.fetch_add(k, Ordering::Relaxed);
+        },
+    )
+    .unwrap();
+    assert_eq!(done, 700);
+    assert_eq!(reported.load(Ordering::Relaxed), 700);
+    let text = String::from_utf8(out).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines.len(), 700);
+    for i in [0u64, 1, 255, 256, 257, 511, 512, 699] {
+        assert_eq!(
+            lines[i as usize],
+            run_one(&spec, &design, i).csv(),
+            "run {i}"
+        );
+    }
+    // Every row in order: the first field is the run's index.
+    for (i, l) in lines.iter().enumerate() {
+        assert_eq!(l.split(',').next(), Some(i.to_string().as_str()), "row {i}");
+    }
+}
