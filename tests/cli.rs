@@ -624,6 +624,12 @@ fn bench_reports_every_standard_problem() {
         if let Some(r) = p["overhead_ratio"].as_f64() {
             assert!(r >= 1.0, "{r}");
         }
+        if let Some(r) = p["chained_ratio"].as_f64() {
+            assert!(r >= 0.95, "{r}");
+            if let Some(bare) = p["bare_rhs_s"].as_f64() {
+                assert!(p["chained_rhs_s"].as_f64().unwrap() >= bare);
+            }
+        }
     }
     // The diagram problem is `continue`'s default branch: the same work, counted the same way
     // (a Jacobian is n + 1 = 3 dual sweeps).

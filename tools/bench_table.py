@@ -7,12 +7,13 @@ Times are the run's medians (and minima; a sweep is the median of its repetition
 listed), also in units of C, the libm calibration measured in the same run around each problem
 (each figure over its own C); the targets are issue 15's.
 
-The open-loop step's overhead target (≤ 1.15) is judged on `chained_ratio`: the time over
-(RHS evaluations × the cost of one evaluation that waits for the last, as each Runge–Kutta
-stage waits for the one before). `overhead_ratio`, over evaluations free to overlap in the
-processor, is printed beside it: that figure measures the right-hand side's own instruction-level
-parallelism (the chain alone, with no solver around it, costs 1.5–1.6 times the overlapped
-evaluations on this model), not what the solver adds. See README "Performance".
+The open-loop step's overhead target (≤ 1.15) is judged both ways: on `chained_ratio`, the time
+over (RHS evaluations × the cost of one evaluation that waits for the last, as each Runge–Kutta
+stage waits for the one before), the reading the README explains; and on `overhead_ratio`, over
+evaluations free to overlap in the processor, as issue 15 words it. The latter measures the
+right-hand side's own instruction-level parallelism (the chain alone, with no solver around it,
+costs 1.55 times the overlapped evaluations on the car's model), not what the solver adds.
+A ratio the bench could not trust (null in the JSON) is "unknown".
 """
 import json
 import sys
@@ -20,7 +21,7 @@ import sys
 # problem name prefix -> (target in C or None, what else the target asks)
 TARGETS = {
     "lfr_diagram": (1800, ""),
-    "open_loop_step": (270, "overhead ≤ 1.15 over the chained RHS"),
+    "open_loop_step": (270, "overhead ≤ 1.15"),
     "mcs_step": (1500, ""),
     "fold_curves": (17000, ""),
 }
@@ -59,9 +60,13 @@ def main(path):
             ok = med_c <= target
             verdict = f"≤ {target:,} C: {'met' if ok else 'not met'}".replace(",", " ")
             if extra:
-                r = p.get("chained_ratio")
-                state = "unknown" if r is None else ("met" if r <= 1.15 else "not met")
-                verdict += f"; {extra}: {state}"
+                def state(r):
+                    return "unknown" if r is None else ("met" if r <= 1.15 else "not met")
+
+                verdict += (
+                    f"; {extra}: {state(p.get('chained_ratio'))} over the chained RHS / "
+                    f"{state(p.get('overhead_ratio'))} over the bare RHS"
+                )
         bare = (
             f"{p['bare_rhs_s'] * 1e9:.1f} ns / {p['overhead_ratio']:.2f}"
             if p.get("bare_rhs_s") and p.get("overhead_ratio")

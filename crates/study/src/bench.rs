@@ -224,15 +224,24 @@ impl Problem {
     }
 
     /// Median time over (RHS evaluations × chained RHS cost): what the solver adds to the
-    /// right-hand side's own latency, the ratio issue 15's overhead target (≤ 1.15) is judged
-    /// on. [`Problem::overhead_ratio`] is not a solver's overhead: on the car's model the chain
-    /// alone, with no solver around it, costs about 1.6 times the overlapped evaluations, the
-    /// right-hand side's own latency against its throughput. It may be a little below 1, unlike
-    /// [`Problem::overhead_ratio`]: the chain's product and sum stand for a stage's
-    /// combination, and a solver whose bookkeeping fits into the waits of the chain adds
-    /// nothing to it.
+    /// right-hand side's own latency, the reading of issue 15's overhead target (≤ 1.15) the
+    /// README explains. [`Problem::overhead_ratio`] (the issue's wording) is not a solver's
+    /// overhead: on the car's model the chain alone, with no solver around it, costs 1.55
+    /// times the overlapped evaluations, the right-hand side's own latency against its
+    /// throughput.
+    ///
+    /// It may be a little below 1, unlike [`Problem::overhead_ratio`]: the chain's product and
+    /// sum stand for a stage's combination, and a solver whose bookkeeping fits into the waits
+    /// of the chain adds nothing to it. Not 5 % below: `None` then, as when the chained cost
+    /// came out below the bare one (a chain cannot beat overlapped evaluations) — one of the
+    /// two was measured under interference.
     pub fn chained_ratio(&self) -> Option<f64> {
-        Some(self.timing.median / (self.rhs_evals? as f64 * self.chained_rhs_s?))
+        let chained = self.chained_rhs_s?;
+        if self.bare_rhs_s.is_some_and(|bare| chained < bare) {
+            return None;
+        }
+        let r = self.timing.median / (self.rhs_evals? as f64 * chained);
+        (r >= 0.95).then_some(r)
     }
 }
 
@@ -718,4 +727,47 @@ pub fn scaling() -> Result<Scaling, BenchError> {
         ));
     }
     Ok((rows, c, load))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn problem(median: f64, bare: f64, chained: f64) -> Problem {
+        Problem {
+            name: "p",
+            timing: Timing {
+                median,
+                min: median,
+                repeats: 1,
+            },
+            c_s: 1e-7,
+            rhs_evals: Some(100),
+            bare_rhs_s: Some(bare),
+            chained_rhs_s: Some(chained),
+            note: String::new(),
+        }
+    }
+
+    /// The ratios are time over (evaluations × cost), and a figure that no solve can give is
+    /// refused: below 1 over the bare cost, below 0.95 over the chained one, or a chained cost
+    /// below the bare one.
+    #[test]
+    fn ratios_refuse_what_no_solve_can_give() {
+        // 100 evaluations, 45 ns overlapped, 70 ns chained, 7.3 µs in all.
+        let p = problem(7.3e-6, 45e-9, 70e-9);
+        assert!((p.overhead_ratio().unwrap() - 7.3e-6 / 4.5e-6).abs() < 1e-12);
+        assert!((p.chained_ratio().unwrap() - 7.3e-6 / 7.0e-6).abs() < 1e-12);
+        // A little below 1 over the chain is possible, 5 % is not.
+        assert!(problem(6.9e-6, 45e-9, 70e-9).chained_ratio().is_some());
+        assert!(problem(6.6e-6, 45e-9, 70e-9).chained_ratio().is_none());
+        // Faster than the overlapped evaluations: the bare cost was measured under load.
+        assert!(problem(4.0e-6, 45e-9, 70e-9).overhead_ratio().is_none());
+        // A chain cheaper than overlapped evaluations: one of the two is wrong.
+        assert!(problem(7.3e-6, 80e-9, 70e-9).chained_ratio().is_none());
+        // Without the counts there is no ratio.
+        let mut q = problem(7.3e-6, 45e-9, 70e-9);
+        q.rhs_evals = None;
+        assert!(q.overhead_ratio().is_none() && q.chained_ratio().is_none());
+    }
 }

@@ -641,6 +641,29 @@ pub fn completed_runs(
     Ok((done, len))
 }
 
+/// Runs in the first chunk of [`run_sweep`].
+pub const FIRST_CHUNK: usize = 256;
+
+/// The runs in [`run_sweep`]'s next chunk after one of `size` runs that took `took` seconds
+/// (its runs, the writing of its rows and the progress report).
+///
+/// Between two chunks one thread writes while the others wait for the chunk's last run, so
+/// fewer chunks waste less; but the progress report and what an interrupted sweep loses are a
+/// chunk (a fixed 256 runs of a slow manoeuvre were minutes). So the size doubles (up to 4096
+/// runs, about 0.6 MB of rows) while a chunk takes under 0.25 s and halves (down to 64) while
+/// one takes over 1 s; in between it stays. After a stretch of fast runs a chunk can hold 4096
+/// runs: if the runs then get slower (a grid ordered into harder manoeuvres), that chunk takes
+/// as much longer before the size adapts.
+pub fn next_chunk_size(size: usize, took: f64) -> usize {
+    if took < 0.25 && size < 4096 {
+        (size * 2).min(4096)
+    } else if took > 1.0 && size > 64 {
+        (size / 2).max(64)
+    } else {
+        size
+    }
+}
+
 /// Runs the sweep (this shard, skipping `done`), appending rows to `out` in run order, in chunks
 /// run in parallel; `progress` is told how many runs finished. Returns the number of runs done.
 pub fn run_sweep(
@@ -655,13 +678,9 @@ pub fn run_sweep(
         .filter(|i| i % shard.count == shard.index && !done.contains(i))
         .collect();
     let mut count = 0;
-    // Chunks whose size follows their time: between two chunks one thread writes while the
-    // others wait for the chunk's last run, so fewer chunks waste less, but the progress
-    // report and what an interrupted sweep loses are a chunk (256 runs of a slow manoeuvre
-    // were minutes). From 256 runs, doubled (up to 4096, about 0.6 MB of rows) while a chunk
-    // takes under 0.25 s, halved (down to 64) while one takes over 1 s. The rows and their
-    // order do not depend on it.
-    let (mut size, mut at) = (256usize, 0usize);
+    // Chunks whose size follows their time (`next_chunk_size`). The rows and their order do
+    // not depend on it.
+    let (mut size, mut at) = (FIRST_CHUNK, 0usize);
     while at < todo.len() {
         let chunk = &todo[at..(at + size).min(todo.len())];
         let started = std::time::Instant::now();
@@ -680,12 +699,7 @@ pub fn run_sweep(
         count += lines.len() as u64;
         at += chunk.len();
         progress(lines.len() as u64);
-        let took = started.elapsed().as_secs_f64();
-        if took < 0.25 && size < 4096 {
-            size *= 2;
-        } else if took > 1.0 && size > 64 {
-            size /= 2;
-        }
+        size = next_chunk_size(size, started.elapsed().as_secs_f64());
     }
     Ok(count)
 }

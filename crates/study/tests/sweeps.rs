@@ -133,44 +133,92 @@ fn a_seeded_robustness_study_equals_direct_runs_row_by_row() {
     assert_eq!(run_one(&spec, &study.design, 3), study.open[3]);
 }
 
-/// A sweep long enough for several chunks (the first is 256 runs, the next ones grow or shrink
-/// with their time): its rows, in run order, are `run_one`'s, and progress adds up to the runs.
-#[test]
-fn a_sweep_over_several_chunks_writes_every_row_in_run_order() {
-    use skidpad_study::sweep::{run_sweep, Shard};
+/// `run_sweep` on `design` (shard `shard`, skipping `done`): its rows and the runs the progress
+/// callback was told of.
+fn sweep_rows(
+    spec: &SimSpec,
+    design: &Design,
+    shard: skidpad_study::sweep::Shard,
+    done: &std::collections::BTreeSet<u64>,
+) -> (Vec<String>, u64) {
     use std::sync::atomic::{AtomicU64, Ordering};
-    // Short open-loop runs: 700 of them cross at least two chunk boundaries.
+    let reported = AtomicU64::new(0);
+    let mut out = Vec::new();
+    let n = skidpad_study::sweep::run_sweep(spec, design, shard, done, &mut out, &|k| {
+        reported.fetch_add(k, Ordering::Relaxed);
+    })
+    .unwrap();
+    let rows: Vec<String> = String::from_utf8(out)
+        .unwrap()
+        .lines()
+        .map(str::to_string)
+        .collect();
+    assert_eq!(rows.len() as u64, n);
+    (rows, reported.load(Ordering::Relaxed))
+}
+
+/// A sweep longer than the first chunk (256 runs; the next ones grow or shrink with their
+/// time), whole, as one shard of three and resumed past done runs on both sides of the first
+/// chunk's end: every row is `run_one`'s, in run order, and progress adds up to the rows.
+#[test]
+fn a_sweep_over_more_than_one_chunk_writes_every_row_in_run_order() {
+    use skidpad_study::sweep::{Shard, FIRST_CHUNK};
+    // Short open-loop runs, 700 of them: at least two chunks.
     let mut spec = SimSpec::new(Road::Low, step(0.02));
     spec.t_end = 0.2;
     spec.options.output = Output::Every(0.05);
     let design = Design::parse("delta=0.005:0.05:700", None, 1).unwrap();
-    let reported = AtomicU64::new(0);
-    let mut out = Vec::new();
-    let done = run_sweep(
-        &spec,
-        &design,
-        Shard::ALL,
-        &Default::default(),
-        &mut out,
-        &|k| {
-            reported.fetch_add(k, Ordering::Relaxed);
-        },
-    )
-    .unwrap();
-    assert_eq!(done, 700);
-    assert_eq!(reported.load(Ordering::Relaxed), 700);
-    let text = String::from_utf8(out).unwrap();
-    let lines: Vec<&str> = text.lines().collect();
-    assert_eq!(lines.len(), 700);
-    for i in [0u64, 1, 255, 256, 257, 511, 512, 699] {
-        assert_eq!(
-            lines[i as usize],
-            run_one(&spec, &design, i).csv(),
-            "run {i}"
-        );
+    let all: Vec<String> = (0..700).map(|i| run_one(&spec, &design, i).csv()).collect();
+    assert!(all.len() > FIRST_CHUNK);
+
+    let (rows, reported) = sweep_rows(&spec, &design, Shard::ALL, &Default::default());
+    assert_eq!(reported, 700);
+    assert_eq!(rows, all);
+
+    // Shard 1 of 3: runs 1, 4, 7, …, 697, in order.
+    let shard = Shard { index: 1, count: 3 };
+    let (rows, reported) = sweep_rows(&spec, &design, shard, &Default::default());
+    let want: Vec<String> = (1..700).step_by(3).map(|i| all[i].clone()).collect();
+    assert_eq!(reported, want.len() as u64);
+    assert_eq!(rows, want);
+
+    // Resumed: runs done around the first chunk's end (and the first and the last) are
+    // skipped, the rest come in order.
+    let done: std::collections::BTreeSet<u64> = [0, 250, 255, 256, 257, 300, 699].into();
+    let (rows, reported) = sweep_rows(&spec, &design, Shard::ALL, &done);
+    let want: Vec<String> = (0..700u64)
+        .filter(|i| !done.contains(i))
+        .map(|i| all[i as usize].clone())
+        .collect();
+    assert_eq!(reported, want.len() as u64);
+    assert_eq!(rows, want);
+}
+
+/// The chunk size doubles while chunks are fast, halves while they are slow, stays in between,
+/// and keeps within 64–4096 runs.
+#[test]
+fn the_chunk_size_follows_the_chunk_time_within_its_bounds() {
+    use skidpad_study::sweep::{next_chunk_size, FIRST_CHUNK};
+    assert_eq!(next_chunk_size(FIRST_CHUNK, 0.01), 512);
+    assert_eq!(next_chunk_size(2048, 0.1), 4096);
+    assert_eq!(next_chunk_size(4096, 0.01), 4096);
+    assert_eq!(next_chunk_size(3000, 0.01), 4096);
+    assert_eq!(next_chunk_size(256, 0.5), 256);
+    assert_eq!(next_chunk_size(256, 0.25), 256);
+    assert_eq!(next_chunk_size(256, 1.0), 256);
+    assert_eq!(next_chunk_size(256, 3.0), 128);
+    assert_eq!(next_chunk_size(100, 3.0), 64);
+    assert_eq!(next_chunk_size(64, 30.0), 64);
+    // From the first chunk, fast chunks reach the cap in four steps and slow ones the floor
+    // in two.
+    let mut s = FIRST_CHUNK;
+    for _ in 0..4 {
+        s = next_chunk_size(s, 0.0);
     }
-    // Every row in order: the first field is the run's index.
-    for (i, l) in lines.iter().enumerate() {
-        assert_eq!(l.split(',').next(), Some(i.to_string().as_str()), "row {i}");
+    assert_eq!(s, 4096);
+    let mut s = FIRST_CHUNK;
+    for _ in 0..2 {
+        s = next_chunk_size(s, 5.0);
     }
+    assert_eq!(s, 64);
 }
