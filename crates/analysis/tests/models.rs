@@ -520,3 +520,44 @@ fn every_fold_curve_point_is_a_fold_of_its_own_speed_and_none_is_skipped() {
         }
     }
 }
+
+/// At a located fold one eigenvalue is zero by definition; its computed real part is
+/// round-off, of either sign (the two paper cars' differ). The branch's point there is reported
+/// as not stable, on every car and model, while its neighbours keep what their eigenvalues say:
+/// one side stable, the other a saddle.
+#[test]
+fn a_located_fold_is_not_reported_stable_whatever_the_sign_of_its_round_off() {
+    for road in Road::ALL {
+        for kind in ModelKind::ALL {
+            let model = VehicleModel::new(Car::paper(road), kind);
+            let b = branch(model, 1e-3);
+            let mut folds = 0;
+            for (i, p) in b.points.iter().enumerate() {
+                if p.label != Some(Label::Lp) {
+                    continue;
+                }
+                folds += 1;
+                // The critical eigenvalue is zero to round-off, the other negative.
+                let crit = p
+                    .eigenvalues
+                    .iter()
+                    .map(|e| e.re.abs())
+                    .fold(f64::MAX, f64::min);
+                assert!(crit < 1e-10, "{road:?} {kind:?}: {:?}", p.eigenvalues);
+                assert!(
+                    !p.stable,
+                    "{road:?} {kind:?} LP at {}: reported stable",
+                    p.param
+                );
+                let (before, after) = (&b.points[i - 1], &b.points[i + 1]);
+                assert!(
+                    before.stable != after.stable,
+                    "{road:?} {kind:?}: neighbours {} {}",
+                    before.stable,
+                    after.stable
+                );
+            }
+            assert_eq!(folds, 2, "{road:?} {kind:?}");
+        }
+    }
+}

@@ -71,7 +71,9 @@ pub struct Point {
     pub state: Vec<f64>,
     /// Eigenvalues of `∂F/∂x`, sorted by decreasing real part.
     pub eigenvalues: Vec<Eigenvalue>,
-    /// All eigenvalues have negative real part.
+    /// All eigenvalues have negative real part. `false` at a located special point (LP, BP,
+    /// H, BT), where an eigenvalue lies on the imaginary axis by definition and the sign of its
+    /// computed real part is round-off.
     pub stable: bool,
     /// Signed pseudo-arclength from the start point (negative on the backward half).
     pub arclength: f64,

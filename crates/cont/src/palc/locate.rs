@@ -289,6 +289,14 @@ impl<'a, M: System> Palc<'a, M> {
         let mut f = vec![0.0; n];
         self.ev.f(yz, &mut f);
         pt.label = Some(label);
+        // At a located LP, BP or H (and so BT) an eigenvalue, a pair at H, lies on the
+        // imaginary axis by definition: its computed real part is round-off (+3.2·10⁻¹⁵ at the
+        // LFR car's LPs, −1.4·10⁻¹⁵ at the HFR car's) and its sign says nothing. Such a point is
+        // not asymptotically stable, whatever that sign. A bracketed point keeps what its
+        // eigenvalues say.
+        if located {
+            pt.stable = false;
+        }
         let key = super::dot_diff(&self.tau, yz, &self.z);
         let sp = SpecialPoint {
             label,
