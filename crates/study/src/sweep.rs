@@ -649,7 +649,8 @@ pub const FIRST_CHUNK: usize = 256;
 ///
 /// Between two chunks one thread writes while the others wait for the chunk's last run, so
 /// fewer chunks waste less; but the progress report and what an interrupted sweep loses are a
-/// chunk (a fixed 256 runs of a slow manoeuvre were minutes). So the size doubles (up to 4096
+/// chunk (a fixed 256 runs of a manoeuvre that takes a second are two minutes on two threads).
+/// So the size doubles (up to 4096
 /// runs, about 0.6 MB of rows) while a chunk takes under 0.25 s and halves (down to 64) while
 /// one takes over 1 s; in between it stays. After a stretch of fast runs a chunk can hold 4096
 /// runs: if the runs then get slower (a grid ordered into harder manoeuvres), that chunk takes
