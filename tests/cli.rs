@@ -597,6 +597,15 @@ fn sweep_bad_specs_are_usage_errors() {
     }
 }
 
+/// The numbers of a JSON array.
+fn f64s(v: &Value) -> Vec<f64> {
+    v.as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect()
+}
+
 #[test]
 fn bench_reports_every_standard_problem() {
     let v = json(&["bench", "--json", "--sweep-runs", "8"]);
@@ -645,21 +654,11 @@ fn bench_reports_every_standard_problem() {
     assert!(v["sweep"]["timings"][0]["threads"].as_u64().unwrap() == 1);
     // Each sweep timing is the median of its repetitions, all of them listed.
     for t in v["sweep"]["timings"].as_array().unwrap() {
-        let mut each: Vec<f64> = t["repeats_s"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|x| x.as_f64().unwrap())
-            .collect();
+        let mut each = f64s(&t["repeats_s"]);
         assert_eq!(each.len(), 5);
         each.sort_by(f64::total_cmp);
         assert_eq!(t["wall_s"].as_f64().unwrap(), each[2]);
-        let rc: Vec<f64> = t["repeats_c_s"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|x| x.as_f64().unwrap())
-            .collect();
+        let rc = f64s(&t["repeats_c_s"]);
         assert_eq!(rc.len(), 5);
         cs.extend(rc);
     }

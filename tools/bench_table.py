@@ -26,6 +26,12 @@ TARGETS = {
     "fold_curves": (17000, ""),
 }
 SWEEP_TARGET = 9e6
+OVERHEAD_TARGET = 1.15
+
+
+def state(ratio):
+    """The overhead verdict of one ratio (null in the JSON: one the bench could not trust)."""
+    return "unknown" if ratio is None else ("met" if ratio <= OVERHEAD_TARGET else "not met")
 
 
 def fmt_time(s):
@@ -60,9 +66,6 @@ def main(path):
             ok = med_c <= target
             verdict = f"≤ {target:,} C: {'met' if ok else 'not met'}".replace(",", " ")
             if extra:
-                def state(r):
-                    return "unknown" if r is None else ("met" if r <= 1.15 else "not met")
-
                 verdict += (
                     f"; {extra}: {state(p.get('chained_ratio'))} over the chained RHS / "
                     f"{state(p.get('overhead_ratio'))} over the bare RHS"

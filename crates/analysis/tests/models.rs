@@ -22,6 +22,16 @@ fn branch(model: VehicleModel, ds: f64) -> Branch {
     .unwrap()
 }
 
+/// Every paper car and model with its δ-branch (continued with step `1e-3`).
+fn paper_branches() -> impl Iterator<Item = (Road, ModelKind, VehicleModel, Branch)> {
+    Road::ALL.into_iter().flat_map(|road| {
+        ModelKind::ALL.into_iter().map(move |kind| {
+            let model = VehicleModel::new(Car::paper(road), kind);
+            (road, kind, model, branch(model, 1e-3))
+        })
+    })
+}
+
 fn rhs_f64<M: System>(m: &M, x: &[f64], p: &[f64]) -> Vec<f64> {
     let mut f = vec![0.0; 2];
     m.rhs(x, p, &mut f);
@@ -94,26 +104,22 @@ fn direct_fold<M: System>(m: &M, guess: [f64; 3], speed: f64) -> [f64; 3] {
 
 #[test]
 fn folds_agree_with_direct_solve_of_fold_system() {
-    for road in Road::ALL {
-        for kind in ModelKind::ALL {
-            let model = VehicleModel::new(Car::paper(road), kind);
-            let b = branch(model, 1e-3);
-            let lps: Vec<_> = b.special(Label::Lp).collect();
-            assert_eq!(lps.len(), 2, "{road:?} {kind:?}: {:?}", b.special_points);
-            for lp in lps {
-                // Perturbed guess so the direct solve does real work.
-                let guess = [lp.state[0] * 1.05, lp.state[1] * 0.95, lp.param * 1.02];
-                let z = direct_fold(&model, guess, 20.0);
-                assert!(
-                    (z[2] - lp.param).abs() <= 1e-12,
-                    "{road:?} {kind:?}: engine {} direct {}",
-                    lp.param,
-                    z[2]
-                );
-                assert!((z[0] - lp.state[0]).abs() < 1e-8 && (z[1] - lp.state[1]).abs() < 1e-8);
-                let a = lp.normal_form.expect("normal form");
-                assert!(a.abs() > 1.0, "non-degenerate fold, a = {a}");
-            }
+    for (road, kind, model, b) in paper_branches() {
+        let lps: Vec<_> = b.special(Label::Lp).collect();
+        assert_eq!(lps.len(), 2, "{road:?} {kind:?}: {:?}", b.special_points);
+        for lp in lps {
+            // Perturbed guess so the direct solve does real work.
+            let guess = [lp.state[0] * 1.05, lp.state[1] * 0.95, lp.param * 1.02];
+            let z = direct_fold(&model, guess, 20.0);
+            assert!(
+                (z[2] - lp.param).abs() <= 1e-12,
+                "{road:?} {kind:?}: engine {} direct {}",
+                lp.param,
+                z[2]
+            );
+            assert!((z[0] - lp.state[0]).abs() < 1e-8 && (z[1] - lp.state[1]).abs() < 1e-8);
+            let a = lp.normal_form.expect("normal form");
+            assert!(a.abs() > 1.0, "non-degenerate fold, a = {a}");
         }
     }
 }
@@ -527,37 +533,33 @@ fn every_fold_curve_point_is_a_fold_of_its_own_speed_and_none_is_skipped() {
 /// one side stable, the other a saddle.
 #[test]
 fn a_located_fold_is_not_reported_stable_whatever_the_sign_of_its_round_off() {
-    for road in Road::ALL {
-        for kind in ModelKind::ALL {
-            let model = VehicleModel::new(Car::paper(road), kind);
-            let b = branch(model, 1e-3);
-            let mut folds = 0;
-            for (i, p) in b.points.iter().enumerate() {
-                if p.label != Some(Label::Lp) {
-                    continue;
-                }
-                folds += 1;
-                // The critical eigenvalue is zero to round-off, the other negative.
-                let crit = p
-                    .eigenvalues
-                    .iter()
-                    .map(|e| e.re.abs())
-                    .fold(f64::MAX, f64::min);
-                assert!(crit < 1e-10, "{road:?} {kind:?}: {:?}", p.eigenvalues);
-                assert!(
-                    !p.stable,
-                    "{road:?} {kind:?} LP at {}: reported stable",
-                    p.param
-                );
-                let (before, after) = (&b.points[i - 1], &b.points[i + 1]);
-                assert!(
-                    before.stable != after.stable,
-                    "{road:?} {kind:?}: neighbours {} {}",
-                    before.stable,
-                    after.stable
-                );
+    for (road, kind, _, b) in paper_branches() {
+        let mut folds = 0;
+        for (i, p) in b.points.iter().enumerate() {
+            if p.label != Some(Label::Lp) {
+                continue;
             }
-            assert_eq!(folds, 2, "{road:?} {kind:?}");
+            folds += 1;
+            // The critical eigenvalue is zero to round-off, the other negative.
+            let crit = p
+                .eigenvalues
+                .iter()
+                .map(|e| e.re.abs())
+                .fold(f64::MAX, f64::min);
+            assert!(crit < 1e-10, "{road:?} {kind:?}: {:?}", p.eigenvalues);
+            assert!(
+                !p.stable,
+                "{road:?} {kind:?} LP at {}: reported stable",
+                p.param
+            );
+            let (before, after) = (&b.points[i - 1], &b.points[i + 1]);
+            assert!(
+                before.stable != after.stable,
+                "{road:?} {kind:?}: neighbours {} {}",
+                before.stable,
+                after.stable
+            );
         }
+        assert_eq!(folds, 2, "{road:?} {kind:?}");
     }
 }
